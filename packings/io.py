@@ -1,0 +1,155 @@
+"""Packing files: the documented JSON schema ``mpfem.packing/1`` (lengths in mm).
+
+    {"schema": "mpfem.packing/1", "dim": 2, "units": "mm",
+     "die": {"width": W, "height": H},                 # 3D adds "depth"
+     "particles": {"x": [...], "y": [...], "radius": [...], "material": [...]},  # 3D adds "z"
+     "meta": {...}}
+
+In 3D the vertical axis is z; in 2D it is y. Files are written atomically (a temporary file in
+the same folder, then renamed), so a crash never leaves a half-written packing.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import tempfile
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from packings.model import Die, Packing, PackingError
+
+SCHEMA = "mpfem.packing/1"
+_AXES = {2: ("x", "y"), 3: ("x", "y", "z")}
+
+
+def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> None:
+    """Write ``data`` to ``path`` atomically (temporary file in the same folder, then rename)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def to_dict(packing: Packing) -> dict[str, Any]:
+    """The packing as a JSON-ready dict following ``mpfem.packing/1``."""
+    die: dict[str, float] = {"width": float(packing.die.width), "height": float(packing.die.height)}
+    if packing.dim == 3:
+        die["depth"] = float(packing.die.depth)
+    particles: dict[str, list] = {
+        axis: packing.centres[:, k].tolist() for k, axis in enumerate(_AXES[packing.dim])
+    }
+    particles["radius"] = packing.radii.tolist()
+    particles["material"] = packing.material.tolist()
+    return {
+        "schema": SCHEMA,
+        "dim": packing.dim,
+        "units": "mm",
+        "die": die,
+        "particles": particles,
+        "meta": packing.meta,
+    }
+
+
+def dumps(packing: Packing) -> str:
+    """Serialise deterministically: same packing, same bytes."""
+    return json.dumps(to_dict(packing), indent=1, sort_keys=True, allow_nan=False) + "\n"
+
+
+def save(packing: Packing, path: str | os.PathLike) -> None:
+    """Validate and write a packing file atomically."""
+    packing.validate()
+    atomic_write_bytes(path, dumps(packing).encode())
+
+
+def from_dict(data: Any) -> Packing:
+    """Build and validate a packing from a parsed ``mpfem.packing/1`` document."""
+    if not isinstance(data, dict):
+        raise PackingError("a packing file must hold a JSON object")
+    schema = data.get("schema")
+    if schema != SCHEMA:
+        raise PackingError(f"unknown packing schema {schema!r}; expected {SCHEMA!r}")
+    for key in ("dim", "die", "particles"):
+        if key not in data:
+            raise PackingError(f"packing file misses the key {key!r}")
+    dim = data["dim"]
+    if dim not in _AXES:
+        raise PackingError(f"'dim' must be 2 or 3, got {dim!r}")
+    if data.get("units", "mm") != "mm":
+        raise PackingError(f"packing units must be 'mm', got {data['units']!r}")
+    die_keys = ("width", "height") + (("depth",) if dim == 3 else ())
+    die_values = [_number(data["die"], k, "die") for k in die_keys]
+    particles = data["particles"]
+    if not isinstance(particles, dict):
+        raise PackingError("'particles' must be an object of arrays")
+    columns = [_numbers(particles, k) for k in _AXES[dim] + ("radius",)]
+    if "material" not in particles:
+        raise PackingError("packing file misses the key 'particles.material'")
+    material = particles["material"]
+    n = len(columns[-1])
+    for name, col in zip(_AXES[dim] + ("radius", "material"), [*columns, material], strict=True):
+        if len(col) != n:
+            raise PackingError(f"'particles.{name}' has {len(col)} entries, 'radius' has {n}")
+    if not all(isinstance(m, str) and m for m in material):
+        raise PackingError("'particles.material' must hold non-empty strings")
+    die = Die(*die_values[:2], die_values[2] if dim == 3 else None)
+    packing = Packing(
+        die=die,
+        centres=np.column_stack(columns[:-1]),
+        radii=columns[-1],
+        material=np.array(material, dtype=str),
+        meta=dict(data.get("meta", {})),
+    )
+    return packing.validate()
+
+
+def load(path: str | os.PathLike) -> Packing:
+    """Read and validate a packing file; :class:`PackingError` names any problem."""
+    try:
+        text = Path(path).read_text()
+    except OSError as e:
+        raise PackingError(f"cannot read packing file {path}: {e.strerror}") from None
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as e:
+        raise PackingError(f"{path} is not valid JSON: {e}") from None
+    try:
+        return from_dict(data)
+    except PackingError as e:
+        raise PackingError(f"{path}: {e}") from None
+
+
+def _number(obj: Any, key: str, where: str) -> float:
+    if not isinstance(obj, dict) or key not in obj:
+        raise PackingError(f"packing file misses the key '{where}.{key}'")
+    value = obj[key]
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise PackingError(f"'{where}.{key}' must be a finite number, got {value!r}")
+    return float(value)
+
+
+def _numbers(particles: dict, key: str) -> np.ndarray:
+    if key not in particles:
+        raise PackingError(f"packing file misses the key 'particles.{key}'")
+    values = particles[key]
+    if not isinstance(values, list) or not all(
+        isinstance(v, (int, float)) and not isinstance(v, bool) for v in values
+    ):
+        raise PackingError(f"'particles.{key}' must be a list of numbers")
+    arr = np.array(values, dtype=float)
+    bad = np.flatnonzero(~np.isfinite(arr))
+    if bad.size:
+        raise PackingError(f"'particles.{key}' of particle {bad[0]} is not finite")
+    return arr
