@@ -1,6 +1,30 @@
 """Packing generators for MPFEM: ordered lattices, gravity deposition, vibration, mixtures."""
 
+from packings.deposit import SettlingError, default_width
 from packings.io import load, save
+from packings.lattice import hcp, honeycomb, tetragonal
+from packings.mix import MaterialAssignment, assign_by_mass
 from packings.model import Die, Packing, PackingError
+from packings.sizes import GaussianSizes, bimodal, explicit, gaussian, monodisperse
+from packings.vibrate import Vibration
 
-__all__ = ["Die", "Packing", "PackingError", "load", "save"]
+__all__ = [
+    "Die",
+    "GaussianSizes",
+    "MaterialAssignment",
+    "Packing",
+    "PackingError",
+    "SettlingError",
+    "Vibration",
+    "assign_by_mass",
+    "bimodal",
+    "default_width",
+    "explicit",
+    "gaussian",
+    "hcp",
+    "honeycomb",
+    "load",
+    "monodisperse",
+    "save",
+    "tetragonal",
+]

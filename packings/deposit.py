@@ -1,0 +1,354 @@
+"""Random 2D packings: gravity deposition of rigid discs into the die (pymunk), optional vibration.
+
+Units: diameters and widths in mm, densities in g/cm^3, frequencies in Hz, times in s. Inside,
+pymunk works in scaled units, length L = mean diameter and time sqrt(L / g), so gravity is 1,
+speeds are in sqrt(g L) and a disc's mass is (its density / the mean density) x its area / L^2.
+
+Stages of :func:`deposit`:
+
+1. Insertion: discs are placed at random, without touching (clearance 0.02 L), in a column above
+   the bottom punch, as wide as the die and tall enough for a solid fraction of 0.35 (random
+   sequential addition, largest discs first; the column grows if a disc finds no room).
+2. Fall: released from rest, no damping, until at least 1.5 free-fall times of the column have
+   passed and every disc moves slower than 1e-2 sqrt(g L) (or 3 free-fall times have passed).
+3. Vibration (optional, :class:`packings.vibrate.Vibration`): the die shakes, during the fall or
+   after it, with at least 100 time steps per period.
+4. Settling: the die is still; a viscous damping (each disc keeps ``settle_damping`` of its
+   velocity per time unit sqrt(L/g)) drains the kinetic energy of rolling and rocking discs that
+   frictionless rigid contacts would never stop. Settled means: max over discs of
+   max(|v|, |omega| r) < 1e-4 sqrt(g L) at 5 consecutive checks, 10 time steps apart. Not settled
+   within ``max_settle_steps`` raises :class:`SettlingError`.
+5. Tidy: pymunk leaves contact overlaps near its collision slop (1e-4 L); discs are clamped inside
+   the die and overlapping pairs pushed apart until no overlap exceeds 0.1% of the smaller radius
+   (a tenth of :data:`packings.model.OVERLAP_TOLERANCE`). The die is x in [0, width], y in
+   [0, top of the highest disc].
+
+Contacts: pymunk's impulse solver (Coulomb friction, restitution as a velocity ratio) with
+separate particle-particle, particle-side-wall and particle-punch friction. Time step
+0.01 sqrt(L/g), ``iterations`` solver passes per step, single-threaded baseline solver:
+deterministic, so the same inputs and seed give the same packing, bit for bit.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pymunk
+import pymunk.batch
+
+from packings.deposit_geometry import insert_column, tidy
+from packings.lattice import DEFAULT_MATERIAL
+from packings.model import Die, Packing
+from packings.sizes import explicit
+from packings.vibrate import STANDARD_GRAVITY_MM_S2, Vibration
+
+# All lengths in units of the mean diameter L, times in sqrt(L/g), speeds in sqrt(g L).
+TIME_STEP = 0.01
+STEPS_PER_PERIOD = 100
+COLLISION_SLOP = 1e-4
+FALL_SPEED = 1e-2
+SETTLED_SPEED = 1e-4
+CHECK_INTERVAL = 10
+CALM_CHECKS = 5
+ASSUMED_DENSITY = 0.75  # for the default width: a packing about as tall as wide
+SETTLED_CRITERION = (
+    f"max over discs of max(|v|, |omega| r) < {SETTLED_SPEED:g} sqrt(g d_mean) at "
+    f"{CALM_CHECKS} consecutive checks {CHECK_INTERVAL} steps apart"
+)
+_PARTICLE, _WALL, _PUNCH = 1, 2, 3
+_FIELDS = (
+    pymunk.batch.BodyFields.BODY_ID
+    | pymunk.batch.BodyFields.VELOCITY
+    | pymunk.batch.BodyFields.ANGULAR_VELOCITY
+)
+
+
+class SettlingError(RuntimeError):
+    """The discs did not come to rest within the allowed number of steps."""
+
+
+def default_width(diameters: np.ndarray) -> float:
+    """Die width (mm) for a packing about as tall as wide at relative density 0.75."""
+    d = explicit(diameters)
+    return float(max(np.sqrt(np.pi / 4.0 * np.sum(d**2) / ASSUMED_DENSITY), 2.0 * d.max()))
+
+
+def deposit(
+    diameters: np.ndarray | list[float],
+    *,
+    width: float | None = None,
+    materials: np.ndarray | list[str] | None = None,
+    densities: dict[str, float] | None = None,
+    seed: int = 0,
+    friction: float = 0.5,
+    wall_friction: float = 0.0,
+    punch_friction: float | None = None,
+    restitution: float = 0.3,
+    vibration: Vibration | None = None,
+    iterations: int = 20,
+    settle_damping: float = 0.01,
+    max_settle_steps: int = 200_000,
+) -> Packing:
+    """Gravity-deposit discs into the die and return the settled, validated packing.
+
+    Parameters
+    ----------
+    diameters : array_like, shape (N,)
+        Disc diameters, mm. Disc ``i`` of the packing has diameter ``diameters[i]``.
+    width : float or None
+        Die width, mm; None: :func:`default_width`.
+    materials : array_like of str, shape (N,), or None
+        Material label of each disc; None: all ``"powder"``.
+    densities : dict or None
+        Density of each material, g/cm^3 (disc mass = density x area); None: all equal.
+        When given, the realised mass fractions go into ``meta["mass_fractions"]``.
+    seed : int
+        Seed of the insertion positions.
+    friction, wall_friction, punch_friction : float
+        Coulomb coefficients disc-disc, disc-side wall (and lid), disc-bottom punch
+        (None: ``friction``).
+    restitution : float
+        Coefficient of restitution of every contact, in [0, 1].
+    vibration : Vibration or None
+        Shaking of the die (see :mod:`packings.vibrate`); None: plain deposition.
+    iterations : int
+        Passes of pymunk's contact solver per step.
+    settle_damping : float
+        Velocity fraction kept per time unit sqrt(L/g) while settling, in (0, 1].
+    max_settle_steps : int
+        Settling steps allowed before :class:`SettlingError`.
+
+    Returns
+    -------
+    Packing
+        Validated; ``meta`` holds the generator, every setting, the seed, the steps per stage and
+        the settled speed.
+    """
+    d = explicit(diameters)
+    n = d.size
+    width = default_width(d) if width is None else float(width)
+    if not np.isfinite(width) or width <= d.max():
+        raise ValueError(f"die width {width} mm must exceed the largest diameter {d.max()} mm")
+    material = _materials(materials, n)
+    rho = _densities(densities, material)
+    mu_punch = friction if punch_friction is None else punch_friction
+    coefficients = {
+        "friction": friction,
+        "wall_friction": wall_friction,
+        "punch_friction": mu_punch,
+    }
+    for name, value in coefficients.items():
+        if not np.isfinite(value) or value < 0.0:
+            raise ValueError(f"{name} must be a non-negative finite number, got {value}")
+    if not 0.0 <= restitution <= 1.0:
+        raise ValueError(f"restitution must lie in [0, 1], got {restitution}")
+    if int(iterations) != iterations or iterations < 1:
+        raise ValueError(f"iterations must be an integer >= 1, got {iterations}")
+    if not 0.0 < settle_damping <= 1.0:
+        raise ValueError(f"settle_damping must lie in (0, 1], got {settle_damping}")
+    if int(max_settle_steps) != max_settle_steps or max_settle_steps < CALM_CHECKS * CHECK_INTERVAL:
+        raise ValueError(
+            f"max_settle_steps must be an integer >= {CALM_CHECKS * CHECK_INTERVAL}, "
+            f"got {max_settle_steps}"
+        )
+    if vibration is not None and not isinstance(vibration, Vibration):
+        raise ValueError(f"vibration must be a Vibration or None, got {type(vibration).__name__}")
+
+    length = float(d.mean())
+    time_unit = float(np.sqrt(length / STANDARD_GRAVITY_MM_S2))
+    radii = 0.5 * d / length
+    w = width / length
+    start, column = insert_column(radii, w, np.random.default_rng(seed))
+    sim = _Simulation(radii, rho / rho.mean() * np.pi * radii**2, start, w, column, iterations)
+    sim.set_contacts(friction, wall_friction, mu_punch, restitution)
+
+    steps = {"fall": 0, "vibration": 0, "settle": 0}
+    fall_time = float(np.sqrt(2.0 * column))
+    if vibration is not None and vibration.during_fill:
+        steps["vibration"] = sim.shake(vibration, length, time_unit)
+    steps["fall"] = sim.fall(1.5 * fall_time, 3.0 * fall_time)
+    if vibration is not None and not vibration.during_fill:
+        steps["vibration"] = sim.shake(vibration, length, time_unit)
+    steps["settle"], speed = sim.settle(settle_damping, max_settle_steps)
+
+    centres, moved = tidy(sim.relative_positions(), radii, w)
+    top = float((centres[:, 1] + radii).max())
+    packing = Packing(
+        die=Die(width=width, height=top * length),
+        centres=centres * length,
+        radii=radii * length,
+        material=material,
+    )
+    packing.validate()
+    meta = {
+        "generator": "packings.deposit",
+        "seed": int(seed),
+        "n_particles": int(n),
+        "settings": {
+            "width_mm": width,
+            **{k: float(v) for k, v in coefficients.items()},
+            "restitution": float(restitution),
+            "iterations": int(iterations),
+            "settle_damping": float(settle_damping),
+            "time_step_s": TIME_STEP * time_unit,
+            "collision_slop_mm": COLLISION_SLOP * length,
+            "gravity_mm_s2": STANDARD_GRAVITY_MM_S2,
+            "length_unit_mm": length,
+        },
+        "vibration": None if vibration is None else vibration.to_meta(),
+        "steps": {**steps, "total": sum(steps.values())},
+        "settled": {
+            "criterion": SETTLED_CRITERION,
+            "max_speed_over_sqrt_g_d": speed,
+            "max_speed_mm_s": speed * length / time_unit,
+        },
+        "tidy_max_displacement_mm": moved * length,
+        "relative_density": packing.relative_density(),
+    }
+    if densities is not None:
+        meta["densities_g_cm3"] = {str(k): float(densities[k]) for k in sorted(set(material))}
+        meta["mass_fractions"] = packing.mass_fractions(meta["densities_g_cm3"])
+    packing.meta.update(meta)
+    return packing
+
+
+def _materials(materials: np.ndarray | list[str] | None, n: int) -> np.ndarray:
+    if materials is None:
+        return np.full(n, DEFAULT_MATERIAL)
+    material = np.asarray(materials, dtype=str)
+    if material.shape != (n,):
+        raise ValueError(f"{material.size} material labels for {n} diameters")
+    if np.any(material == ""):
+        raise ValueError("material labels must be non-empty strings")
+    return material
+
+
+def _densities(densities: dict[str, float] | None, material: np.ndarray) -> np.ndarray:
+    if densities is None:
+        return np.ones(material.size)
+    missing = sorted(set(material) - set(densities))
+    if missing:
+        raise ValueError(f"no density given for material(s) {', '.join(missing)}")
+    rho = np.array([float(densities[m]) for m in material])
+    if np.any(~np.isfinite(rho) | (rho <= 0.0)):
+        raise ValueError(f"densities must be positive and finite, got {densities}")
+    return rho
+
+
+class _Simulation:
+    """The pymunk space: discs plus one kinematic die body (walls, bottom punch, lid)."""
+
+    def __init__(
+        self,
+        radii: np.ndarray,
+        masses: np.ndarray,
+        positions: np.ndarray,
+        width: float,
+        column: float,
+        iterations: int,
+    ) -> None:
+        space = pymunk.Space(threaded=False)
+        space.solver_mode = pymunk.SolverMode.BASELINE
+        space.gravity = (0.0, -1.0)
+        space.iterations = int(iterations)
+        space.collision_slop = COLLISION_SLOP
+        self.die = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
+        space.add(self.die)
+        # Thick segments (radius t) whose inner surfaces are the die faces: nothing tunnels.
+        t, lid = 2.0 * float(radii.max()), column + 4.0 * float(radii.max())
+        faces = [
+            ((-t, -t), (width + t, -t), _PUNCH),
+            ((-t, -t), (-t, lid + t), _WALL),
+            ((width + t, -t), (width + t, lid + t), _WALL),
+            ((-t, lid + t), (width + t, lid + t), _WALL),
+        ]
+        for a, b, kind in faces:
+            segment = pymunk.Segment(self.die, a, b, t)
+            segment.collision_type = kind
+            space.add(segment)
+        self.bodies, self.circles = [], []
+        for r, m, p in zip(radii, masses, positions, strict=True):
+            body = pymunk.Body(float(m), pymunk.moment_for_circle(float(m), 0.0, float(r)))
+            body.position = (float(p[0]), float(p[1]))
+            circle = pymunk.Circle(body, float(r))
+            circle.collision_type = _PARTICLE
+            space.add(body, circle)
+            self.bodies.append(body)
+            self.circles.append(circle)
+        self.space, self.radii, self.time_step = space, radii, TIME_STEP
+        self._buffer = pymunk.batch.Buffer()
+        self._ids = np.array([b.id for b in self.bodies], dtype=np.uintp)
+
+    def set_contacts(self, friction: float, wall: float, punch: float, restitution: float) -> None:
+        """Disc-disc values via the shapes (pymunk multiplies them), die contacts via callbacks."""
+        for circle in self.circles:
+            circle.friction = float(np.sqrt(friction))
+            circle.elasticity = float(np.sqrt(restitution))
+
+        def override(coefficient: float):
+            def pre_solve(arbiter: pymunk.Arbiter, space: pymunk.Space, data: object) -> None:
+                arbiter.friction = coefficient
+                arbiter.elasticity = restitution
+
+            return pre_solve
+
+        self.space.on_collision(_PARTICLE, _WALL, pre_solve=override(float(wall)))
+        self.space.on_collision(_PARTICLE, _PUNCH, pre_solve=override(float(punch)))
+
+    def max_speed(self) -> float:
+        """max over discs of max(|v|, |omega| r), sqrt(g L)."""
+        self._buffer.clear()
+        pymunk.batch.get_space_bodies(self.space, _FIELDS, self._buffer)
+        ids = np.frombuffer(self._buffer.int_buf(), dtype=np.uintp)
+        values = np.frombuffer(self._buffer.float_buf(), dtype=float).reshape(-1, 3)
+        order = np.argsort(ids)
+        v = values[order[np.searchsorted(ids, self._ids, sorter=order)]]
+        return float(max(np.hypot(v[:, 0], v[:, 1]).max(), (np.abs(v[:, 2]) * self.radii).max()))
+
+    def run(self, n_steps: int, dt: float) -> None:
+        """Advance ``n_steps`` steps of size ``dt``."""
+        for _ in range(n_steps):
+            self.space.step(dt)
+
+    def fall(self, min_time: float, max_time: float) -> int:
+        """Step until ``min_time`` has passed and discs are slow, or ``max_time``; return steps."""
+        steps = 0
+        while steps * self.time_step < max_time:
+            self.run(CHECK_INTERVAL, self.time_step)
+            steps += CHECK_INTERVAL
+            if steps * self.time_step >= min_time and self.max_speed() < FALL_SPEED:
+                break
+        return steps
+
+    def shake(self, vibration: Vibration, length: float, time_unit: float) -> int:
+        """Move the die along ``vibration`` (mm, s) for its duration; return steps."""
+        period = 1.0 / (vibration.frequency_hz * time_unit)
+        dt = min(self.time_step, period / STEPS_PER_PERIOD)
+        n_steps = int(np.ceil(vibration.duration_s / time_unit / dt))
+        u = vibration.displacement(np.arange(n_steps + 1) * dt * time_unit) / length
+        velocity = np.diff(u, axis=0) / dt
+        for vx, vy in velocity:
+            self.die.velocity = (float(vx), float(vy))
+            self.space.step(dt)
+        self.die.velocity = (0.0, 0.0)
+        return n_steps
+
+    def settle(self, damping: float, max_steps: int) -> tuple[int, float]:
+        """Damped steps until settled (module docstring); return steps and final max speed."""
+        self.space.damping = float(damping)
+        steps, calm, speed = 0, 0, float("inf")
+        while calm < CALM_CHECKS:
+            if steps >= max_steps:
+                raise SettlingError(
+                    f"discs still move at {speed:.3g} sqrt(g d) after {steps} settling steps "
+                    f"(settled: {SETTLED_CRITERION}); raise max_settle_steps or settle_damping"
+                )
+            self.run(CHECK_INTERVAL, self.time_step)
+            steps += CHECK_INTERVAL
+            speed = self.max_speed()
+            calm = calm + 1 if speed < SETTLED_SPEED else 0
+        return steps, speed
+
+    def relative_positions(self) -> np.ndarray:
+        """Disc centres relative to the die body, L, shape (N, 2)."""
+        origin = np.array(self.die.position)
+        return np.array([tuple(b.position) for b in self.bodies]) - origin

@@ -1,0 +1,130 @@
+"""The ``mpfem`` command: the issue's command contract, help texts and one-line errors."""
+
+import subprocess
+import sys
+
+import pytest
+
+import packings
+from mpfem.cli import main
+
+CONTRACT = {
+    "t.json": "tetragonal --n 16 --diameter 2",
+    "h.json": "hcp --n 20 --diameter 2",
+    "c.json": "honeycomb --n 80 --diameter 2",
+    "r.json": "random --n 65 --diameter 2 --seed 1",
+    "v.json": "random --n 65 --diameter 2 --seed 1 --vibrate --frequency 60 --amplitude 0.5 "
+    "--duration 1",
+    "ti.json": "random --n 174 --d10 0.102 --d50 0.152 --d90 0.226 --width 2.0 --seed 1",
+    "m.json": "random --n 64 --diameter 1 --mix soft=0.25,hard=0.75 --density soft=2.70,hard=7.87 "
+    "--seed 1",
+}
+
+
+@pytest.fixture(scope="module")
+def contract_files(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("contract")
+    for name, command in CONTRACT.items():
+        assert main(["pack", *command.split(), "-o", str(folder / name)]) == 0
+    return folder
+
+
+@pytest.mark.parametrize("name", sorted(CONTRACT))
+def test_contract_commands_write_valid_packings(contract_files, name):
+    """Each contract command exits 0 and writes a file that loads and validates."""
+    p = packings.load(contract_files / name)
+    assert p.n_particles == int(CONTRACT[name].split("--n ")[1].split()[0])
+
+
+def test_contract_contents(contract_files):
+    """Spot checks: Ti width 2.0 mm as asked; the mixture holds both labels; lattice rho."""
+    assert packings.load(contract_files / "ti.json").die.width == 2.0
+    assert set(packings.load(contract_files / "m.json").material) == {"soft", "hard"}
+    t = packings.load(contract_files / "t.json")
+    assert t.relative_density() == pytest.approx(0.785398163, rel=1e-8)
+
+
+def test_same_command_same_bytes(contract_files, tmp_path):
+    """Determinism: rerunning a contract command reproduces the file byte for byte."""
+    for name in ("r.json", "v.json", "m.json"):
+        out = tmp_path / name
+        assert main(["pack", *CONTRACT[name].split(), "-o", str(out)]) == 0
+        assert out.read_bytes() == (contract_files / name).read_bytes()
+
+
+def test_material_and_plot_options(tmp_path, capsys):
+    """--material labels every particle; --plot and show -o write non-empty PNG pictures."""
+    out, pic = tmp_path / "p.json", tmp_path / "p.png"
+    argv = ["pack", "hcp", "--n", "20", "--diameter", "2", "--material", "Cu", "--plot", str(pic)]
+    assert main([*argv, "-o", str(out)]) == 0
+    assert set(packings.load(out).material) == {"Cu"}
+    assert pic.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    shown = tmp_path / "s.png"
+    assert main(["show", str(out), "-o", str(shown), "--histogram", str(tmp_path / "h.png")]) == 0
+    assert "relative density 0.7938" in capsys.readouterr().out
+    assert shown.stat().st_size > 1000 and (tmp_path / "h.png").stat().st_size > 1000
+
+
+@pytest.mark.parametrize(
+    "argv", [["--help"], ["pack", "--help"], ["pack", "random", "--help"], ["show", "--help"]]
+)
+def test_help_documents_units(argv, capsys):
+    """Help texts exist and state units (mm) for the options that carry them."""
+    with pytest.raises(SystemExit) as exit_info:
+        main(argv)
+    assert exit_info.value.code == 0
+    text = capsys.readouterr().out
+    assert "usage: mpfem" in text
+    if argv[:2] == ["pack", "random"]:
+        for option in ("--diameter", "--d10", "--width", "--amplitude", "--frequency", "--density"):
+            assert option in text
+        assert "mm" in text and "Hz" in text and "g/cm^3" in text
+
+
+@pytest.mark.parametrize(
+    "argv,message",
+    [
+        ("pack tetragonal --n 0 --diameter 2", "argument --n: must be a positive integer, got 0"),
+        ("pack random --n 10 --diameter -2", "argument --diameter: must be a positive number"),
+        (
+            "pack random --n 8 --diameter 1 --mix a=0.5,b=0.6 --density a=1,b=2",
+            "sum to 1",
+        ),
+        ("pack cubic --n 4 --diameter 1", "invalid choice: 'cubic'"),
+        ("pack random --n 8 --diameter 1 --d10 0.1", "exactly one size option"),
+        ("pack random --n 8 --diameter 1 --mix a=0.5,b=0.5", "--mix needs --density"),
+        ("pack hcp --diameter 1", "give --n, or both --rows and --columns"),
+    ],
+)
+def test_bad_arguments_give_one_line(argv, message, tmp_path, capsys):
+    """Bad arguments: exit status 2 and exactly one line on stderr naming the problem."""
+    assert main([*argv.split(), "-o", str(tmp_path / "x.json")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("mpfem: error:")
+    assert message in err
+    assert not (tmp_path / "x.json").exists()
+
+
+def test_console_command_has_no_traceback(tmp_path):
+    """Through the real console entry point: non-zero exit, one line, no traceback."""
+    result = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "mpfem.cli",
+            "pack",
+            "tetragonal",
+            "--n",
+            "0",
+            "--diameter",
+            "2",
+            "-o",
+            str(tmp_path / "x.json"),
+        ],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    assert result.returncode == 2
+    assert "Traceback" not in result.stderr
+    assert result.stderr.strip().count("\n") == 0
