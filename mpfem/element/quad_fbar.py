@@ -1,0 +1,257 @@
+"""Implicit plane-strain F-bar bilinear quad (2x2 Gauss), updated Lagrangian.
+
+The state at t_n is the reference of the increment. At each Gauss point the incremental
+deformation gradient f = dx/dx_n is replaced by (de Souza Neto, Peric, Owen, "Computational
+Methods for Plasticity", sec. 15.3, plane strain d = 2)
+
+    f_bar = (j0 / j)^(1/2) f,   j = det f,   j0 = det f at the element centre,
+
+and the material kernel returns Cauchy stress sigma and the spatial tangent a. Then
+
+    f_int = int_v B^T sigma dv,
+    K     = int_v G^T a G dv + int_v G^T q (G0 - G) dv,
+    q_ijkl = (1/d) a_ijmm delta_kl - (1 - 1/d) sigma_ij delta_kl,
+
+with G (G0) the current spatial gradient operator at the Gauss point (centre) in component
+order [11, 22, 12, 21]. The factor (1 - 1/d) follows from linearising J sigma(F_bar) : grad_x eta
+with det F_bar = J0: it is 2/3 in 3D (the book's value) and 1/2 in plane strain; the element
+tangent test checks it against finite differences. With ``fbar=False`` the element is the plain
+fully integrated Q4 (q = 0), kept for locking comparisons.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from mpfem.element.shape import (
+    GAUSS_ETA,
+    GAUSS_XI,
+    ElementInversionError,
+    check_mesh_arrays,
+    check_shape,
+    natural_derivatives,
+    spatial_gradients,
+)
+from mpfem.material.kernels import update_point
+
+
+@dataclass
+class QuadState:
+    """Material state of Q4 elements at their four Gauss points.
+
+    Attributes
+    ----------
+    elastic_left_cauchy_green : (m, 4, 4) array, [b11, b22, b33, b12] per Gauss point.
+    equivalent_plastic_strain : (m, 4) array.
+    """
+
+    elastic_left_cauchy_green: np.ndarray
+    equivalent_plastic_strain: np.ndarray
+
+    @classmethod
+    def initial(cls, n_elements: int) -> QuadState:
+        """The stress-free virgin state of n_elements elements (b_e = I, ebar = 0)."""
+        be = np.zeros((n_elements, 4, 4))
+        be[:, :, :3] = 1.0
+        return cls(be, np.zeros((n_elements, 4)))
+
+
+@dataclass
+class QuadResult:
+    """Element-level output of :func:`fbar_quad_forces`.
+
+    Attributes
+    ----------
+    internal_force : (m, 8) element internal force vectors, N per unit thickness (mm).
+    stiffness : (m, 8, 8) element tangent stiffness, N/mm per mm thickness (zeros if not asked).
+    stress : (m, 4, 4) Cauchy stress [s11, s22, s33, s12] per Gauss point, MPa.
+    state : the new :class:`QuadState` at the current configuration.
+    """
+
+    internal_force: np.ndarray
+    stiffness: np.ndarray
+    stress: np.ndarray
+    state: QuadState
+
+
+@njit(cache=True)
+def fbar_quad_kernel(
+    nodes,
+    nodes_n,
+    elements,
+    params,
+    be_n,
+    ebar_n,
+    dt,
+    tangent,
+    fbar,
+    f_element,
+    k_element,
+    sigma,
+    be,
+    ebar,
+):
+    """Loop over F-bar Q4 elements; fill f_element (m,8), k_element (m,8,8), sigma, be, ebar.
+
+    Returns -1 on success, 2 e if element e is not positive at t_n and 2 e + 1 if it is not
+    positive in the current configuration (the first such element stops the loop).
+    """
+    dn = np.empty((4, 2, 4))
+    for g in range(4):
+        natural_derivatives(GAUSS_XI[g], GAUSS_ETA[g], dn[g])
+    dn0 = np.empty((2, 4))
+    natural_derivatives(0.0, 0.0, dn0)
+    xe = np.empty((4, 2))
+    xne = np.empty((4, 2))
+    grad = np.empty((2, 4))
+    grad_n = np.empty((2, 4))
+    grad0 = np.empty((2, 4))
+    f = np.empty((2, 2))
+    amat = np.zeros((4, 4))
+    ag = np.empty((4, 8))
+    gv = np.empty(8)
+    dvec = np.empty(8)
+    v = np.empty(4)
+    for e in range(elements.shape[0]):
+        for a in range(4):
+            node = elements[e, a]
+            xe[a, 0] = nodes[node, 0]
+            xe[a, 1] = nodes[node, 1]
+            xne[a, 0] = nodes_n[node, 0]
+            xne[a, 1] = nodes_n[node, 1]
+        det_n0 = spatial_gradients(dn0, xne, grad_n)
+        if det_n0 <= 0.0:
+            return 2 * e
+        det0 = spatial_gradients(dn0, xe, grad0)
+        if det0 <= 0.0:
+            return 2 * e + 1
+        j0 = det0 / det_n0
+        f_element[e, :] = 0.0
+        k_element[e, :, :] = 0.0
+        for g in range(4):
+            det_n = spatial_gradients(dn[g], xne, grad_n)
+            if det_n <= 0.0:
+                return 2 * e
+            det = spatial_gradients(dn[g], xe, grad)
+            if det <= 0.0:
+                return 2 * e + 1
+            for i in range(2):
+                for j in range(2):
+                    s = 1.0 if i == j else 0.0
+                    for a in range(4):
+                        s += (xe[a, i] - xne[a, i]) * grad_n[j, a]
+                    f[i, j] = s
+            if fbar:
+                scale = np.sqrt(j0 * det_n / det)
+                for i in range(2):
+                    for j in range(2):
+                        f[i, j] *= scale
+            sg = sigma[e, g]
+            ebar[e, g] = update_point(
+                params[e], f, be_n[e, g], ebar_n[e, g], dt, tangent, sg, be[e, g], amat
+            )
+            for a in range(4):
+                f_element[e, 2 * a] += det * (sg[0] * grad[0, a] + sg[3] * grad[1, a])
+                f_element[e, 2 * a + 1] += det * (sg[3] * grad[0, a] + sg[1] * grad[1, a])
+            if not tangent:
+                continue
+            for r in range(4):
+                for a in range(4):
+                    g1 = grad[0, a]
+                    g2 = grad[1, a]
+                    ag[r, 2 * a] = amat[r, 0] * g1 + amat[r, 2] * g2
+                    ag[r, 2 * a + 1] = amat[r, 1] * g2 + amat[r, 3] * g1
+            for a in range(4):
+                g1 = det * grad[0, a]
+                g2 = det * grad[1, a]
+                for c in range(8):
+                    k_element[e, 2 * a, c] += g1 * ag[0, c] + g2 * ag[2, c]
+                    k_element[e, 2 * a + 1, c] += g2 * ag[1, c] + g1 * ag[3, c]
+            if not fbar:
+                continue
+            v[0] = 0.5 * (amat[0, 0] + amat[0, 1]) - 0.5 * sg[0]
+            v[1] = 0.5 * (amat[1, 0] + amat[1, 1]) - 0.5 * sg[1]
+            v[2] = 0.5 * (amat[2, 0] + amat[2, 1]) - 0.5 * sg[3]
+            v[3] = 0.5 * (amat[3, 0] + amat[3, 1]) - 0.5 * sg[3]
+            for a in range(4):
+                gv[2 * a] = det * (grad[0, a] * v[0] + grad[1, a] * v[2])
+                gv[2 * a + 1] = det * (grad[1, a] * v[1] + grad[0, a] * v[3])
+                dvec[2 * a] = grad0[0, a] - grad[0, a]
+                dvec[2 * a + 1] = grad0[1, a] - grad[1, a]
+            for r in range(8):
+                for c in range(8):
+                    k_element[e, r, c] += gv[r] * dvec[c]
+    return -1
+
+
+def fbar_quad_forces(
+    nodes: np.ndarray,
+    nodes_n: np.ndarray,
+    elements: np.ndarray,
+    params: np.ndarray,
+    state_n: QuadState,
+    dt: float,
+    tangent: bool = True,
+    fbar: bool = True,
+) -> QuadResult:
+    """Internal forces, tangents and updated state of plane-strain Q4 elements.
+
+    Parameters
+    ----------
+    nodes : (n, 2) current nodal coordinates x, mm.
+    nodes_n : (n, 2) nodal coordinates at t_n (reference of the increment), mm.
+    elements : (m, 4) node numbers, counter-clockwise.
+    params : (m, 9) packed material law per element (``law.pack()``), MPa.
+    state_n : state at t_n, arrays (m, 4, 4) and (m, 4).
+    dt : time increment, s, > 0 (used by rate-dependent laws).
+    tangent : compute the consistent tangent stiffness.
+    fbar : use F-bar (True) or the plain fully integrated Q4 (False).
+
+    Returns
+    -------
+    QuadResult with f_int (m, 8) in N per mm thickness, K (m, 8, 8), stress (m, 4, 4) MPa and
+    the new state.
+
+    Raises
+    ------
+    ElementInversionError if an element has a non-positive Jacobian at a Gauss point or centre.
+    """
+    nodes, elements = check_mesh_arrays(nodes, elements)
+    nodes_n = check_shape("nodes_n", nodes_n, nodes.shape)
+    m = elements.shape[0]
+    params = check_shape("params", params, (m, 9))
+    be_n = check_shape(
+        "state_n.elastic_left_cauchy_green", state_n.elastic_left_cauchy_green, (m, 4, 4)
+    )
+    ebar_n = check_shape(
+        "state_n.equivalent_plastic_strain", state_n.equivalent_plastic_strain, (m, 4)
+    )
+    if not dt > 0.0:
+        raise ValueError(f"dt must be a positive time increment in s, got {dt}")
+    f_element = np.empty((m, 8))
+    k_element = np.zeros((m, 8, 8))
+    sigma = np.empty((m, 4, 4))
+    be = np.empty((m, 4, 4))
+    ebar = np.empty((m, 4))
+    code = fbar_quad_kernel(
+        nodes,
+        nodes_n,
+        elements,
+        params,
+        be_n,
+        ebar_n,
+        float(dt),
+        bool(tangent),
+        bool(fbar),
+        f_element,
+        k_element,
+        sigma,
+        be,
+        ebar,
+    )
+    if code >= 0:
+        raise ElementInversionError(code // 2, "current" if code % 2 else "t_n (reference)")
+    return QuadResult(f_element, k_element, sigma, QuadState(be, ebar))

@@ -1,0 +1,101 @@
+"""Packed flow-stress laws for the numba kernels: parameter layout, flow stress and its slopes.
+
+Packed parameter vector ``params`` (float64, shape (9,)), written by ``law.pack()``::
+
+    index   0       1        2    3         4    5      6    7         8
+            law_id  E (MPa)  nu   p0        p1   p2     p3   p4        p5
+    law_id 0  perfectly plastic  p0 = sigma_y0
+    law_id 1  linear hardening   p0 = sigma_y0, p1 = H                      (MPa)
+    law_id 2  power law          p0 = C, p1 = n, p2 = eps0, p3 = D, p4 = k
+              sigma_y = C (eps0 + ebar)^n + D ebardot^k
+    law_id 3  Johnson-Cook       p0 = A, p1 = B, p2 = n, p3 = C, p4 = ebardot0
+              sigma_y = (A + B ebar^n)(1 + C ln(max(ebardot, ebardot0) / ebardot0))
+    unused entries are 0.
+"""
+
+import math
+
+from numba import njit
+
+LAW_PERFECTLY_PLASTIC = 0
+LAW_LINEAR_HARDENING = 1
+LAW_POWER = 2
+LAW_JOHNSON_COOK = 3
+PARAMETER_COUNT = 9
+
+
+@njit(cache=True)
+def slope_of_power_at_zero(coefficient, exponent):
+    """d/dx (coefficient x^exponent) at x = 0 (infinite for 0 < exponent < 1)."""
+    if exponent == 0.0:
+        return 0.0
+    if exponent < 1.0:
+        return math.inf
+    if exponent == 1.0:
+        return coefficient
+    return 0.0
+
+
+@njit(cache=True)
+def johnson_cook_strain_part(params, ebar):
+    """(A + B ebar^n, d/d ebar) of Johnson-Cook in MPa; one power, slope = n B ebar^n / ebar."""
+    hardening = params[4]
+    exponent = params[5]
+    if ebar > 0.0:
+        power = hardening * ebar**exponent
+        return params[3] + power, exponent * power / ebar
+    return params[3] + (hardening if exponent == 0.0 else 0.0), slope_of_power_at_zero(
+        hardening, exponent
+    )
+
+
+@njit(cache=True)
+def flow_stress_and_slopes(params, ebar, ebardot):
+    """Return (sigma_y, d sigma_y / d ebar, d sigma_y / d ebardot) in MPa, MPa, MPa s."""
+    law = int(params[0])
+    if law == LAW_PERFECTLY_PLASTIC:
+        return params[3], 0.0, 0.0
+    if law == LAW_LINEAR_HARDENING:
+        return params[3] + params[4] * ebar, params[4], 0.0
+    if law == LAW_POWER:
+        base = params[5] + ebar
+        strain_part = params[3] * base ** params[4]
+        slope = params[4] * strain_part / base
+        coefficient = params[6]
+        exponent = params[7]
+        if coefficient == 0.0:
+            return strain_part, slope, 0.0
+        if ebardot > 0.0:
+            rate_part = coefficient * ebardot**exponent
+            return strain_part + rate_part, slope, exponent * rate_part / ebardot
+        return strain_part, slope, slope_of_power_at_zero(coefficient, exponent)
+    strain_part, slope = johnson_cook_strain_part(params, ebar)
+    reference_rate = params[7]
+    if ebardot > reference_rate:
+        factor = 1.0 + params[6] * math.log(ebardot / reference_rate)
+        return strain_part * factor, slope * factor, strain_part * params[6] / ebardot
+    return strain_part, slope, 0.0
+
+
+@njit(cache=True)
+def flow_stress_kernel(params, ebar, ebardot):
+    """Flow stress and its hardening slope.
+
+    Parameters
+    ----------
+    params : (9,) float64
+        Packed law (layout in the module docstring).
+    ebar : float
+        Equivalent plastic strain, >= 0.
+    ebardot : float
+        Equivalent plastic strain rate in 1/s, >= 0.
+
+    Returns
+    -------
+    sigma_y : float
+        Flow stress in MPa.
+    dsigma_y_debar : float
+        d sigma_y / d ebar at fixed ebardot, MPa (infinite at ebar = 0 for JC with 0 < n < 1).
+    """
+    stress, slope, _ = flow_stress_and_slopes(params, ebar, ebardot)
+    return stress, slope
