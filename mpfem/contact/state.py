@@ -1,0 +1,109 @@
+"""Contact state carried between increments and the result of one contact evaluation."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+
+
+@dataclass(frozen=True, eq=False)
+class ContactState:
+    """History of every slave node (indexed like the boundary segments).
+
+    Attributes
+    ----------
+    body_multiplier : (n_slaves,) augmented-Lagrangian multiplier of particle contact, MPa.
+    body_traction : (n_slaves,) tangential traction of particle contact at t_n, MPa (penalty
+        friction history; 0 when out of contact).
+    plane_multiplier : (n_slaves, n_planes) multipliers of plane contact, MPa.
+    plane_traction : (n_slaves, n_planes) tangential tractions of plane contact at t_n, MPa.
+    """
+
+    body_multiplier: np.ndarray
+    body_traction: np.ndarray
+    plane_multiplier: np.ndarray
+    plane_traction: np.ndarray
+
+    @classmethod
+    def initial(cls, n_slaves: int, n_planes: int) -> ContactState:
+        """No contact history: all multipliers and tractions zero."""
+        return cls(
+            np.zeros(n_slaves),
+            np.zeros(n_slaves),
+            np.zeros((n_slaves, n_planes)),
+            np.zeros((n_slaves, n_planes)),
+        )
+
+    def with_multipliers(self, result: ContactResult) -> ContactState:
+        """The same history with the multipliers set to the pressures of ``result`` (Uzawa)."""
+        return ContactState(
+            result.body_pressure.copy(),
+            self.body_traction,
+            result.plane_pressure.copy(),
+            self.plane_traction,
+        )
+
+
+@dataclass(frozen=True, eq=False)
+class ContactResult:
+    """Contact forces, tangent and diagnostics in one configuration.
+
+    Attributes
+    ----------
+    force : (n_nodes, dim) contact force acting on every node, N per mm thickness.
+    rows, cols, values : (k,) COO entries of the contact stiffness -d force / d x in global dofs
+        (dof = dim node + component), N/mm per mm thickness; duplicates are to be summed. They
+        add to the internal-force tangent: K = K_int + K_contact for r = f_int - f_ext - force.
+    plane_reactions : (n_planes, dim) force the bodies exert on each plane, N per mm thickness.
+    body_master : (n_slaves,) master segment of each slave, -1 when not in particle contact.
+    body_gap, body_pressure, body_traction, body_coordinate : (n_slaves,) gap (mm), pressure
+        and tangential traction (MPa) and local coordinate xi on the master segment.
+    plane_gap, plane_pressure, plane_traction : (n_slaves, n_planes) the same for the planes
+        (the gap is computed for every pair; pressure and traction are 0 out of contact).
+    max_penetration_fraction : largest penetration / local element size over active contacts.
+    penalty_energy : sum over active contacts of w L p^2 / (2 eps_N), N mm per mm thickness
+        (the stored penalty energy for lambda = 0).
+    state_n : the state the result was computed from.
+    augmented : whether the normal law is augmented-Lagrangian.
+    """
+
+    force: np.ndarray
+    rows: np.ndarray
+    cols: np.ndarray
+    values: np.ndarray
+    plane_reactions: np.ndarray
+    body_master: np.ndarray
+    body_gap: np.ndarray
+    body_pressure: np.ndarray
+    body_traction: np.ndarray
+    body_coordinate: np.ndarray
+    plane_gap: np.ndarray
+    plane_pressure: np.ndarray
+    plane_traction: np.ndarray
+    max_penetration_fraction: float
+    penalty_energy: float
+    state_n: ContactState
+    augmented: bool
+
+    def stiffness_matrix(self) -> sp.csr_matrix:
+        """The contact stiffness as a (dim n_nodes, dim n_nodes) CSR matrix."""
+        n = self.force.size
+        return sp.coo_matrix((self.values, (self.rows, self.cols)), shape=(n, n)).tocsr()
+
+    def next_state(self) -> ContactState:
+        """State to carry into the next increment once this result is converged.
+
+        Tangential tractions become the history; multipliers become the current pressures for
+        the augmented-Lagrangian law and stay zero for the pure penalty.
+        """
+        if self.augmented:
+            body_multiplier = self.body_pressure.copy()
+            plane_multiplier = self.plane_pressure.copy()
+        else:
+            body_multiplier = self.state_n.body_multiplier
+            plane_multiplier = self.state_n.plane_multiplier
+        return ContactState(
+            body_multiplier, self.body_traction.copy(), plane_multiplier, self.plane_traction.copy()
+        )

@@ -1,0 +1,146 @@
+"""Explicit dynamics: central differences (velocity-Verlet form) with a lumped mass.
+
+    v_{n+1/2} = v_n + (dt/2) a_n,   x_{n+1} = x_n + dt v_{n+1/2},
+    a_{n+1} = f(x_{n+1}) / m,        v_{n+1} = v_{n+1/2} + (dt/2) a_{n+1},
+
+second-order accurate and conditionally stable: dt <= 2 / omega_max. The element bound used by
+:func:`stable_time_step` is dt_e = L_e / c per element with L_e = area / longest diagonal (the
+LS-DYNA 2D characteristic length, h / sqrt 2 for a square of side h) and the plane-strain
+dilatational wave speed c = sqrt((lambda + 2 mu) / rho); penalty springs k at nodes of mass m
+add k / m to omega_max^2.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from mpfem.element.shape import check_mesh_arrays
+
+# force(x_{n+1}, x_n, state_n) -> (net nodal force (n, dim) N, state_{n+1}, record)
+ForceFunction = Callable[[np.ndarray, np.ndarray, Any], tuple[np.ndarray, Any, Any]]
+
+
+class TimeStepError(ValueError):
+    """A time step above the stable one, or not positive."""
+
+
+@dataclass
+class ExplicitResult:
+    """Outcome of :func:`central_difference`.
+
+    Attributes
+    ----------
+    positions, velocities : (n, dim) final x (mm) and v (mm/s).
+    state : the force function's state after the last step.
+    times : (n_steps + 1,) times, s (0 first).
+    kinetic_energy : (n_steps + 1,) 1/2 v . M v at every step, N mm per mm thickness (2D).
+    records : the force function's record of every step (the first from the start point).
+    """
+
+    positions: np.ndarray
+    velocities: np.ndarray
+    state: Any
+    times: np.ndarray
+    kinetic_energy: np.ndarray
+    records: list
+
+
+def stable_time_step(
+    nodes: np.ndarray,
+    elements: np.ndarray,
+    params: np.ndarray,
+    density: float | np.ndarray,
+    node_mass: np.ndarray | None = None,
+    spring_stiffness: np.ndarray | None = None,
+) -> float:
+    """Critical central-difference time step, s (see the module docstring).
+
+    Parameters
+    ----------
+    nodes : (n, 2) coordinates, mm.
+    elements : (m, 4) quads.
+    params : (m, 9) packed material laws (E at index 1, nu at 2), MPa.
+    density : float or (m,), tonne/mm^3.
+    node_mass, spring_stiffness : optional (n,) nodal masses (tonne/mm) and the stiffness of
+        penalty springs acting on them (N/mm per mm), e.g. eps_N L at contact nodes.
+    """
+    nodes, elements = check_mesh_arrays(nodes, elements)
+    params = np.asarray(params, dtype=float)
+    rho = np.broadcast_to(np.asarray(density, dtype=float), (elements.shape[0],))
+    young, poisson = params[:, 1], params[:, 2]
+    p_modulus = young * (1.0 - poisson) / ((1.0 + poisson) * (1.0 - 2.0 * poisson))
+    xe = nodes[elements]
+    d1, d2 = xe[:, 2] - xe[:, 0], xe[:, 3] - xe[:, 1]
+    diagonal = np.maximum(np.linalg.norm(d1, axis=1), np.linalg.norm(d2, axis=1))
+    area = 0.5 * np.abs(d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0])
+    dt_element = float(np.min(area / diagonal / np.sqrt(p_modulus / rho)))
+    omega2 = (2.0 / dt_element) ** 2
+    if spring_stiffness is not None:
+        if node_mass is None:
+            raise TimeStepError("spring_stiffness needs node_mass")
+        omega2 += float(np.max(np.asarray(spring_stiffness) / np.asarray(node_mass)))
+    return 2.0 / np.sqrt(omega2)
+
+
+def central_difference(
+    force: ForceFunction,
+    positions: np.ndarray,
+    velocities: np.ndarray,
+    mass: np.ndarray,
+    time_step: float,
+    n_steps: int,
+    state: Any,
+    critical_time_step: float | None = None,
+) -> ExplicitResult:
+    """Integrate M a = f(x) with central differences.
+
+    Parameters
+    ----------
+    force : ForceFunction
+        (x_{n+1}, x_n, state_n) -> (net force (n, dim) N, state_{n+1}, record); called once at
+        the start with x_n = x_0 to get a_0.
+    positions, velocities : (n, dim) initial x (mm) and v (mm/s).
+    mass : (n,) lumped nodal masses, tonne (per mm thickness in 2D), > 0.
+    time_step : dt, s, > 0.
+    n_steps : number of steps, >= 1.
+    state : initial state handed to ``force``.
+    critical_time_step : if given, a time_step above it raises TimeStepError.
+
+    Returns
+    -------
+    ExplicitResult
+    """
+    x = np.array(positions, dtype=float)
+    v = np.array(velocities, dtype=float)
+    m = np.asarray(mass, dtype=float)
+    if x.ndim != 2 or v.shape != x.shape or m.shape != (x.shape[0],):
+        raise ValueError(f"positions {x.shape}, velocities {v.shape}, mass {m.shape} disagree")
+    if not np.all(m > 0.0):
+        raise ValueError("every nodal mass must be > 0")
+    if not (np.isfinite(time_step) and time_step > 0.0):
+        raise TimeStepError(f"time_step must be positive, got {time_step!r}")
+    if critical_time_step is not None and time_step > critical_time_step:
+        raise TimeStepError(
+            f"time_step {time_step:.4e} s exceeds the stable step {critical_time_step:.4e} s"
+        )
+    if int(n_steps) != n_steps or n_steps < 1:
+        raise ValueError(f"n_steps must be an integer >= 1, got {n_steps!r}")
+    f, state, record = force(x, x, state)
+    kinetic = np.empty(n_steps + 1)
+    kinetic[0] = 0.5 * float(np.sum(m[:, None] * v * v))
+    records = [record]
+    dt = float(time_step)
+    for step in range(1, n_steps + 1):
+        v += (0.5 * dt) * f / m[:, None]
+        x_new = x + dt * v
+        f, state, record = force(x_new, x, state)
+        x = x_new
+        v += (0.5 * dt) * f / m[:, None]
+        kinetic[step] = 0.5 * float(np.sum(m[:, None] * v * v))
+        records.append(record)
+    times = dt * np.arange(n_steps + 1)
+    return ExplicitResult(x, v, state, times, kinetic, records)
