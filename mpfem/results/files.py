@@ -1,0 +1,200 @@
+"""A run's output folder: history.csv, summary.json, fields/*.vtu + series.pvd, checkpoint.npz.
+
+Layout of ``out/``:
+
+- ``scene.toml``, ``packing.json``: the inputs as run (a resumed run reads these);
+- ``history.csv``: one row per recorded step (columns :data:`HISTORY_COLUMNS` first);
+- ``summary.json``: final and peak values, solver statistics, warnings, the scene echoed back;
+- ``fields/snapshot_NNNNN.vtu`` and ``fields/series.pvd``: VTU snapshots (meshio) and the
+  ParaView index of the series (open the ``.pvd``);
+- ``checkpoint.npz``: the solver state at the last checkpoint (NPZ, no pickle).
+
+Every file is written atomically (temporary file, then rename). The history is rewritten at
+least every :data:`FLUSH_SECONDS` and at every checkpoint, so a crash or Ctrl-C loses at most the
+rows since the last checkpoint, and resuming drops rows recorded after it.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import os
+import re
+import time
+from pathlib import Path
+
+import numpy as np
+
+from mpfem.results.recorder import HISTORY_COLUMNS, FieldSnapshot
+from packings.io import atomic_write_bytes
+
+FLUSH_SECONDS = 5.0
+CHECKPOINT = "checkpoint.npz"
+HISTORY = "history.csv"
+
+
+class ResumeError(ValueError):
+    """An output folder that cannot be resumed."""
+
+
+class FileRecorder:
+    """Writes a run's outputs into a folder (see the module docstring).
+
+    Parameters
+    ----------
+    folder : path-like
+        Output folder, created if missing.
+    rows : list of dict, optional
+        History rows already recorded (when resuming).
+    snapshots : list of (time_s, file name), optional
+        Snapshots already written (when resuming).
+    """
+
+    def __init__(self, folder: str | os.PathLike, rows=None, snapshots=None) -> None:
+        self.folder = Path(folder)
+        (self.folder / "fields").mkdir(parents=True, exist_ok=True)
+        self.rows: list[dict] = list(rows or [])
+        self.snapshots: list[tuple[float, str]] = list(snapshots or [])
+        self._last_flush = time.monotonic()
+
+    # ---- the Recorder interface --------------------------------------------------------------
+    def record(self, row: dict) -> None:
+        """Append one history row; rewrite history.csv if the last write is old."""
+        self.rows.append(dict(row))
+        if time.monotonic() - self._last_flush > FLUSH_SECONDS:
+            self.flush()
+
+    def snapshot(self, fields: FieldSnapshot) -> None:
+        """Write one VTU snapshot and update the .pvd index."""
+        import meshio
+
+        name = f"snapshot_{len(self.snapshots):05d}.vtu"
+        points = np.zeros((len(fields.nodes), 3))
+        points[:, : fields.nodes.shape[1]] = fields.nodes
+        point_data = {}
+        for key, value in fields.point_data.items():
+            value = np.asarray(value, dtype=float)
+            if value.ndim == 2 and value.shape[1] == 2:  # ParaView wants 3-component vectors
+                value = np.column_stack([value, np.zeros(len(value))])
+            point_data[key] = value
+        mesh = meshio.Mesh(
+            points,
+            [("quad", np.asarray(fields.elements))],
+            point_data=point_data,
+            cell_data={k: [np.asarray(v)] for k, v in fields.cell_data.items()},
+        )
+        target = self.folder / "fields" / name
+        tmp = target.with_name(f".{name}.tmp")
+        meshio.write(tmp, mesh, file_format="vtu")
+        os.replace(tmp, target)
+        self.snapshots.append((float(fields.time_s), name))
+        self._write_pvd()
+
+    def checkpoint(self, state: dict) -> None:
+        """Store the solver state (NPZ without pickle) and the history up to this point."""
+        buffer = io.BytesIO()
+        arrays = {k: np.asarray(v) for k, v in state.items()}
+        for key, value in arrays.items():
+            if value.dtype == object:
+                raise TypeError(f"checkpoint entry {key!r} is not a plain array")
+        arrays["_history_rows"] = np.array(len(self.rows))
+        arrays["_snapshots"] = np.array(len(self.snapshots))
+        np.savez(buffer, **arrays)
+        self.flush()
+        atomic_write_bytes(self.folder / CHECKPOINT, buffer.getvalue())
+
+    def finish(self, summary: dict) -> None:
+        """Write history.csv and summary.json."""
+        self.flush()
+        text = json.dumps(summary, indent=2, sort_keys=True, default=_json_default) + "\n"
+        atomic_write_bytes(self.folder / "summary.json", text.encode())
+
+    # ---- files -------------------------------------------------------------------------------
+    def flush(self) -> None:
+        """Rewrite history.csv from the rows recorded so far."""
+        atomic_write_bytes(self.folder / HISTORY, history_csv(self.rows).encode())
+        self._last_flush = time.monotonic()
+
+    def _write_pvd(self) -> None:
+        lines = [
+            '<?xml version="1.0"?>',
+            '<VTKFile type="Collection" version="0.1">',
+            "<Collection>",
+        ]
+        lines += [f'<DataSet timestep="{t!r}" file="{name}"/>' for t, name in self.snapshots]
+        lines += ["</Collection>", "</VTKFile>", ""]
+        atomic_write_bytes(self.folder / "fields" / "series.pvd", "\n".join(lines).encode())
+
+
+def history_csv(rows: list[dict]) -> str:
+    """The rows as CSV text, contract columns first, then any extra keys in first-seen order."""
+    columns = list(HISTORY_COLUMNS)
+    for row in rows:
+        columns += [k for k in row if k not in columns]
+    out = io.StringIO()
+    writer = csv.DictWriter(out, fieldnames=columns, lineterminator="\n", restval="")
+    writer.writeheader()
+    for row in rows:
+        writer.writerow({k: _csv_value(v) for k, v in row.items()})
+    return out.getvalue()
+
+
+def _csv_value(value):
+    if isinstance(value, (float, np.floating)):
+        return repr(float(value))
+    if isinstance(value, np.integer):
+        return int(value)
+    return value
+
+
+def read_history(path: str | os.PathLike) -> list[dict]:
+    """Read history.csv back: numbers as int or float, other cells as str."""
+    with open(path, newline="") as f:
+        return [{k: _parse(v) for k, v in row.items()} for row in csv.DictReader(f)]
+
+
+def _parse(text: str):
+    for kind in (int, float):
+        try:
+            return kind(text)
+        except ValueError:
+            pass
+    return text
+
+
+def open_for_resume(folder: str | os.PathLike) -> tuple[FileRecorder, dict]:
+    """A recorder continuing ``folder`` and the checkpointed state to resume from.
+
+    Rows and snapshots written after the checkpoint are dropped: the resumed run records them
+    again.
+    """
+    folder = Path(folder)
+    if not (folder / CHECKPOINT).exists():
+        raise ResumeError(f"{folder} holds no {CHECKPOINT}: nothing to resume")
+    with np.load(folder / CHECKPOINT, allow_pickle=False) as data:
+        state = {k: data[k] for k in data.files}
+    n_rows = int(state.pop("_history_rows"))
+    n_snapshots = int(state.pop("_snapshots"))
+    rows = read_history(folder / HISTORY)[:n_rows] if (folder / HISTORY).exists() else []
+    if len(rows) != n_rows:
+        raise ResumeError(f"{folder / HISTORY} holds fewer rows than the checkpoint expects")
+    snapshots = _read_pvd(folder / "fields" / "series.pvd")[:n_snapshots]
+    return FileRecorder(folder, rows=rows, snapshots=snapshots), state
+
+
+def _read_pvd(path: Path) -> list[tuple[float, str]]:
+    if not path.exists():
+        return []
+    text = path.read_text()
+    return [(float(t), n) for t, n in re.findall(r'timestep="([^"]+)" file="([^"]+)"', text)]
+
+
+def _json_default(value):
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, (np.integer, np.floating, np.bool_)):
+        return value.item()
+    if isinstance(value, Path):
+        return str(value)
+    raise TypeError(f"cannot write {type(value).__name__} to JSON")

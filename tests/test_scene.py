@@ -1,0 +1,95 @@
+"""Scene files: the documented keys parse into typed objects; bad scenes are refused by name."""
+
+import pytest
+
+from mpfem.material import JohnsonCook, PowerLaw
+from mpfem.scene import SceneError, load_scene, parse_scene
+
+BASE = """
+[packing]
+file = "t.json"
+[materials.Cu]
+law = "power"
+E = 120000.0
+nu = 0.3
+C = 448.0
+n = 0.126
+density = 8.96
+[contact]
+friction = 0.2
+wall_friction = 0.0
+[mesh]
+fineness = 12
+[loading]
+target_density = 0.95
+unload = true
+[solver]
+kind = "implicit"
+"""
+
+
+def test_issue_example_parses(tmp_path):
+    """The issue's example scene gives the documented values, paths relative to the file."""
+    path = tmp_path / "scene.toml"
+    path.write_text(BASE)
+    scene = load_scene(path)
+    assert scene.packing_file == tmp_path / "t.json"
+    law = scene.materials["Cu"].law
+    assert isinstance(law, PowerLaw) and law.strength_coefficient == 448.0
+    assert scene.materials["Cu"].density == 8.96
+    assert scene.contact.friction == 0.2 and scene.mesh.fineness == 12.0
+    assert scene.loading.target_density == 0.95 and scene.loading.unload is True
+    assert scene.solver.kind == "implicit" and scene.source == BASE
+
+
+def test_johnson_cook_keys():
+    """law = "johnson_cook" takes E, nu, A, B, C, n, epdot0."""
+    text = BASE.replace(
+        'law = "power"\nE = 120000.0\nnu = 0.3\nC = 448.0\nn = 0.126',
+        'law = "johnson_cook"\nE = 112000.0\nnu = 0.34\nA = 870.0\nB = 632.0\nC = 0.032\n'
+        "n = 0.45\nepdot0 = 0.001",
+    )
+    law = parse_scene(text).materials["Cu"].law
+    assert isinstance(law, JohnsonCook) and law.reference_strain_rate == 0.001
+
+
+@pytest.mark.parametrize(
+    "old,new,message",
+    [
+        ("[mesh]", "[meshes]", r"unknown key\(s\) 'meshes' in the scene"),
+        ("fineness = 12", "finesse = 12", r"unknown key\(s\) 'finesse' in \[mesh\]"),
+        ("friction = 0.2", "friction = -0.2", r"\[contact\] friction must be >= 0"),
+        ("nu = 0.3", "nu = 0.7", "poisson_ratio"),
+        ("n = 0.126\n", "", "law 'power' needs n"),
+        ('law = "power"', 'law = "hyper"', "law must be one of"),
+        ("target_density = 0.95", "target_density = 1.2", "target_density must be < 1"),
+        ("target_density = 0.95", "target_pressure = 100.0\ntarget_density = 0.9", "exactly one"),
+        ('kind = "implicit"', 'kind = "magic"', r"\[solver\] kind must be one of"),
+        ("unload = true", "unload = 1", "unload must be true or false"),
+        ("fineness = 12", "fineness = 1", r"\[mesh\] fineness must be >= 2"),
+        ('file = "t.json"', "file = 3", "needs file"),
+        ("density = 8.96", "density = 0.0", "density must be > 0"),
+    ],
+)
+def test_bad_scenes_are_refused(old, new, message):
+    """Unknown keys and bad values raise SceneError naming the key."""
+    assert old in BASE
+    with pytest.raises(SceneError, match=message):
+        parse_scene(BASE.replace(old, new, 1))
+
+
+def test_not_toml_and_missing_file(tmp_path):
+    """A broken file is named with its problem."""
+    with pytest.raises(SceneError, match="not valid TOML"):
+        parse_scene("[packing\nfile=")
+    with pytest.raises(SceneError, match="cannot read scene file"):
+        load_scene(tmp_path / "none.toml")
+
+
+def test_displacement_curve():
+    """A prescribed curve must start at t = 0 and increase in time."""
+    text = BASE.replace("unload = true", "displacement_curve = [[0.0, 0.0], [0.002, 0.525]]")
+    assert parse_scene(text).loading.displacement_curve == ((0.0, 0.0), (0.002, 0.525))
+    bad = BASE.replace("unload = true", "displacement_curve = [[0.001, 0.0], [0.0, 0.5]]")
+    with pytest.raises(SceneError, match="displacement_curve"):
+        parse_scene(bad)
