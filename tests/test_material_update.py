@@ -278,7 +278,12 @@ def return_cases(law, n, rng):
 
 @pytest.mark.parametrize(
     "law",
-    [*all_laws(), JohnsonCook(112e3, 0.34, 300.0, 632.0, 2.0, 0.1, 1e-3)],
+    [
+        *all_laws(),
+        JohnsonCook(112e3, 0.34, 300.0, 632.0, 2.0, 0.1, 1e-3),
+        JohnsonCook(112e3, 0.34, 870.0, 632.0, 0.45, 1e-4, 1e-3),
+        PowerLaw(**CU, hardening_exponent=0.126, rate_coefficient=1.0, rate_exponent=0.01),
+    ],
     ids=lambda law: type(law).__name__,
 )
 def test_return_solves_cauchy_yield_condition(law):
@@ -286,12 +291,13 @@ def test_return_solves_cauchy_yield_condition(law):
     q - 3 G dgamma - J sigma_y(ebar_n + dgamma, dgamma / dt) = 0 found by scipy's brentq (an
     independent bracketing solver, on the laws' NumPy flow stress) on 300 random plastic states
     per law, from explicit (dgamma ~ 1e-12) to implicit (~0.1) increments, virgin points
-    (JC: infinite slope), JC roots on and within 1e-12..1e-5 of the rate kink, and a JC law with
-    n = 2 (strain part << A at small ebar).
+    (JC: infinite slope), JC roots on and within 1e-12..1e-5 of the rate kink, a JC law with
+    n = 2 (strain part << A at small ebar) and nearly rate-insensitive laws (JC C = 1e-4, power
+    law k = 0.01, whose rate-term bounds overflow exp unless capped).
 
     Tolerance |dgamma - root| <= 1e-14 dgamma + 16 eps q / (3 G): the solver's stopping test
     leaves < 1e-15 relative (module docstring), and each of the two roots is known only to the
-    round-off of its residual (a few eps q) over |r'| >= 3 G. Observed: <= 0.17 of it.
+    round-off of its residual (a few eps q) over |r'| >= 3 G. Observed: <= 0.14 of it.
     """
     params = law.pack()
     three_shear = 3.0 * law.shear_modulus

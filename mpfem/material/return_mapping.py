@@ -44,6 +44,8 @@ STEP_TOLERANCE = 1e-5
 _FINAL_TOLERANCE = 1e-15
 _SERIES_LIMIT = 1e-3
 _MAX_ITERATIONS = 100
+# exp() argument bound for the rate-term roots (no overflow to inf, no underflow to 0).
+_LARGEST_EXPONENT = 700.0
 
 
 @njit(cache=True)
@@ -163,7 +165,8 @@ def plastic_multiplier(params, three_shear, q_trial, jacobian, ebar_n, dt, yield
         curvature = max(1.0, 2.0 * exponent)
         if params[6] > 0.0:
             # root of the rate factor alone, J yield_n C ln(x / (dt ebardot0)) = overstress
-            rate_root = math.exp(log_rate_scale + overstress / (jacobian * yield_n * params[6]))
+            exponent_of_root = log_rate_scale + overstress / (jacobian * yield_n * params[6])
+            rate_root = math.exp(min(exponent_of_root, _LARGEST_EXPONENT))
             upper = min(upper, rate_root)
     else:
         inverse_base = 1.0 / (params[5] + ebar_n)
@@ -172,7 +175,10 @@ def plastic_multiplier(params, three_shear, q_trial, jacobian, ebar_n, dt, yield
         curvature = max(1.0, params[7])
         if params[6] > 0.0:
             # root of the rate term alone, J D (x / dt)^k = overstress
-            rate_root = dt * math.exp(math.log(overstress / (jacobian * params[6])) / params[7])
+            exponent_of_root = math.log(overstress / (jacobian * params[6])) / params[7]
+            if exponent_of_root < -_LARGEST_EXPONENT:
+                return 0.0  # dgamma < dt e^-700: zero to float64 precision
+            rate_root = dt * math.exp(min(exponent_of_root, _LARGEST_EXPONENT))
             upper = min(upper, rate_root)
     x = upper
     if slope_n < math.inf:
@@ -197,7 +203,7 @@ def plastic_multiplier(params, three_shear, q_trial, jacobian, ebar_n, dt, yield
         else:
             step = 2.0 * residual / slope
         candidate = x * exp_of_small(step)
-        if candidate < lower or candidate > upper:
+        if candidate < lower or candidate > upper or candidate == 0.0:
             candidate = 0.5 * (lower + upper)
             step = math.inf
             log_x = math.log(candidate)
