@@ -3,7 +3,14 @@
 Multiplicative Hencky plasticity with the exponential-map return mapping in principal
 logarithmic strains (de Souza Neto, Peric & Owen, "Computational Methods for Plasticity", ch. 14),
 with the yield condition on the Cauchy stress, q(tau) = J sigma_y (the flow curve of MSC Marc and
-Abaqus). The packed law ``params`` (float64, shape (9,)) is laid out in
+Abaqus).
+
+Why this formulation rather than a hypoelastic rate form with an objective rate (Hughes-Winget):
+it is exactly objective for any rotation in a step (no choice of rate, no drift of the stress
+invariants under large rigid rotation, which compacted particles undergo), elastically
+hyperelastic (no spurious dissipation in load-unload cycles, which matters for springback and
+residual stress after release), and in principal logarithmic space the return is the
+small-strain radial return, so its consistent tangent is exact. The packed law ``params`` (float64, shape (9,)) is laid out in
 ``mpfem.material.flow_stress``; the return mapping is in ``mpfem.material.return_mapping``, the
 consistent tangent in ``mpfem.material.tangent``.
 
