@@ -10,9 +10,11 @@ it is exactly objective for any rotation in a step (no choice of rate, no drift 
 invariants under large rigid rotation, which compacted particles undergo), elastically
 hyperelastic (no spurious dissipation in load-unload cycles, which matters for springback and
 residual stress after release), and in principal logarithmic space the return is the
-small-strain radial return, so its consistent tangent is exact. The packed law ``params`` (float64, shape (9,)) is laid out in
-``mpfem.material.flow_stress``; the return mapping is in ``mpfem.material.return_mapping``, the
-consistent tangent in ``mpfem.material.tangent``.
+small-strain radial return, so its consistent tangent is exact.
+
+The packed law ``params`` (float64, shape (9,)) is laid out in ``mpfem.material.flow_stress``;
+the return mapping is in ``mpfem.material.return_mapping``, the consistent tangent in
+``mpfem.material.tangent``.
 
 State per point: be = [b11, b22, b33, b12], the elastic left Cauchy-Green tensor (initially
 [1, 1, 1, 0]), and ebar, the equivalent plastic strain. Stress vectors are [s11, s22, s33, s12]
