@@ -172,7 +172,7 @@ def contact_kernel(
             plane_out[i, k, 0] = g
             plane_out[i, k, 1] = p
             plane_out[i, k, 2] = t
-            if p <= 0.0:
+            if not p > 0.0:  # also rejects NaN
                 continue
             worst = max(worst, -g / length)
             energy += 0.5 * length * p * p / data[DATA_STIFFNESS]
@@ -215,7 +215,7 @@ def contact_kernel(
         slave_out[i, 1] = g
         slave_out[i, 2] = p
         slave_out[i, 3] = t
-        if p <= 0.0:
+        if not p > 0.0:  # also rejects NaN
             continue
         worst = max(worst, -g / length)
         energy += 0.5 * two_pass_weight * length * p * p / data[DATA_STIFFNESS]

@@ -176,7 +176,9 @@ def narrow_phase_kernel(
                         x[r + 1, 0] = nodes[node, 0]
                         x[r + 1, 1] = nodes[node, 1]
                     xi, g, _, _ = project_on_segment(x)
-                    if xi < 0.0 or xi > 1.0 or g < -depth_limit * np.sqrt(length2):
+                    # written so that a NaN projection (no real root on a non-convex face)
+                    # is rejected too: every comparison with NaN is false
+                    if not (0.0 <= xi <= 1.0) or not (g >= -depth_limit * np.sqrt(length2)):
                         continue
                     if g >= gap[i]:
                         continue
