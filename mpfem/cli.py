@@ -1,4 +1,4 @@
-"""The ``mpfem`` console command: subcommands ``pack`` and ``show``.
+"""The ``mpfem`` console command: subcommands ``pack``, ``show``, ``run``, ``fit`` and ``plot``.
 
 Errors in the arguments or the inputs end the command with one line ``mpfem: error: ...`` on
 standard error and exit status 2; no traceback.
@@ -12,7 +12,10 @@ from collections.abc import Sequence
 
 import packings
 from mpfem import __version__
+from mpfem.cli_fit import add_fit_parser, run_fit
 from mpfem.cli_pack import add_pack_parser, run_pack, summary
+from mpfem.cli_plot import add_plot_parser, run_plot
+from mpfem.cli_run import add_run_parser, run_command
 
 
 class CommandError(Exception):
@@ -39,6 +42,9 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
     add_pack_parser(sub)
+    add_run_parser(sub)
+    add_fit_parser(sub)
+    add_plot_parser(sub)
     show = sub.add_parser(
         "show",
         help="summarise a packing file and draw it",
@@ -74,9 +80,18 @@ def main(argv: Sequence[str] | None = None) -> int:
             run_pack(args)
         elif args.command == "show":
             run_show(args)
+        elif args.command == "run":
+            run_command(args)
+        elif args.command == "fit":
+            run_fit(args)
+        elif args.command == "plot":
+            run_plot(args)
     except (CommandError, ValueError, OSError) as e:
         print(f"mpfem: error: {e}", file=sys.stderr)
         return 2
+    except RuntimeError as e:  # a numerical failure, reported with its step and cause
+        print(f"mpfem: run failed: {e}", file=sys.stderr)
+        return 1
     except KeyboardInterrupt:
         print("mpfem: interrupted", file=sys.stderr)
         return 130

@@ -17,6 +17,8 @@ import scipy.sparse.linalg as spla
 from mpfem.element.shape import ElementInversionError
 
 ResidualFunction = Callable[[np.ndarray], tuple[np.ndarray, sp.spmatrix, Any]]
+# (free-dof tangent CSC, right-hand side) -> solution
+LinearSolver = Callable[[sp.csc_matrix, np.ndarray], np.ndarray]
 
 
 class NewtonConvergenceError(RuntimeError):
@@ -75,12 +77,15 @@ def newton_solve(
     max_backtracks: int = 8,
     force_floor: float = 1e-12,
     step: object = None,
+    reference_force: Callable[[np.ndarray, Any], float] | None = None,
+    linear_solver: LinearSolver | None = None,
 ) -> NewtonResult:
     """Solve r(u) = 0 on the free dofs with u fixed to prescribed values on the others.
 
     Converged when |r_free| <= residual_tolerance f_ref (f_ref = max(|f_int incl. reactions|,
     force_floor), the norm of the full residual vector, which on the prescribed dofs holds the
-    reactions) and the energy norm |du . r| <= energy_tolerance |du_1 . r_0|. A simple
+    reactions) and the energy norm |du . r| <= energy_tolerance |du_1 . r_0| (unless the start
+    point already met the residual tolerance, when the residual alone decides). A simple
     backtracking line search halves the step while the residual norm grows or an element inverts.
 
     Parameters
@@ -93,6 +98,11 @@ def newton_solve(
     line_search : enable backtracking (step halved up to max_backtracks times).
     force_floor : smallest force scale f_ref (N), guarding a zero-load increment.
     step : label of the increment, used in error messages.
+    reference_force : optional (r, aux) -> force scale N replacing |r| in f_ref, for problems
+        without prescribed dofs (where |r_free| / |r| would always be 1), e.g. the norm of the
+        internal or contact forces held in aux.
+    linear_solver : optional (K_free CSC, rhs) -> du replacing scipy's sparse direct spsolve
+        (e.g. a preconditioned Krylov method for large systems).
 
     Returns
     -------
@@ -112,17 +122,21 @@ def newton_solve(
     energies: list[float] = []
     energy_first = None
     for iteration in range(max_iterations + 1):
-        f_ref = max(float(np.linalg.norm(r)), force_floor)
+        scale = np.linalg.norm(r) if reference_force is None else reference_force(r, aux)
+        f_ref = max(float(scale), force_floor)
         r_free = r[free]
         r_norm = float(np.linalg.norm(r_free))
         residuals.append(r_norm / f_ref)
         if iteration > 0 and residuals[-1] <= residual_tolerance:
-            if energies[-1] <= energy_tolerance:
+            # a start point already in equilibrium makes the first energy round-off, so the
+            # energy norm relative to it means nothing: the residual alone decides then
+            if energies[-1] <= energy_tolerance or residuals[0] <= residual_tolerance:
                 return NewtonResult(u, residuals, energies, iteration, aux)
         if iteration == max_iterations:
             break
         k_free = k.tocsr()[free][:, free]
-        du = spla.spsolve(k_free.tocsc(), -r_free)
+        solve = spla.spsolve if linear_solver is None else linear_solver
+        du = solve(k_free.tocsc(), -r_free)
         if not np.all(np.isfinite(du)):
             raise NewtonConvergenceError("singular tangent", step, residuals)
         energy = abs(float(du @ r_free))

@@ -1,0 +1,95 @@
+"""The 65-disc random Cu packing of cu-packings-2d pressed to rho = 0.95 and released (implicit).
+
+Run: ``python benchmarks/bench_compaction_random65.py [fineness] [kind] [speed] [options]``
+(defaults 8, implicit, 1 mm/s, none; ``options`` is TOML for the [solver] table, e.g.
+``"stabilisation = 1e-4"``). The packing is
+what ``mpfem pack random --n 65 --diameter 2 --seed 1 --material Cu`` builds: gravity deposition
+of 65 discs of 2 mm (pymunk, CLI defaults: friction 0.5, smooth walls, restitution 0.3). Cu of
+cu-packings-2d (E = 120 GPa, nu = 0.3, C = 448 MPa, n = 0.126, mu = 0.2 between particles and
+against the punches, smooth die wall). Prints wall time (numba compilation included on a cold
+cache), steps, iterations, cutbacks, final and peak density and pressure, the stabilisation
+energy fraction and the warnings.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+
+import numpy as np
+
+from mpfem.compaction import run_compaction
+from mpfem.results import MemoryRecorder
+from mpfem.scene import parse_scene
+from packings.deposit import deposit
+from packings.sizes import monodisperse
+
+SCENE = """
+[packing]
+file = "random65.json"
+[materials.Cu]
+law = "power"
+E = 120000.0
+nu = 0.3
+C = 448.0
+n = 0.126
+density = 8.96
+[contact]
+friction = 0.2
+wall_friction = 0.0
+[mesh]
+fineness = {fineness}
+[loading]
+target_density = 0.95
+punch_speed = {speed}
+[solver]
+kind = "{kind}"
+{options}
+[output]
+record_every = 1
+fields_every = 1000
+"""
+
+
+def main() -> None:
+    fineness = float(sys.argv[1]) if len(sys.argv) > 1 else 8.0
+    kind = sys.argv[2] if len(sys.argv) > 2 else "implicit"
+    speed = float(sys.argv[3]) if len(sys.argv) > 3 else 1.0
+    options = sys.argv[4].replace(";", "\n") if len(sys.argv) > 4 else ""
+    start = time.perf_counter()
+    packing = deposit(monodisperse(65, 2.0), materials=np.full(65, "Cu"), seed=1)
+    packed = time.perf_counter() - start
+    print(
+        f"packing: {packing.n_particles} discs, rho0 {packing.relative_density():.4f}, die "
+        f"{packing.die.width:.3f} x {packing.die.height:.3f} mm ({packed:.1f} s)"
+    )
+    recorder = MemoryRecorder()
+    scene = parse_scene(SCENE.format(fineness=fineness, kind=kind, speed=speed, options=options))
+    start = time.perf_counter()
+    summary = run_compaction(scene, packing, recorder, progress=None)
+    wall = time.perf_counter() - start
+    stats = summary["statistics"]
+    print(
+        f"{kind} at {speed:g} mm/s [{options}], fineness {fineness:g}: "
+        f"{summary['model']['elements']} elements, {summary['model']['nodes']} nodes"
+    )
+    print(
+        f"status {summary['status']}, wall time {wall:.1f} s, steps {stats['steps']}, "
+        f"iterations {stats['iterations']}, cutbacks {stats['cutbacks']}"
+    )
+    print(
+        f"peak rho {summary['peak']['relative_density']:.4f} at "
+        f"P {summary['peak']['punch_pressure_MPa']:.1f} MPa; final rho "
+        f"{summary['final']['relative_density']:.4f}, max penetration "
+        f"{stats['max_penetration']:.4f} of the element size"
+    )
+    print(
+        f"numerical dissipation / internal energy "
+        f"{summary['energies']['numerical_to_internal']:.2e}, max KE / IE "
+        f"{stats['max_kinetic_to_internal']:.2e}, springback {summary['springback']['relative']}"
+    )
+    print("warnings:", summary["warnings"])
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,200 @@
+"""What both solvers share around their steps: history rows, snapshots, checkpoints, statistics.
+
+A :class:`RunLog` holds the counters and peak values of one run (restored exactly on resume),
+builds the history row of a step, decides when a snapshot or checkpoint is due and prints the
+progress line.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field, fields
+
+import numpy as np
+
+from mpfem.compaction.measures import EnergyLedger, mesh_area, relative_density
+from mpfem.compaction.model import CompactionModel, Contacts
+from mpfem.results.recorder import FieldSnapshot, Recorder
+
+
+class CompactionError(RuntimeError):
+    """A run that cannot go on: non-convergence, inversion, energy blow-up (message says what to
+    change); a checkpoint of the last good state was written before it was raised."""
+
+
+@dataclass
+class Statistics:
+    """Counters and extremes of a run (restored on resume)."""
+
+    steps: int = 0
+    iterations: int = 0
+    cutbacks: int = 0
+    records: int = 0
+    max_penetration: float = 0.0
+    peak_pressure: float = 0.0
+    peak_density: float = 0.0
+    peak_step: int = 0
+    peak_compact_height: float = math.nan
+    max_kinetic_ratio: float = 0.0
+    wall_time_before: float = 0.0
+
+
+@dataclass
+class RunLog:
+    """History, snapshot and checkpoint logic of one run."""
+
+    model: CompactionModel
+    recorder: Recorder
+    progress: Callable[[str], None] | None
+    record_every: int
+    fields_every: int
+    checkpoint_every: float
+    stats: Statistics = field(default_factory=Statistics)
+    warnings: list[str] = field(default_factory=list)
+    started: float = field(default_factory=time.perf_counter)
+    last_checkpoint: float = field(default_factory=time.perf_counter)
+
+    @property
+    def wall_time(self) -> float:
+        """Wall time of the run so far, s (earlier runs before a resume included)."""
+        return self.stats.wall_time_before + time.perf_counter() - self.started
+
+    def warn(self, message: str, kind: str | None = None) -> None:
+        """Keep a warning and print it, once per ``kind`` (default: per message text)."""
+        key = f"[{kind}] " if kind else ""
+        if any(w == message or (key and w.startswith(key)) for w in self.warnings):
+            return
+        self.warnings.append(key + message)
+        if self.progress is not None:
+            self.progress(f"warning: {key}{message}")
+
+    def row(
+        self,
+        step: int,
+        time_s: float,
+        stage: str,
+        travel: float,
+        nodes: np.ndarray,
+        contacts: Contacts,
+        energy: EnergyLedger,
+        iterations: int,
+        time_step: float,
+        extra: dict | None = None,
+    ) -> dict:
+        """The history row of a step (HISTORY_COLUMNS and extra columns)."""
+        model = self.model
+        height = model.initial_height - travel
+        internal = energy.internal
+        row = {
+            "step": step,
+            "time_s": time_s,
+            "stage": stage,
+            "punch_displacement_mm": travel,
+            "cavity_height_mm": height,
+            "relative_density": relative_density(model.solid_area, model.width, height),
+            "punch_pressure_MPa": contacts.top_force / model.width,
+            "bottom_pressure_MPa": contacts.bottom_force / model.width,
+            "wall_force_N_per_mm": contacts.wall_force,
+            "true_strain": math.log(model.initial_height / height),
+            "kinetic_energy": energy.kinetic,
+            "internal_energy": internal,
+            "external_work": energy.external,
+            "friction_dissipation": energy.friction,
+            "max_penetration": contacts.max_penetration_fraction,
+            "iterations": iterations,
+            "time_step_s": time_step,
+            "wall_time_s": self.wall_time,
+            "relative_density_mesh": mesh_area(nodes, model.mesh.elements) / (model.width * height),
+            "relative_density_disc": model.disc_area / (model.width * height),
+            "penalty_energy": energy.penalty,
+            "numerical_dissipation": energy.numerical,
+            "energy_balance_error": energy.balance_error,
+            "kinetic_to_internal": energy.kinetic / internal if internal > 0.0 else 0.0,
+            "wall_friction_force_N_per_mm": contacts.wall_friction_force,
+            "compact_height_mm": float(nodes[:, 1].max() - nodes[:, 1].min()),
+        }
+        row.update(extra or {})
+        return row
+
+    def record(self, row: dict) -> bool:
+        """Hand a row to the recorder, track peaks, print progress; True if a snapshot is due."""
+        stats = self.stats
+        stats.max_penetration = max(stats.max_penetration, row["max_penetration"])
+        if row["punch_pressure_MPa"] > stats.peak_pressure:
+            stats.peak_pressure = row["punch_pressure_MPa"]
+            stats.peak_step = row["step"]
+        stats.peak_density = max(stats.peak_density, row["relative_density"])
+        self.recorder.record(row)
+        stats.records += 1
+        if self.progress is not None:
+            self.progress(
+                f"{row['stage']:>7} step {row['step']:6d}  t {row['time_s']:.4e} s  "
+                f"rho {row['relative_density']:.4f}  P {row['punch_pressure_MPa']:9.3f} MPa  "
+                f"it/dt {row['iterations'] if row['iterations'] else row['time_step_s']:.4g}  "
+                f"IE {row['internal_energy']:.4e}  KE {row['kinetic_energy']:.3e}  "
+                f"Wext {row['external_work']:.4e}"
+            )
+        return stats.records % self.fields_every == 0
+
+    def snapshot(
+        self,
+        step: int,
+        time_s: float,
+        nodes: np.ndarray,
+        cell_fields: dict[str, np.ndarray],
+        label: str,
+    ) -> None:
+        """Write a field snapshot of the current configuration."""
+        mesh = self.model.mesh
+        cell_data = dict(cell_fields)
+        cell_data["body_id"] = mesh.element_body.copy()
+        cell_data["material_id"] = mesh.element_material.copy()
+        self.recorder.snapshot(
+            FieldSnapshot(
+                step=step,
+                time_s=time_s,
+                nodes=nodes.copy(),
+                elements=mesh.elements.copy(),
+                point_data={"displacement": nodes - mesh.nodes},
+                cell_data=cell_data,
+            )
+        )
+        if self.progress is not None:
+            self.progress(f"snapshot ({label}) at step {step}")
+
+    def checkpoint_due(self) -> bool:
+        """True when checkpoint_every wall-clock seconds have passed since the last one."""
+        return time.perf_counter() - self.last_checkpoint >= self.checkpoint_every
+
+    def checkpoint(self, state: dict) -> None:
+        """Hand a state (solver arrays) plus the log's counters to the recorder."""
+        full = dict(state)
+        stats = asdict(self.stats)
+        stats["wall_time_before"] = self.wall_time
+        full.update({f"stats.{k}": v for k, v in stats.items()})
+        full["warnings"] = "\n".join(self.warnings)
+        self.recorder.checkpoint(full)
+        self.last_checkpoint = time.perf_counter()
+
+    def restore(self, state: dict) -> None:
+        """Counters and warnings from a checkpoint."""
+        for f in fields(Statistics):
+            value = np.asarray(state[f"stats.{f.name}"]).item()
+            setattr(self.stats, f.name, type(f.default)(value))
+        text = str(np.asarray(state["warnings"]))
+        self.warnings = [w for w in text.split("\n") if w]
+        self.started = time.perf_counter()
+
+    def statistics(self) -> dict:
+        """Solver statistics for the summary."""
+        stats = self.stats
+        return {
+            "wall_time_s": self.wall_time,
+            "steps": stats.steps,
+            "iterations": stats.iterations,
+            "cutbacks": stats.cutbacks,
+            "max_penetration": stats.max_penetration,
+            "max_kinetic_to_internal": stats.max_kinetic_ratio,
+        }

@@ -1,0 +1,119 @@
+"""Explicit-dynamics ingredients: mass scaling, stable time step, bulk viscosity.
+
+Stable step (central differences): the element bound of :func:`mpfem.solver.explicit.
+stable_time_step` (L_e / c_d, c_d the dilatational wave speed at the current density rho_0 A_0 / A)
+with the penalty springs of contact: every boundary node gets k = 2 x factor x E* (a node may
+press on a plane and on a particle at once, each spring at most factor x E*), and the linear
+bulk viscosity b1 reduces it by sqrt(1 + b1^2) - b1 (Abaqus/Explicit theory manual 6.3.3).
+
+Bulk viscosity (Abaqus/Explicit): a pressure q = b1 rho c_d L eps_v' + rho (b2 L eps_v')^2
+(the quadratic term in compression only) from the volumetric strain rate
+eps_v' = (A - A_n) / (A_mid dt), L = sqrt(A), added to the mean stress: f_a = -q A b_a with the
+mean gradient b_a of the one-point quad; here q is taken positive in compression.
+
+Mass scaling: a uniform density factor, or per-element factors (target / (safety dt_e))^2 >= 1
+that bring every element's step up to a target, then a uniform factor if the penalty springs
+still limit it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from mpfem.compaction.model import CompactionModel
+from mpfem.element.mass import lumped_mass
+from mpfem.solver.explicit import stable_time_step
+
+
+def p_wave_modulus(params: np.ndarray) -> np.ndarray:
+    """Plane-strain P-wave modulus lambda + 2 mu per element, MPa, from packed laws (m, 9)."""
+    young, poisson = params[:, 1], params[:, 2]
+    return young * (1.0 - poisson) / ((1.0 + poisson) * (1.0 - 2.0 * poisson))
+
+
+def quad_areas(nodes: np.ndarray, elements: np.ndarray) -> np.ndarray:
+    """Signed areas of quads (m,), mm^2 (shoelace)."""
+    x = nodes[elements, 0]
+    y = nodes[elements, 1]
+    return 0.5 * np.sum(x * np.roll(y, -1, axis=1) - np.roll(x, -1, axis=1) * y, axis=1)
+
+
+def element_time_steps(nodes, elements, params, density) -> np.ndarray:
+    """Element bound L_e / c_d (m,), s, with L_e = area / longest diagonal."""
+    xe = nodes[elements]
+    d1, d2 = xe[:, 2] - xe[:, 0], xe[:, 3] - xe[:, 1]
+    diagonal = np.maximum(np.linalg.norm(d1, axis=1), np.linalg.norm(d2, axis=1))
+    return quad_areas(nodes, elements) / diagonal / np.sqrt(p_wave_modulus(params) / density)
+
+
+def contact_springs(model: CompactionModel) -> np.ndarray:
+    """Penalty spring stiffness bound at every node, N/mm per mm (zero inside the bodies)."""
+    boundary = model.boundary
+    springs = np.zeros(model.mesh.n_nodes)
+    factor = model.settings.normal.stiffness_factor
+    modulus = boundary.body_modulus[boundary.segment_body]
+    springs[boundary.slave_nodes] = 2.0 * factor * modulus
+    return springs
+
+
+def scaled_density(
+    model: CompactionModel, factor: float, target: float, safety: float, bulk_linear: float
+) -> np.ndarray:
+    """Element densities (m,) tonne/mm^3 after mass scaling (uniform factor, or to a target dt)."""
+    density = model.element_density * factor
+    if target <= 0.0:
+        return density
+    mesh = model.mesh
+    dt_e = element_time_steps(mesh.nodes, mesh.elements, model.params, density)
+    reduction = np.sqrt(1.0 + bulk_linear**2) - bulk_linear
+    density = density * np.maximum(1.0, (target / (safety * reduction * dt_e)) ** 2)
+    mass = lumped_mass(mesh.nodes, mesh.elements, density)
+    dt = safety * stable_step(model, mesh.nodes, density, mass, bulk_linear)
+    return density * max(1.0, (target / dt) ** 2)
+
+
+def stable_step(
+    model: CompactionModel,
+    nodes: np.ndarray,
+    density: np.ndarray,
+    mass: np.ndarray,
+    bulk_linear: float,
+) -> float:
+    """Critical step (s) in the current configuration (see the module docstring)."""
+    mesh = model.mesh
+    current = density * quad_areas(mesh.nodes, mesh.elements) / quad_areas(nodes, mesh.elements)
+    dt = stable_time_step(nodes, mesh.elements, model.params, current, mass, contact_springs(model))
+    return dt * (np.sqrt(1.0 + bulk_linear**2) - bulk_linear)
+
+
+def bulk_viscosity_force(
+    nodes: np.ndarray,
+    nodes_n: np.ndarray,
+    elements: np.ndarray,
+    density0: np.ndarray,
+    area0: np.ndarray,
+    modulus: np.ndarray,
+    dt: float,
+    linear: float,
+    quadratic: float,
+) -> np.ndarray:
+    """Nodal bulk-viscosity force (n, 2), N/mm, acting like an internal force (see module doc).
+
+    density0, area0, modulus : (m,) initial density (tonne/mm^3), area (mm^2), P-wave modulus.
+    """
+    area = quad_areas(nodes, elements)
+    area_n = quad_areas(nodes_n, elements)
+    rate = (area - area_n) / (0.5 * (area + area_n) * dt)
+    rho = density0 * area0 / area
+    length = np.sqrt(area)
+    q = -linear * rho * np.sqrt(modulus / rho) * length * rate
+    q += np.where(rate < 0.0, rho * (quadratic * length * rate) ** 2, 0.0)
+    x = nodes[elements, 0]
+    y = nodes[elements, 1]
+    # A b_a = 1/2 [y_{a+1} - y_{a-1}, x_{a-1} - x_{a+1}]
+    fx = -0.5 * q[:, None] * (np.roll(y, -1, axis=1) - np.roll(y, 1, axis=1))
+    fy = -0.5 * q[:, None] * (np.roll(x, 1, axis=1) - np.roll(x, -1, axis=1))
+    force = np.zeros((nodes.shape[0], 2))
+    force[:, 0] = np.bincount(elements.ravel(), fx.ravel(), minlength=nodes.shape[0])
+    force[:, 1] = np.bincount(elements.ravel(), fy.ravel(), minlength=nodes.shape[0])
+    return force

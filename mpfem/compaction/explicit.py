@@ -1,0 +1,292 @@
+"""Explicit dynamic compaction: central differences with a lumped (optionally scaled) mass.
+
+Velocity-Verlet form of central differences, per step (dt may change between steps)::
+
+    v_{n+1/2} = v_n + dt/2 a_n,   x_{n+1} = x_n + dt v_{n+1/2},
+    a_{n+1} = (f_c - f_int - f_bv)(x_{n+1}) / m,   v_{n+1} = v_{n+1/2} + dt/2 a_{n+1},
+
+f_int from one-point quads with hourglass control, f_bv the bulk viscosity, f_c the contact
+forces with the punch at its programmed position at t_{n+1}. The step is safety x the stable
+step (:mod:`mpfem.compaction.dynamics`), updated every ``stable_step_every`` steps; a fixed
+``time_step`` above the stable step is refused unless ``force_time_step``. Monitors: the energy
+balance W_c - W_int - E_kin - D_bv (a relative error above ``energy_balance_limit`` or a
+non-finite value stops the run with a CompactionError), and kinetic / internal energy for the
+quasi-static claim (warned above ``kinetic_ratio_limit``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from mpfem.compaction.bookkeeping import CompactionError, RunLog
+from mpfem.compaction.dynamics import (
+    bulk_viscosity_force,
+    p_wave_modulus,
+    quad_areas,
+    scaled_density,
+    stable_step,
+)
+from mpfem.compaction.loading import DONE, HOLD, LOAD, LoadingProgram
+from mpfem.compaction.measures import EnergyLedger, element_fields
+from mpfem.compaction.model import CompactionModel, ContactStates, evaluate_contacts
+from mpfem.compaction.options import ExplicitOptions
+from mpfem.compaction.state import SolverState
+from mpfem.element import ElementInversionError, OnePointState, onepoint_quad_forces
+from mpfem.element.mass import lumped_mass
+from mpfem.solver.explicit import TimeStepError
+
+# explicit runs record every record_every x RECORD_STRIDE steps (scene [output] record_every)
+RECORD_STRIDE = 100
+# strain whose elastic energy sets the scale below which the energy balance is not judged
+BALANCE_FLOOR_STRAIN = 1e-3
+# the kinetic / internal ratio is judged once the punch has done this fraction of its travel
+KINETIC_RATIO_FROM_TRAVEL = 0.1
+
+
+class ExplicitSetup:
+    """Masses, densities and moduli of an explicit run, derived once from model and options."""
+
+    def __init__(self, model: CompactionModel, options: ExplicitOptions) -> None:
+        if model.settings.augmented:
+            raise CompactionError(
+                "the explicit solver uses the pure penalty: set [contact] augmented_lagrangian "
+                "= false (or use the implicit solver)"
+            )
+        if not model.has_density:
+            raise CompactionError("the explicit solver needs density (g/cm^3) for every material")
+        mesh = model.mesh
+        self.density = scaled_density(
+            model,
+            options.mass_scaling,
+            options.target_time_step,
+            options.safety_factor,
+            options.bulk_viscosity_linear,
+        )
+        self.mass = lumped_mass(mesh.nodes, mesh.elements, self.density)
+        self.added_mass_fraction = float(self.mass.sum() / model.node_mass.sum() - 1.0)
+        self.area0 = quad_areas(mesh.nodes, mesh.elements)
+        self.modulus = p_wave_modulus(model.params)
+
+    def time_step(self, model: CompactionModel, nodes: np.ndarray, options: ExplicitOptions):
+        """The step to use (s) and the stable step (s) in the configuration ``nodes``."""
+        stable = stable_step(model, nodes, self.density, self.mass, options.bulk_viscosity_linear)
+        if options.time_step > 0.0:
+            if options.time_step > stable and not options.force_time_step:
+                raise TimeStepError(
+                    f"time_step {options.time_step:.4e} s exceeds the stable step {stable:.4e} s "
+                    "(penalty contact and bulk viscosity included); lower it, use mass_scaling, "
+                    "or set force_time_step = true"
+                )
+            return options.time_step, stable
+        return options.safety_factor * stable, stable
+
+
+def initial_explicit_state(model: CompactionModel) -> SolverState:
+    """Virgin state at rest at t = 0."""
+    n, m = model.mesh.n_nodes, model.mesh.n_elements
+    onepoint = OnePointState.initial(m)
+    zeros = np.zeros((n, 2))
+    return SolverState(
+        nodes=model.mesh.nodes.copy(),
+        velocity=zeros.copy(),
+        previous_increment=zeros.copy(),
+        elastic_left_cauchy_green=onepoint.elastic_left_cauchy_green,
+        plastic_strain=onepoint.equivalent_plastic_strain,
+        stress=np.zeros((m, 4)),
+        hourglass_force=onepoint.hourglass_force,
+        hourglass_work=onepoint.hourglass_work,
+        internal_force=zeros.copy(),
+        contact_force=zeros.copy(),
+        viscous_force=zeros.copy(),
+        top_force=0.0,
+        contacts=ContactStates.initial(model.boundary.n_segments),
+        time=0.0,
+        stage_start=0.0,
+        travel=0.0,
+        peak_travel=0.0,
+        stage=LOAD,
+        step=0,
+        time_step=0.0,
+        previous_time_step=0.0,
+        energy=EnergyLedger(),
+    )
+
+
+def _step(model, setup, options, program, state: SolverState, dt: float):
+    """One central-difference step; returns the contacts at t_{n+1}."""
+    mass = setup.mass[:, None]
+    acceleration = (state.contact_force - state.internal_force - state.viscous_force) / mass
+    v_half = state.velocity + 0.5 * dt * acceleration
+    nodes = state.nodes + dt * v_half
+    time = state.time + dt
+    travel = program.punch_displacement(state.stage, time, state.stage_start, state.peak_travel)
+    if state.stage == LOAD:
+        travel = min(travel, program.target_displacement)
+    onepoint_n = OnePointState(
+        state.elastic_left_cauchy_green,
+        state.plastic_strain,
+        state.hourglass_force,
+        state.hourglass_work,
+    )
+    f_int, stress, onepoint = onepoint_quad_forces(
+        nodes, state.nodes, model.mesh.elements, model.params, onepoint_n, dt,
+        options.hourglass_coefficient,
+    )  # fmt: skip
+    f_bv = bulk_viscosity_force(
+        nodes, state.nodes, model.mesh.elements, setup.density, setup.area0, setup.modulus, dt,
+        options.bulk_viscosity_linear, options.bulk_viscosity_quadratic,
+    )  # fmt: skip
+    height = model.initial_height - travel
+    contacts = evaluate_contacts(model, nodes, state.nodes, height, state.contacts, dt, False)
+    velocity = v_half + 0.5 * dt * (contacts.force - f_int - f_bv) / mass
+    dx = nodes - state.nodes
+    state.energy.advance(
+        dx,
+        (state.internal_force, f_int),
+        (state.contact_force, contacts.force),
+        (state.top_force, contacts.top_force),
+        travel - state.travel,
+        0.5 * float(np.sum((state.viscous_force + f_bv) * dx)),
+        0.5 * float(np.sum(mass * velocity * velocity)),
+        contacts.penalty_energy,
+    )
+    state.nodes, state.velocity, state.time, state.travel = nodes, velocity, time, travel
+    state.elastic_left_cauchy_green = onepoint.elastic_left_cauchy_green
+    state.plastic_strain = onepoint.equivalent_plastic_strain
+    state.hourglass_force = onepoint.hourglass_force
+    state.hourglass_work = onepoint.hourglass_work
+    state.stress = stress
+    state.internal_force, state.viscous_force = f_int, f_bv
+    state.contact_force, state.top_force = contacts.force, contacts.top_force
+    state.contacts = contacts.next_states(False)
+    state.previous_time_step = dt
+    state.step += 1
+    return contacts
+
+
+def _check_energy(state: SolverState, options: ExplicitOptions, log: RunLog) -> None:
+    """Stop on non-finite values or an energy-balance violation.
+
+    The error is judged relative to the largest of the external work, the internal and kinetic
+    energies and a floor: the elastic energy of the solid at a strain of BALANCE_FLOOR_STRAIN.
+    The floor keeps the first steps, where central differences leave a kinetic energy of half
+    a step's velocity change (dt^2/8 F M^-1 F) against almost no work, from counting.
+    """
+    energy = state.energy
+    model = log.model
+    floor = 0.5 * model.largest_modulus * BALANCE_FLOOR_STRAIN**2 * model.solid_area
+    scale = max(abs(energy.external), energy.internal, energy.kinetic, floor)
+    error = abs(energy.balance_error)
+    finite = np.isfinite(energy.kinetic) and np.isfinite(error)
+    if finite and error <= options.energy_balance_limit * scale:
+        return
+    what = "non-finite energies" if not finite else f"energy balance error {error / scale:.3e}"
+    raise CompactionError(
+        f"explicit step {state.step} (t = {state.time:.6e} s, stage {state.stage!r}): {what} "
+        f"(limit {options.energy_balance_limit}); the integration is unstable or the penalty "
+        "contact too stiff: lower safety_factor or time_step, lower [contact] penalty_factor, "
+        "raise bulk_viscosity_linear, or use mass scaling"
+    )
+
+
+def _stage_over(state, program, contacts, log) -> bool:
+    if state.stage == LOAD:
+        return (
+            state.travel >= program.target_displacement
+            or state.time >= program.load_end_time()
+            or contacts.top_force / log.model.width >= program.target_pressure
+        )
+    if state.stage == HOLD:
+        return state.time >= state.stage_start + program.hold_time
+    if contacts.top_force <= 0.0:
+        return True
+    if state.travel <= 0.0:
+        log.warn("the punch went back to its initial position before the force vanished")
+        return True
+    return False
+
+
+def run_explicit(
+    model: CompactionModel,
+    program: LoadingProgram,
+    options: ExplicitOptions,
+    log: RunLog,
+    state: SolverState,
+    setup: ExplicitSetup,
+) -> tuple[SolverState, str]:
+    """Step the explicit solver from ``state`` to the end of the program ("completed") or to
+    max_steps steps of this call ("max_steps", checkpoint written)."""
+    stride = log.record_every * RECORD_STRIDE
+    steps_here = 0
+    judge_from = KINETIC_RATIO_FROM_TRAVEL * min(program.target_displacement, model.initial_height)
+    while state.stage != DONE:
+        if options.max_steps and steps_here >= options.max_steps:
+            log.checkpoint(state.to_checkpoint())
+            return state, "max_steps"
+        if state.step % options.stable_step_every == 0 or state.time_step == 0.0:
+            try:
+                state.time_step, _ = setup.time_step(model, state.nodes, options)
+            except TimeStepError as error:
+                log.checkpoint(state.to_checkpoint())
+                raise CompactionError(f"explicit step {state.step}: {error}") from error
+        try:
+            contacts = _step(model, setup, options, program, state, state.time_step)
+        except ElementInversionError as error:
+            body = int(model.mesh.element_body[error.element])
+            raise CompactionError(
+                f"explicit step {state.step + 1}: element {error.element} of particle {body} "
+                f"inverted ({error}); lower safety_factor, raise hourglass_coefficient or "
+                "bulk_viscosity_linear, lower the punch speed or refine the mesh"
+            ) from error
+        steps_here += 1
+        log.stats.steps += 1
+        _check_energy(state, options, log)
+        if contacts.max_penetration_fraction > options.penetration_warning:
+            log.warn(
+                f"penetration reached {contacts.max_penetration_fraction:.3f} of the element "
+                f"size (step {state.step}, above {options.penetration_warning}): raise [contact] "
+                "penalty_factor or lower the punch speed",
+                "penetration",
+            )
+        stage_before = state.stage
+        if _stage_over(state, program, contacts, log):
+            if state.stage == LOAD:
+                state.peak_travel = state.travel
+                log.stats.peak_compact_height = float(np.ptp(state.nodes[:, 1]))
+            state.stage = program.next_stage(state.stage)
+            state.stage_start = state.time
+        if state.stage == stage_before and state.step % stride != 0:
+            continue
+        if state.travel >= judge_from and state.energy.internal > 0.0:
+            ratio = state.energy.kinetic / state.energy.internal
+            log.stats.max_kinetic_ratio = max(log.stats.max_kinetic_ratio, ratio)
+            if ratio > options.kinetic_ratio_limit:
+                log.warn(
+                    f"kinetic / internal energy {ratio:.3f} above {options.kinetic_ratio_limit} "
+                    f"(step {state.step}): the run is not quasi-static; lower the punch speed or "
+                    "the mass scaling",
+                    "quasi-static",
+                )
+        snapshot_due = log.record(
+            log.row(
+                state.step,
+                state.time,
+                stage_before,
+                state.travel,
+                state.nodes,
+                contacts,
+                state.energy,
+                0,
+                state.time_step,
+            )
+        )
+        fields = element_fields(state.stress, state.plastic_strain)
+        if stage_before == LOAD and state.stage != LOAD:
+            log.snapshot(state.step, state.time, state.nodes, fields, "peak load")
+        elif state.stage == DONE:
+            log.snapshot(state.step, state.time, state.nodes, fields, "end")
+        elif snapshot_due:
+            log.snapshot(state.step, state.time, state.nodes, fields, "periodic")
+        if log.checkpoint_due():
+            log.checkpoint(state.to_checkpoint())
+    return state, "completed"

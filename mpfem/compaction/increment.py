@@ -1,0 +1,134 @@
+"""One implicit quasi-static increment: Newton–Raphson on the residual with contact.
+
+Unknown u = x - x_n (mm, all nodes free: the punches and walls act through penalty contact).
+Residual and tangent
+
+    r(u) = f_int(x) - f_c(x) + S u,   K = K_int + K_c + S,
+
+with f_int the F-bar Q4 internal force, f_c the contact force (walls, punches, particles) and S
+the stabilisation: a diagonal, mass-proportional pseudo-viscous term c M (u - u_n) / dt with
+c = beta E_max dt / m_mean, i.e. S_a = beta E_max m_a / m_mean per dof (beta = the
+``stabilisation`` option). It removes the rigid-body singularity of a particle that has lost
+all contacts; its work 1/2 u . S u per increment is reported as numerical dissipation.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from mpfem.assembly import SparsityPattern, assemble_matrix, assemble_vector
+from mpfem.compaction.model import CompactionModel, Contacts, ContactStates, evaluate_contacts
+from mpfem.compaction.options import ImplicitOptions
+from mpfem.element import QuadResult, QuadState, fbar_quad_forces
+from mpfem.solver.static import newton_solve
+
+
+@dataclass
+class Increment:
+    """A converged increment: new coordinates, element results, contacts and iterations."""
+
+    nodes: np.ndarray
+    elements: QuadResult
+    internal_force: np.ndarray
+    contacts: Contacts
+    iterations: int
+    stabilisation_work: float
+    contact_states: ContactStates
+
+
+def stabilisation_stiffness(model: CompactionModel, beta: float) -> np.ndarray:
+    """Diagonal S (2 n,) of the pseudo-viscous stabilisation, N/mm (see the module docstring)."""
+    mass = model.node_mass
+    return np.repeat(beta * model.largest_modulus * mass / mass.mean(), 2)
+
+
+def krylov_solver(tolerance: float):
+    """A pyamg smoothed-aggregation preconditioned GMRES solve (K CSC, b) -> x."""
+    import pyamg
+
+    def solve(matrix: sp.csc_matrix, rhs: np.ndarray) -> np.ndarray:
+        csr = matrix.tocsr()
+        preconditioner = pyamg.smoothed_aggregation_solver(csr).aspreconditioner()
+        x, info = spla.gmres(csr, rhs, M=preconditioner, rtol=tolerance, restart=50, maxiter=20)
+        if info != 0:
+            return np.full_like(rhs, np.nan)
+        return x
+
+    return solve
+
+
+def solve_increment(
+    model: CompactionModel,
+    nodes_n: np.ndarray,
+    quad_state: QuadState,
+    contact_states: ContactStates,
+    height: float,
+    dt: float,
+    start: np.ndarray,
+    stabilisation: np.ndarray,
+    pattern: SparsityPattern,
+    options: ImplicitOptions,
+    step: int,
+) -> Increment:
+    """Solve one increment with the top punch at ``height`` (mm) over dt (s).
+
+    ``start`` (2 n,) is the predictor u0 (mm). Augmented-Lagrangian contact repeats the solve
+    with updated multipliers until the penetration tolerance is met. Raises
+    NewtonConvergenceError (its ``__cause__`` an ElementInversionError where one inverted).
+    """
+    elements = model.mesh.elements
+    linear = krylov_solver(options.krylov_tolerance) if options.linear_solver == "krylov" else None
+    n = model.mesh.n_nodes
+    states = contact_states
+    normal = model.settings.normal
+    updates = normal.max_updates if model.settings.augmented else 0
+    for update in range(updates + 1):
+
+        def residual(u, states=states):
+            x = nodes_n + u.reshape(n, 2)
+            quad = fbar_quad_forces(
+                x, nodes_n, elements, model.params, quad_state, dt, True, options.fbar
+            )
+            contacts = evaluate_contacts(model, x, nodes_n, height, states, dt, True)
+            f_int = assemble_vector(elements, quad.internal_force, n)
+            r = f_int - contacts.force.ravel() + stabilisation * u
+            k_contact = sp.csr_matrix(
+                (contacts.values, (contacts.rows, contacts.cols)), shape=(2 * n, 2 * n)
+            )
+            k = assemble_matrix(pattern, quad.stiffness) + k_contact + sp.diags(stabilisation)
+            return r, k, (quad, contacts, f_int)
+
+        solution = newton_solve(
+            residual,
+            start,
+            np.empty(0, dtype=np.int64),
+            np.empty(0),
+            residual_tolerance=options.residual_tolerance,
+            energy_tolerance=options.energy_tolerance,
+            max_iterations=options.max_iterations,
+            force_floor=1e-9 * model.largest_modulus * model.initial_height,
+            step=step,
+            reference_force=lambda r, aux: max(
+                float(np.linalg.norm(aux[2])), float(np.linalg.norm(aux[1].force))
+            ),
+            linear_solver=linear,
+        )
+        quad, contacts, f_int = solution.auxiliary
+        u = solution.displacement
+        if update == updates or contacts.max_penetration_fraction <= normal.penetration_tolerance:
+            break
+        start = u
+        states = states.with_multipliers(contacts)
+    return Increment(
+        nodes=nodes_n + u.reshape(n, 2),
+        elements=quad,
+        internal_force=f_int.reshape(n, 2),
+        contacts=contacts,
+        iterations=solution.iterations,
+        stabilisation_work=0.5 * float(np.sum(stabilisation * u * u)),
+        contact_states=contacts.next_states(model.settings.augmented),
+    )

@@ -1,0 +1,163 @@
+"""Typed solver options of a scene's [solver] table (keys besides ``kind``).
+
+Parsed once from ``scene.solver.options``; an unknown key or a bad value raises
+:class:`mpfem.scene.SceneError` naming it. Lengths in mm, times in s.
+
+Implicit (``kind = "implicit"``)::
+
+    initial_increment = 0.0      # punch displacement of the first increment, mm (0: h0 / 400)
+    max_increment = 0.0          # largest increment, mm (0: h0 / 40)
+    min_increment = 0.0          # give up below this increment, mm (0: h0 * 1e-6)
+    growth = 1.5                 # increment factor after an easy increment
+    cutback = 0.5                # increment factor after a failed one
+    easy_iterations = 6          # an increment converged in <= this many iterations is easy
+    max_cutbacks = 10            # consecutive cutbacks before the run stops with an error
+    max_iterations = 20          # Newton iterations per attempt
+    residual_tolerance = 1e-5    # |r| / max(|f_int|, |f_contact|)
+    energy_tolerance = 1e-10     # |du . r| / |du_1 . r_0|
+    stabilisation = 1e-6         # pseudo-viscous stabilisation: stiffness per node / E
+    linear_solver = "direct"     # or "krylov" (pyamg-preconditioned GMRES)
+    krylov_tolerance = 1e-10
+    hold_increments = 4          # increments over the hold time
+    max_steps = 0                # stop (resumable) after this many increments (0: no limit)
+    penetration_warning = 0.1    # warn above this penetration / element size
+    fbar = true                  # F-bar (true) or plain Q4 (false)
+
+Explicit (``kind = "explicit"``)::
+
+    safety_factor = 0.8          # dt = safety x stable step
+    time_step = 0.0              # fixed dt, s (0: automatic); above the stable step refused...
+    force_time_step = false      # ...unless forced
+    mass_scaling = 1.0           # uniform density factor >= 1
+    target_time_step = 0.0       # or scale element masses so that each allows this dt, s
+    bulk_viscosity_linear = 0.06        # b1 (Abaqus default)
+    bulk_viscosity_quadratic = 1.2      # b2 (Abaqus default)
+    hourglass_coefficient = 0.01 # Flanagan–Belytschko stiffness (see ExplicitOptions)
+    stable_step_every = 100      # steps between stable-step updates
+    kinetic_ratio_limit = 0.05   # warn when kinetic / internal energy exceeds this
+    energy_balance_limit = 0.05  # stop when |balance error| / max energy exceeds this
+    max_steps = 0
+    penetration_warning = 0.1
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+from typing import Any
+
+from mpfem.scene import SceneError
+
+
+@dataclass(frozen=True)
+class ImplicitOptions:
+    """Controls of the implicit quasi-static solver (see the module docstring)."""
+
+    initial_increment: float = 0.0
+    max_increment: float = 0.0
+    min_increment: float = 0.0
+    growth: float = 1.5
+    cutback: float = 0.5
+    easy_iterations: int = 6
+    max_cutbacks: int = 10
+    max_iterations: int = 20
+    residual_tolerance: float = 1e-5
+    energy_tolerance: float = 1e-10
+    stabilisation: float = 1e-6
+    linear_solver: str = "direct"
+    krylov_tolerance: float = 1e-10
+    hold_increments: int = 4
+    max_steps: int = 0
+    penetration_warning: float = 0.1
+    fbar: bool = True
+
+    def increments(self, initial_height: float) -> tuple[float, float, float]:
+        """(initial, largest, smallest) punch increments in mm for a cavity of height h0 mm."""
+        initial = self.initial_increment or initial_height / 400.0
+        largest = self.max_increment or initial_height / 40.0
+        smallest = self.min_increment or initial_height * 1e-6
+        if not smallest <= initial <= largest:
+            raise SceneError(
+                f"[solver] increments must satisfy min_increment {smallest:g} <= "
+                f"initial_increment {initial:g} <= max_increment {largest:g} (mm)"
+            )
+        return initial, largest, smallest
+
+
+@dataclass(frozen=True)
+class ExplicitOptions:
+    """Controls of the explicit dynamic solver (see the module docstring).
+
+    The hourglass default 0.01 is lower than the element's suggested 0.05-0.1: in the stiffness
+    form the hourglass force keeps growing through the large plastic strains of compaction, and
+    on the coarse meshes of the tests (fineness 8) alpha = 0.05 raised the punch pressure at
+    rho = 0.95 by 14% over alpha = 0.01 (2x2 Cu); the summary reports the hourglass energy as a
+    fraction of the internal energy to check it.
+    """
+
+    safety_factor: float = 0.8
+    time_step: float = 0.0
+    force_time_step: bool = False
+    mass_scaling: float = 1.0
+    target_time_step: float = 0.0
+    bulk_viscosity_linear: float = 0.06
+    bulk_viscosity_quadratic: float = 1.2
+    hourglass_coefficient: float = 0.01
+    stable_step_every: int = 100
+    kinetic_ratio_limit: float = 0.05
+    energy_balance_limit: float = 0.05
+    max_steps: int = 0
+    penetration_warning: float = 0.1
+
+
+# keys whose value must lie in a range: name -> (low, high, low open)
+_RANGES: dict[str, tuple[float, float, bool]] = {
+    "growth": (1.0, 10.0, False),
+    "cutback": (0.0, 0.9, True),
+    "safety_factor": (0.0, 1.0, True),
+    "mass_scaling": (1.0, math.inf, False),
+    "stabilisation": (0.0, 1.0, False),
+}
+
+
+def parse_options(kind: str, options: dict[str, Any]) -> ImplicitOptions | ExplicitOptions:
+    """Typed options of solver ``kind`` ("implicit" or "explicit") from the raw [solver] keys."""
+    cls = {"implicit": ImplicitOptions, "explicit": ExplicitOptions}.get(kind)
+    if cls is None:
+        raise SceneError(f"[solver] kind must be 'implicit' or 'explicit', got {kind!r}")
+    known = {f.name: f for f in fields(cls)}
+    unknown = sorted(set(options) - set(known))
+    if unknown:
+        raise SceneError(
+            f"unknown key(s) {', '.join(map(repr, unknown))} in [solver] for kind {kind!r}; "
+            f"known: {', '.join(sorted(known))}"
+        )
+    values = {}
+    for key, value in options.items():
+        default = known[key].default
+        values[key] = _typed(key, value, default)
+    return cls(**values)
+
+
+def _typed(key: str, value: Any, default: Any) -> Any:
+    where = f"[solver] {key}"
+    if isinstance(default, bool):
+        if not isinstance(value, bool):
+            raise SceneError(f"{where} must be true or false, got {value!r}")
+        return value
+    if isinstance(default, str):
+        if value not in ("direct", "krylov"):
+            raise SceneError(f"{where} must be 'direct' or 'krylov', got {value!r}")
+        return value
+    if isinstance(default, int):
+        if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+            raise SceneError(f"{where} must be an integer >= 0, got {value!r}")
+        return value
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise SceneError(f"{where} must be a finite number, got {value!r}")
+    value = float(value)
+    low, high, low_open = _RANGES.get(key, (0.0, math.inf, False))
+    if value < low or value > high or (low_open and value == low):
+        bracket = "(" if low_open else "["
+        raise SceneError(f"{where} must lie in {bracket}{low}, {high}], got {value}")
+    return value

@@ -1,0 +1,115 @@
+"""The state a compaction solver carries from step to step, and its flat checkpoint form.
+
+Everything needed to continue a run exactly: coordinates (and velocities), material state,
+contact history, the forces at the last step (for the trapezoidal energy sums), the loading
+program's position, the step control and the energy ledger. Checkpoints are flat dicts of
+arrays and numbers (stored as NPZ without pickle by the file recorder).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+
+import numpy as np
+
+from mpfem.compaction.measures import EnergyLedger
+from mpfem.compaction.model import ContactStates
+from mpfem.contact import ContactState
+
+CONTACT_ARRAYS = ("wall_multiplier", "wall_traction", "punch_multiplier", "punch_traction")
+
+
+@dataclass
+class SolverState:
+    """Step-to-step state of either solver.
+
+    Attributes
+    ----------
+    nodes : (n, 2) coordinates, mm.
+    velocity : (n, 2) mm/s (explicit; zeros for implicit).
+    previous_increment : (n, 2) x_n - x_{n-1} of the last step, mm (implicit predictor).
+    elastic_left_cauchy_green, plastic_strain, stress : material state and Cauchy stress
+        (implicit per Gauss point (m, 4, ...); explicit per element (m, ...)).
+    hourglass_force, hourglass_work : (m, 2), (m,) explicit hourglass state (zeros implicit).
+    internal_force, contact_force : (n, 2) at the last step, N/mm.
+    viscous_force : (n, 2) explicit bulk-viscosity nodal force at the last step (zeros implicit).
+    top_force : vertical force on the top punch at the last step, N/mm.
+    contacts : contact history.
+    time, stage_start, travel, peak_travel : s, s, mm, mm.
+    stage : "load", "hold", "release" or "done".
+    step : steps done; time_step : current step / increment duration, s;
+    previous_time_step : duration of the last step, s; easy : consecutive easy increments.
+    energy : the energy ledger.
+    """
+
+    nodes: np.ndarray
+    velocity: np.ndarray
+    previous_increment: np.ndarray
+    elastic_left_cauchy_green: np.ndarray
+    plastic_strain: np.ndarray
+    stress: np.ndarray
+    hourglass_force: np.ndarray
+    hourglass_work: np.ndarray
+    internal_force: np.ndarray
+    contact_force: np.ndarray
+    viscous_force: np.ndarray
+    top_force: float
+    contacts: ContactStates
+    time: float
+    stage_start: float
+    travel: float
+    peak_travel: float
+    stage: str
+    step: int
+    time_step: float
+    previous_time_step: float
+    energy: EnergyLedger
+
+    def to_checkpoint(self) -> dict:
+        """Flat dict of arrays and numbers."""
+        out: dict = {}
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if f.name == "contacts":
+                out["contacts.body_multiplier"] = value.particles.body_multiplier
+                out["contacts.body_traction"] = value.particles.body_traction
+                for key in CONTACT_ARRAYS:
+                    out[f"contacts.{key}"] = getattr(value, key)
+            elif f.name == "energy":
+                out.update({f"energy.{k}": v for k, v in value.to_dict().items()})
+            else:
+                out[f.name] = value
+        return out
+
+    @classmethod
+    def from_checkpoint(cls, state: dict) -> SolverState:
+        """Rebuild from :meth:`to_checkpoint` output (as stored, arrays or 0-d arrays)."""
+
+        def array(key):
+            return np.array(state[key], dtype=float)
+
+        def number(key):
+            return float(np.asarray(state[key]))
+
+        multiplier = array("contacts.body_multiplier")
+        no_planes = np.zeros((multiplier.size, 0))
+        particles = ContactState(
+            multiplier, array("contacts.body_traction"), no_planes, no_planes.copy()
+        )
+        contacts = ContactStates(particles, *(array(f"contacts.{key}") for key in CONTACT_ARRAYS))
+        energy = EnergyLedger(**{f.name: number(f"energy.{f.name}") for f in fields(EnergyLedger)})
+        scalars = {"top_force", "time", "stage_start", "travel", "peak_travel", "time_step"}
+        scalars.add("previous_time_step")
+        kwargs: dict = {"contacts": contacts, "energy": energy}
+        for f in fields(cls):
+            if f.name in kwargs:
+                continue
+            if f.name == "stage":
+                kwargs[f.name] = str(np.asarray(state[f.name]))
+            elif f.name == "step":
+                kwargs[f.name] = int(np.asarray(state[f.name]))
+            elif f.name in scalars:
+                kwargs[f.name] = number(f.name)
+            else:
+                kwargs[f.name] = array(f.name)
+        return cls(**kwargs)

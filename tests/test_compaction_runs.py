@@ -1,0 +1,314 @@
+"""Whole compaction runs: 2 x 2 tetragonal Cu (cu-packings-2d) with both solvers.
+
+Material and friction of cu-packings-2d: E = 120 GPa, nu = 0.3, C = 448 MPa, n = 0.126,
+mu = 0.2 between particles and against the punches, smooth die wall, 8.96 g/cm^3. Coarse
+meshes (fineness 8, 48 quads per disc) keep each run to seconds.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+import packings
+from mpfem.compaction import CompactionError, run_compaction
+from mpfem.compaction.measures import element_fields
+from mpfem.results import MemoryRecorder
+from mpfem.scene import parse_scene
+
+SCENE = """
+[packing]
+file = "unused.json"
+[materials.Cu]
+law = "power"
+E = 120000.0
+nu = 0.3
+C = 448.0
+n = 0.126
+density = 8.96
+[contact]
+friction = 0.2
+wall_friction = 0.0
+penalty_factor = {penalty}
+[mesh]
+fineness = 8
+[loading]
+{loading}
+[solver]
+kind = "{kind}"
+{options}
+[output]
+record_every = 1
+fields_every = {fields_every}
+checkpoint_every = {checkpoint_every}
+"""
+# initial yield stress C eps0^n, eps0 = (C / E)^(1 / (1 - n)), MPa
+YIELD = 448.0 * (448.0 / 120000.0) ** (0.126 / (1.0 - 0.126))
+# implicit increments small enough to resolve P(rho) for the comparison (h0 / 400)
+IMPLICIT_OPTIONS = "max_increment = 0.01"
+# explicit: 2 m/s punch, ~3.4e-4 s to rho = 0.97, about 100 periods 4 h0 / c (c = 4.6 km/s)
+EXPLICIT_LOADING = "target_density = 0.97\npunch_speed = 2000.0"
+
+
+def _run(
+    kind, loading, options="", fields_every=10, checkpoint_every=60.0, resume=None, penalty=10
+):
+    scene = parse_scene(
+        SCENE.format(
+            penalty=penalty,
+            kind=kind,
+            loading=loading,
+            options=options,
+            fields_every=fields_every,
+            checkpoint_every=checkpoint_every,
+        )
+    )
+    packing = packings.tetragonal(n=4, diameter=2.0, material="Cu")
+    recorder = MemoryRecorder()
+    summary = run_compaction(scene, packing, recorder, resume=resume, progress=None)
+    return recorder, summary
+
+
+@pytest.fixture(scope="module")
+def implicit_run():
+    return _run("implicit", "target_density = 0.97\npunch_speed = 1.0", IMPLICIT_OPTIONS)
+
+
+@pytest.fixture(scope="module")
+def explicit_run():
+    return _run("explicit", EXPLICIT_LOADING)
+
+
+def _pressure_at(recorder, density):
+    """Punch pressure at a relative density of the loading stage (linear interpolation)."""
+    load = recorder.column("stage") == "load"
+    return float(
+        np.interp(
+            density,
+            recorder.column("relative_density")[load],
+            recorder.column("punch_pressure_MPa")[load],
+        )
+    )
+
+
+@pytest.mark.parametrize("fixture", ["implicit_run", "explicit_run"])
+def test_pressed_to_density_and_released(fixture, request):
+    """Loading stops at rho = 0.97 (a box-measure target is met exactly: 1e-12); release ends
+    with zero punch force; the final snapshot keeps residual von Mises stress above half the
+    initial yield stress somewhere (plastic deformation locks in stress; an unloaded elastic
+    compact would be stress-free); springback (height recovered) is positive; penetration stays
+    below 1% of the element size (penalty factor 10 at ~600 MPa)."""
+    recorder, summary = request.getfixturevalue(fixture)
+    assert summary["status"] == "completed"
+    assert summary["peak"]["relative_density"] == pytest.approx(0.97, rel=1e-12)
+    assert recorder.rows[-1]["stage"] == "release"
+    assert recorder.rows[-1]["punch_pressure_MPa"] == 0.0
+    final = recorder.snapshots[-1]
+    assert final.step == recorder.rows[-1]["step"]
+    assert final.cell_data["von_mises"].max() > 0.5 * YIELD
+    assert summary["springback"]["height_recovered_mm"] > 0.0
+    assert summary["statistics"]["max_penetration"] < 0.01
+    for row in recorder.rows:
+        assert all(math.isfinite(v) for v in row.values() if isinstance(v, float))
+
+
+def test_implicit_energy_balance_and_stabilisation(implicit_run):
+    """Equilibrium makes the contact work equal internal + stabilisation work, W_c = W_int +
+    D_num, up to the Newton residual (1e-6 relative) and the trapezoidal rule over increments:
+    bounded by 1e-3 of the external work. The stabilisation takes less than 1% of W_int."""
+    _, summary = implicit_run
+    energies = summary["energies"]
+    assert abs(energies["balance_error"]) < 1e-3 * energies["external_work"]
+    assert energies["numerical_to_internal"] < 0.01
+    assert energies["friction_dissipation"] > 0.0
+
+
+def test_explicit_run_is_quasi_static(explicit_run):
+    """The explicit run's kinetic energy stays below 5% of the internal energy (the quasi-static
+    claim) and the central-difference energy balance closes to 1% of the external work."""
+    _, summary = explicit_run
+    assert summary["statistics"]["quasi_static"]
+    assert summary["statistics"]["max_kinetic_to_internal"] < 0.05
+    energies = summary["energies"]
+    assert abs(energies["balance_error"]) < 0.01 * energies["external_work"]
+
+
+@pytest.mark.parametrize("density", [0.85, 0.90, 0.95])
+def test_solvers_agree_on_pressure(implicit_run, explicit_run, density):
+    """Implicit (F-bar Q4, quasi-static) and explicit (one-point Q4 + hourglass control,
+    dynamic at 2 m/s) punch pressures agree within 5% (the acceptance bound) at rho = 0.85,
+    0.90, 0.95: two element formulations and two time integrations of the same problem."""
+    implicit = _pressure_at(implicit_run[0], density)
+    explicit = _pressure_at(explicit_run[0], density)
+    assert explicit == pytest.approx(implicit, rel=0.05)
+
+
+def _particle_means(recorder):
+    """Area-weighted particle means of pressure, von Mises and plastic strain at the end of
+    loading (the peak-load snapshot)."""
+    end_of_load = max(row["step"] for row in recorder.rows if row["stage"] == "load")
+    peak = next(s for s in recorder.snapshots if s.step == end_of_load)
+    body = peak.cell_data["body_id"]
+    xe = peak.nodes[peak.elements]
+    area = 0.5 * np.abs(
+        (xe[:, 2, 0] - xe[:, 0, 0]) * (xe[:, 3, 1] - xe[:, 1, 1])
+        - (xe[:, 2, 1] - xe[:, 0, 1]) * (xe[:, 3, 0] - xe[:, 1, 0])
+    )
+    names = ("pressure", "von_mises", "equivalent_plastic_strain")
+    return {n: np.bincount(body, area * peak.cell_data[n]) / np.bincount(body, area) for n in names}
+
+
+def test_tetragonal_particles_mirror_left_right(implicit_run):
+    """The 2 x 2 tetragonal compact is mirror symmetric about x = W/2: at peak load particles
+    0 / 1 (bottom row) and 2 / 3 (top row) have the same mean pressure, von Mises stress and
+    plastic strain within 1% (Newton tolerance 1e-5 and the two-pass contact's slave / master
+    order are the only asymmetries)."""
+    for name, means in _particle_means(implicit_run[0]).items():
+        assert abs(means[0] - means[1]) < 0.01 * abs(means[:2].mean()), name
+        assert abs(means[2] - means[3]) < 0.01 * abs(means[2:].mean()), name
+
+
+def test_tetragonal_particles_mirror_top_bottom(implicit_run):
+    """The compact is also mirror symmetric about y = h/2 in the quasi-static limit (the
+    stabilisation of absolute motion is the only asymmetry, 3e-5 of the internal energy):
+    bottom and top rows agree within 1%."""
+    for name, means in _particle_means(implicit_run[0]).items():
+        assert abs(means[0] - means[2]) < 0.01 * abs(means.mean()), name
+
+
+def _comparable(rows):
+    return [{k: v for k, v in row.items() if k != "wall_time_s"} for row in rows]
+
+
+@pytest.mark.parametrize(
+    "kind,loading,options",
+    [
+        ("implicit", "target_density = 0.9\npunch_speed = 1.0", "max_steps = 6"),
+        (
+            "explicit",
+            "punch_displacement = 0.03\npunch_speed = 2000.0\nunload = false",
+            "max_steps = 700",
+        ),
+    ],
+)
+def test_resume_gives_the_same_history(kind, loading, options):
+    """A run stopped after k steps and resumed from its last checkpoint records exactly (bit
+    for bit, wall time aside) the rows and summary figures of the run left alone."""
+    whole, whole_summary = _run(kind, loading, checkpoint_every=1e-9)
+    first, summary = _run(kind, loading, options, checkpoint_every=1e-9)
+    assert summary["status"] == "max_steps"
+    checkpoint = first.checkpoints[-1]
+    resumed, resumed_summary = _run(kind, loading, checkpoint_every=1e-9, resume=checkpoint)
+    done = int(np.asarray(checkpoint["step"]))
+    before = [row for row in first.rows if row["step"] <= done]
+    assert 0 < done < whole.rows[-1]["step"]
+    assert _comparable(before + resumed.rows) == _comparable(whole.rows)
+    assert resumed_summary["final"] == whole_summary["final"]
+
+
+def test_explicit_refuses_a_step_above_the_stable_one():
+    """A fixed time step above the stable step (penalty included) is refused with a message
+    naming both steps; forced, a step 3x the stable one blows up and is stopped with a clear
+    error, nothing non-finite recorded."""
+    loading = "punch_displacement = 0.05\npunch_speed = 2000.0"
+    with pytest.raises(CompactionError, match="exceeds the stable step"):
+        _run("explicit", loading, "time_step = 1e-6")
+    recorder = MemoryRecorder()
+    scene = parse_scene(
+        SCENE.format(
+            kind="explicit",
+            loading=loading,
+            penalty=10,
+            options="time_step = 6e-8\nforce_time_step = true",
+            fields_every=10,
+            checkpoint_every=60.0,
+        )
+    )
+    packing = packings.tetragonal(n=4, diameter=2.0, material="Cu")
+    with pytest.raises(CompactionError, match="explicit step"):
+        run_compaction(scene, packing, recorder, progress=None)
+    assert recorder.summary["status"] == "failed"
+    for row in recorder.rows:
+        assert all(math.isfinite(v) for v in row.values() if isinstance(v, float))
+
+
+def test_implicit_gives_up_with_advice_and_a_checkpoint():
+    """With one Newton iteration allowed no increment converges: after max_cutbacks the run
+    stops with a CompactionError naming the increment and what to change, and the last good
+    state is checkpointed."""
+    recorder = MemoryRecorder()
+    scene = parse_scene(
+        SCENE.format(
+            kind="implicit",
+            loading="target_density = 0.9\npunch_speed = 1.0",
+            penalty=10,
+            options="max_iterations = 1\nmax_cutbacks = 2\nresidual_tolerance = 1e-14",
+            fields_every=10,
+            checkpoint_every=60.0,
+        )
+    )
+    packing = packings.tetragonal(n=4, diameter=2.0, material="Cu")
+    with pytest.raises(CompactionError, match="implicit increment 1 .*Try a smaller"):
+        run_compaction(scene, packing, recorder, progress=None)
+    assert len(recorder.checkpoints) == 1
+    assert recorder.summary["status"] == "failed"
+    assert recorder.summary["statistics"]["cutbacks"] == 3
+
+
+def test_snapshots_carry_the_fields(implicit_run):
+    """Snapshots (start, periodic, peak, end) hold the required cell and point fields with the
+    mesh's sizes; the start one is stress-free and the element averages match the state."""
+    recorder, _ = implicit_run
+    first = recorder.snapshots[0]
+    assert first.step == 0
+    n_elements = first.elements.shape[0]
+    for snapshot in recorder.snapshots:
+        for name in ("von_mises", "equivalent_plastic_strain", "pressure", "body_id"):
+            assert snapshot.cell_data[name].shape == (n_elements,)
+        assert snapshot.point_data["displacement"].shape == snapshot.nodes.shape
+    assert np.all(first.cell_data["von_mises"] == 0.0)
+    zero = element_fields(np.zeros((n_elements, 4, 4)), np.zeros((n_elements, 4)))
+    np.testing.assert_array_equal(zero["pressure"], first.cell_data["pressure"])
+
+
+def test_krylov_linear_solver_matches_direct():
+    """The pyamg-preconditioned GMRES option (tolerance 1e-10) reproduces the direct solver's
+    history: Newton converges to the same tolerance from either, so the pressures agree to the
+    residual tolerance (1e-5 relative; 1e-4 allows the differing last iterates)."""
+    loading = "punch_displacement = 0.1\npunch_speed = 1.0\nunload = false"
+    direct, _ = _run("implicit", loading)
+    krylov, _ = _run("implicit", loading, 'linear_solver = "krylov"')
+    p_direct = direct.column("punch_pressure_MPa")
+    p_krylov = krylov.column("punch_pressure_MPa")
+    assert p_direct.shape == p_krylov.shape
+    np.testing.assert_allclose(p_krylov, p_direct, rtol=1e-4, atol=1e-4 * p_direct.max())
+
+
+def test_hold_keeps_the_punch_in_place():
+    """A hold of 0.5 s in 2 increments keeps the punch at its final travel (the hold is at
+    constant position) and ends exactly hold_time later; the material being rate-independent,
+    the pressure can only relax (the arctan friction creeps below v_c and the pseudo-viscous
+    stabilisation lets go of its force): it does not rise during the hold."""
+    loading = "punch_displacement = 0.1\npunch_speed = 1.0\nhold_time = 0.5\nunload = false"
+    recorder, summary = _run("implicit", loading, "hold_increments = 2")
+    stages = recorder.column("stage")
+    hold = stages == "hold"
+    assert np.count_nonzero(hold) == 2
+    end_of_load = np.flatnonzero(stages == "load")[-1]
+    travel = recorder.column("punch_displacement_mm")
+    assert np.all(travel[hold] == travel[end_of_load])
+    pressure = recorder.column("punch_pressure_MPa")
+    assert np.all(np.diff(pressure[end_of_load:]) <= 1e-9 * pressure[end_of_load])
+    assert recorder.column("time_s")[-1] == pytest.approx(0.1 + 0.5, rel=1e-12)
+    assert summary["final"]["stage"] == "done"
+
+
+def test_excessive_penetration_is_warned():
+    """A penalty 1000 times softer than the default lets contacts sink in by more than 10% of
+    the element size at ~100 MPa (penetration ~ p h / (factor E*)); the run warns once, naming
+    the penetration and the remedy."""
+    loading = "punch_displacement = 0.1\npunch_speed = 1.0\nunload = false"
+    _, summary = _run("implicit", loading, penalty=0.01)
+    assert summary["statistics"]["max_penetration"] > 0.1
+    warned = [w for w in summary["warnings"] if w.startswith("[penetration]")]
+    assert len(warned) == 1 and "penalty_factor" in warned[0]

@@ -1,0 +1,184 @@
+"""Parts of the compaction driver: options, loading program, plane contact, bulk viscosity."""
+
+import numpy as np
+import pytest
+
+import packings
+from mpfem.compaction import LoadingProgram, build_model, parse_options
+from mpfem.compaction.dynamics import bulk_viscosity_force, quad_areas
+from mpfem.compaction.particle_contact import particle_contact_forces
+from mpfem.compaction.plane_contact import plane_forces
+from mpfem.contact import (
+    ArctanCoulomb,
+    ContactSettings,
+    ContactState,
+    PenaltyNormal,
+    contact_boundary,
+    contact_forces,
+    tributary_lengths,
+)
+from mpfem.material import PowerLaw
+from mpfem.mesh import mesh_packing
+from mpfem.scene import SceneError, parse_scene
+
+CU = PowerLaw(120000.0, 0.3, 448.0, 0.126)
+
+SCENE = """
+[packing]
+file = "p.json"
+[materials.Cu]
+law = "power"
+E = 120000.0
+nu = 0.3
+C = 448.0
+n = 0.126
+density = 8.96
+[loading]
+{loading}
+[solver]
+kind = "implicit"
+"""
+
+
+def test_unknown_solver_option_is_refused_by_name():
+    """A misspelt [solver] key is a SceneError naming it (no silent default)."""
+    with pytest.raises(SceneError, match="'max_incremnt'"):
+        parse_options("implicit", {"max_incremnt": 0.1})
+    with pytest.raises(SceneError, match="safety_factor"):
+        parse_options("explicit", {"safety_factor": 1.5})
+    with pytest.raises(SceneError, match="must be an integer"):
+        parse_options("implicit", {"max_cutbacks": 2.5})
+    options = parse_options("explicit", {"mass_scaling": 4, "force_time_step": True})
+    assert options.mass_scaling == 4.0 and options.force_time_step is True
+
+
+def test_target_density_is_an_exact_punch_travel():
+    """rho = A_s / (W h) is the box measure, so rho_target gives h = A_s / (W rho) exactly
+    (to round-off, 1e-12 relative)."""
+    scene = parse_scene(SCENE.format(loading="target_density = 0.9\npunch_speed = 2.0"))
+    program = LoadingProgram.from_scene(scene, 4.0, 12.0, 4.0, 2.0)
+    height = 4.0 - program.target_displacement
+    assert 12.0 / (4.0 * height) == pytest.approx(0.9, rel=1e-12)
+    assert program.load_end_time() == pytest.approx(program.target_displacement / 2.0, rel=1e-12)
+
+
+def test_displacement_curve_end_time_inverts_the_curve():
+    """A piecewise-linear curve reaches the target travel at the linearly interpolated time:
+    curve (0, 0), (1 ms, 0.2 mm), (2 ms, 0.525 mm), target 0.4 mm -> t = 1 + 0.2/0.325 ms."""
+    loading = (
+        "punch_displacement = 0.4\ndisplacement_curve = [[0.0, 0.0], [0.001, 0.2], [0.002, 0.525]]"
+    )
+    scene = parse_scene(SCENE.format(loading=loading))
+    program = LoadingProgram.from_scene(scene, 2.44, 3.0, 2.0, 0.2625)
+    expected = 0.001 + 0.001 * 0.2 / 0.325
+    assert program.load_end_time() == pytest.approx(expected, rel=1e-12)
+    assert program.load_displacement(expected) == pytest.approx(0.4, rel=1e-12)
+
+
+def _plane_twin(x, xn, slaves, lengths, modulus, planes, factor, mu, v_c, dt):
+    """NumPy twin of the plane contact: p = <-eps g>, eps = factor E* / L, arctan friction."""
+    force = np.zeros_like(x)
+    for i, s in enumerate(slaves):
+        for point, normal in zip(planes[:, :2], planes[:, 2:], strict=True):
+            gap = (x[s] - point) @ normal
+            eps = factor * modulus[i] / lengths[i]
+            p = max(-eps * gap, 0.0)
+            if p == 0.0:
+                continue
+            t = np.array([-normal[1], normal[0]])
+            slip = t @ (x[s] - xn[s])
+            traction = -mu * p * 2.0 / np.pi * np.arctan(slip / (dt * v_c))
+            force[s] += lengths[i] * (p * normal + traction * t)
+    return force
+
+
+def test_plane_contact_kernel_matches_numpy_twin_and_finite_differences():
+    """The plane kernel equals its NumPy twin to 1e-12 relative, and its COO tangent equals
+    central finite differences of the force (h = 1e-7 mm; truncation ~ h^2 |f'''| and
+    round-off ~ 1e-16 |f| / h: 1e-5 relative is a safe bound)."""
+    rng = np.random.default_rng(3)
+    n = 6
+    xn = rng.uniform(0.0, 1.0, (n, 2))
+    x = xn + rng.uniform(-0.05, 0.05, (n, 2))
+    slaves = np.array([0, 2, 3, 5])
+    lengths = rng.uniform(0.1, 0.2, 4)
+    modulus = np.full(4, 1.0e5)
+    planes = np.array([[0.0, 0.2, 0.0, 1.0], [0.0, 0.8, 0.0, -1.0]])
+    friction = ArctanCoulomb(0.2, 0.5).pack()
+    state = np.zeros((4, 2))
+
+    def evaluate(nodes):
+        return plane_forces(
+            nodes, xn, slaves, lengths, modulus, planes, PenaltyNormal(10.0).pack(), friction,
+            0.1, state, state, True,
+        )  # fmt: skip
+
+    result = evaluate(x)
+    twin = _plane_twin(x, xn, slaves, lengths, modulus, planes, 10.0, 0.2, 0.5, 0.1)
+    assert np.abs(twin).max() > 0.0
+    np.testing.assert_allclose(result.force, twin, rtol=1e-12, atol=1e-12 * np.abs(twin).max())
+    np.testing.assert_allclose(result.reactions.sum(axis=0), -twin.sum(axis=0), rtol=1e-12)
+    tangent = np.zeros((2 * n, 2 * n))
+    np.add.at(tangent, (result.rows, result.cols), result.values)
+    h = 1e-7
+    numeric = np.zeros_like(tangent)
+    for k in range(2 * n):
+        plus, minus = x.copy(), x.copy()
+        plus.flat[k] += h
+        minus.flat[k] -= h
+        numeric[:, k] = -(evaluate(plus).force - evaluate(minus).force).ravel() / (2 * h)
+    np.testing.assert_allclose(tangent, numeric, rtol=1e-5, atol=1e-5 * np.abs(numeric).max())
+
+
+def test_particle_contact_equals_contact_forces_without_planes():
+    """Where every projection is regular, the guarded particle contact is contact_forces with
+    no planes (same search and kernel): forces and tangent equal to round-off (1e-12)."""
+    packing = packings.tetragonal(n=2, diameter=2.0, material="Cu")
+    mesh = mesh_packing(packing, fineness=8)
+    boundary = contact_boundary(mesh, [CU])
+    nodes = mesh.nodes.copy()
+    nodes[mesh.node_body == 1, 0] -= 0.01  # press the right disc into the left one
+    settings = ContactSettings(particle_friction=ArctanCoulomb(0.2, 0.01))
+    state = ContactState.initial(boundary.n_segments, 0)
+    lengths = tributary_lengths(boundary, mesh.nodes)
+    mine = particle_contact_forces(boundary, nodes, mesh.nodes, lengths, settings, state, 1.0, True)
+    reference = contact_forces(boundary, nodes, mesh.nodes, (), settings, state, 1.0, True)
+    assert np.abs(reference.force).max() > 0.0
+    np.testing.assert_allclose(mine.force, reference.force, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(
+        mine.stiffness_matrix().toarray(), reference.stiffness_matrix().toarray(), atol=1e-9
+    )
+
+
+def test_bulk_viscosity_of_uniform_compression():
+    """A unit square compressed uniformly at volumetric rate eps_v' < 0 carries the pressure
+    q = b1 rho c L |eps_v'| + rho (b2 L eps_v')^2 (L = sqrt(A)); its internal nodal force is
+    -q A b_a = -q (1/2)(y_{a+1} - y_{a-1}, x_{a-1} - x_{a+1}) (the pressure on half of each
+    adjoining edge, resisting the compression) and sums to zero. Exact to round-off (1e-12)."""
+    nodes_n = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
+    shrink = 0.999
+    nodes = nodes_n * shrink
+    elements = np.array([[0, 1, 2, 3]])
+    dt, rho0, modulus = 1e-6, 8.96e-9, 1.9e5
+    force = bulk_viscosity_force(
+        nodes, nodes_n, elements, np.array([rho0]), np.array([1.0]), np.array([modulus]), dt,
+        0.06, 1.2,
+    )  # fmt: skip
+    area = shrink**2
+    rate = (area - 1.0) / (0.5 * (area + 1.0) * dt)
+    rho = rho0 / area
+    length = np.sqrt(area)
+    q = 0.06 * rho * np.sqrt(modulus / rho) * length * -rate + rho * (1.2 * length * rate) ** 2
+    # node 0 at the origin: (y_1 - y_3)/2 = -s/2, (x_3 - x_1)/2 = -s/2
+    expected = -q * 0.5 * shrink * np.array([-1.0, -1.0])
+    np.testing.assert_allclose(force[0], expected, rtol=1e-12)
+    np.testing.assert_allclose(force.sum(axis=0), 0.0, atol=1e-12 * abs(expected[0]))
+    assert quad_areas(nodes, elements)[0] == pytest.approx(area, rel=1e-12)
+
+
+def test_scene_material_missing_from_packing_materials_is_named():
+    """A packing label without a [materials] table is a SceneError naming the label."""
+    scene = parse_scene(SCENE.format(loading="target_density = 0.9"))
+    packing = packings.tetragonal(n=4, diameter=2.0, material="Fe")
+    with pytest.raises(SceneError, match="'Fe'"):
+        build_model(scene, packing)
