@@ -59,3 +59,12 @@ def test_energy_per_mass_units_and_errors():
         energy_budget([{"time_s": 0.0}])
     with pytest.raises(AnalysisError, match="no rows"):
         energy_budget([])
+
+
+def test_balance_error_column_is_not_a_term():
+    """A solver's ``energy_balance_error`` column reports the residual, it is not an energy:
+    adding one leaves the terms and the zero residual (1e-12) unchanged."""
+    rows = [row | {"energy_balance_error": 7.0} for row in _rows()]
+    budget = energy_budget(rows)
+    assert "energy_balance_error" not in budget.terms
+    np.testing.assert_allclose(budget.residual, 0.0, atol=1e-12)

@@ -2,7 +2,8 @@
 
 Balance: external work W = internal energy (elastic + plastic) + kinetic energy + frictional
 dissipation + any further energy or dissipation columns the solver writes (e.g. a stabilisation
-or contact energy: numeric extra columns whose name contains ``energy`` or ``dissipation``).
+or contact energy: numeric extra columns whose name contains ``energy`` or ``dissipation``,
+except ``*_error`` columns such as the solver's energy-balance error).
 The residual W - sum(terms) measures how well the run conserves energy. Units as the history:
 N mm per mm of thickness in 2D (mJ/mm).
 """
@@ -68,6 +69,7 @@ def energy_budget(rows: list[dict]) -> EnergyBudget:
         for name in rows[0]
         if name not in HISTORY_COLUMNS
         and ("energy" in name or "dissipation" in name)
+        and not name.endswith("_error")  # a solver's own balance check is not an energy
         and all(isinstance(row.get(name), (int, float)) for row in rows)
     ]
 
