@@ -180,25 +180,28 @@ def _comparable(rows):
     return [{k: v for k, v in row.items() if k != "wall_time_s"} for row in rows]
 
 
+EXPLICIT_SHORT = "punch_displacement = 0.03\npunch_speed = 2000.0\nunload = false"
+
+
 @pytest.mark.parametrize(
-    "kind,loading,options",
+    "kind,loading,options,stop",
     [
-        ("implicit", "target_density = 0.9\npunch_speed = 1.0", "max_steps = 6"),
-        (
-            "explicit",
-            "punch_displacement = 0.03\npunch_speed = 2000.0\nunload = false",
-            "max_steps = 700",
-        ),
+        ("implicit", "target_density = 0.9\npunch_speed = 1.0", "", "max_steps = 6"),
+        ("explicit", EXPLICIT_SHORT, 'element = "fbar"', "max_steps = 700"),
+        ("explicit", EXPLICIT_SHORT, 'element = "onepoint"', "max_steps = 700"),
     ],
 )
-def test_resume_gives_the_same_history(kind, loading, options):
+def test_resume_gives_the_same_history(kind, loading, options, stop):
     """A run stopped after k steps and resumed from its last checkpoint records exactly (bit
-    for bit, wall time aside) the rows and summary figures of the run left alone."""
-    whole, whole_summary = _run(kind, loading, checkpoint_every=1e-9)
-    first, summary = _run(kind, loading, options, checkpoint_every=1e-9)
+    for bit, wall time aside) the rows and summary figures of the run left alone (both
+    explicit elements: per Gauss point and per element material state)."""
+    whole, whole_summary = _run(kind, loading, options, checkpoint_every=1e-9)
+    first, summary = _run(kind, loading, f"{options}\n{stop}", checkpoint_every=1e-9)
     assert summary["status"] == "max_steps"
     checkpoint = first.checkpoints[-1]
-    resumed, resumed_summary = _run(kind, loading, checkpoint_every=1e-9, resume=checkpoint)
+    resumed, resumed_summary = _run(
+        kind, loading, options, checkpoint_every=1e-9, resume=checkpoint
+    )
     done = int(np.asarray(checkpoint["step"]))
     before = [row for row in first.rows if row["step"] <= done]
     assert 0 < done < whole.rows[-1]["step"]

@@ -5,7 +5,7 @@ import pytest
 
 import packings
 from mpfem.compaction import LoadingProgram, build_model, parse_options
-from mpfem.compaction.dynamics import bulk_viscosity_force, quad_areas
+from mpfem.compaction.dynamics import bulk_viscosity_force, element_time_steps, quad_areas
 from mpfem.compaction.particle_contact import particle_contact_forces
 from mpfem.compaction.plane_contact import plane_forces
 from mpfem.contact import (
@@ -17,6 +17,7 @@ from mpfem.contact import (
     contact_forces,
     tributary_lengths,
 )
+from mpfem.element import QuadState, fbar_quad_forces
 from mpfem.material import PowerLaw
 from mpfem.mesh import mesh_packing
 from mpfem.scene import SceneError, parse_scene
@@ -50,6 +51,44 @@ def test_unknown_solver_option_is_refused_by_name():
         parse_options("implicit", {"max_cutbacks": 2.5})
     options = parse_options("explicit", {"mass_scaling": 4, "force_time_step": True})
     assert options.mass_scaling == 4.0 and options.force_time_step is True
+
+
+def test_explicit_element_choice_is_checked():
+    """[solver] element takes "fbar" or "onepoint"; anything else is a SceneError naming the
+    key and the allowed words (no silent fallback to the default element)."""
+    assert parse_options("explicit", {"element": "onepoint"}).element == "onepoint"
+    assert parse_options("explicit", {"element": "fbar"}).element == "fbar"
+    with pytest.raises(SceneError, match="element must be 'fbar' or 'onepoint'"):
+        parse_options("explicit", {"element": "q8"})
+    with pytest.raises(SceneError, match="element"):
+        parse_options("explicit", {"element": 1})
+
+
+def test_fbar_element_frequency_is_below_the_stable_step_bound():
+    """The stable step's element bound dt_e = L_e / c_d (L_e = area / longest diagonal) is valid
+    for the F-bar Q4 the explicit solver may use: for 200 random distorted, stretched and
+    rotated quads, the largest eigenvalue of M^-1 K (lumped mass rho A / 4 per node, K the
+    element's small-strain tangent) stays below (2 / dt_e)^2, the central-difference limit. By
+    the element eigenvalue inequality the assembled mesh's largest frequency is then below the
+    largest element bound. A bound, no tolerance (the worst ratio seen is about 0.97)."""
+    law = PowerLaw(120000.0, 0.3, 448.0, 0.126)
+    params = law.pack()[None, :]
+    elements = np.array([[0, 1, 2, 3]])
+    density = 8.96e-9
+    rng = np.random.default_rng(7)
+    square = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
+    worst = 0.0
+    for _ in range(200):
+        stretch = np.array([1.0, rng.uniform(0.3, 1.0)])
+        angle = rng.uniform(0.0, 2.0 * np.pi)
+        rotation = np.array([[np.cos(angle), -np.sin(angle)], [np.sin(angle), np.cos(angle)]])
+        nodes = ((square + rng.uniform(-0.25, 0.25, (4, 2))) * stretch) @ rotation.T
+        quad = fbar_quad_forces(nodes, nodes, elements, params, QuadState.initial(1), 1e-9)
+        mass = density * quad_areas(nodes, elements)[0] / 4.0
+        omega2 = np.max(np.linalg.eigvals(quad.stiffness[0] / mass).real)
+        dt_element = element_time_steps(nodes, elements, params, np.array([density]))[0]
+        worst = max(worst, omega2 * (dt_element / 2.0) ** 2)
+    assert worst < 1.0
 
 
 def test_target_density_is_an_exact_punch_travel():

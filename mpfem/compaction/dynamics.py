@@ -5,6 +5,10 @@ stable_time_step` (L_e / c_d, c_d the dilatational wave speed at the current den
 with the penalty springs of contact: every boundary node gets k = 2 x factor x E* (a node may
 press on a plane and on a particle at once, each spring at most factor x E*), and the linear
 bulk viscosity b1 reduces it by sqrt(1 + b1^2) - b1 (Abaqus/Explicit theory manual 6.3.3).
+The element bound holds for both explicit elements: for the one-point quad (Flanagan–Belytschko)
+and for the F-bar 2x2-Gauss quad, whose largest lumped-mass eigenvalue stays below
+(2 c_d / L_e)^2 on distorted, stretched quads (0.71 of it on a square; tested in
+tests/test_compaction_units.py).
 
 Bulk viscosity (Abaqus/Explicit): a pressure q = b1 rho c_d L eps_v' + rho (b2 L eps_v')^2
 (the quadratic term in compression only) from the volumetric strain rate

@@ -5,7 +5,9 @@ Velocity-Verlet form of central differences, per step (dt may change between ste
     v_{n+1/2} = v_n + dt/2 a_n,   x_{n+1} = x_n + dt v_{n+1/2},
     a_{n+1} = (f_c - f_int - f_bv)(x_{n+1}) / m,   v_{n+1} = v_{n+1/2} + dt/2 a_{n+1},
 
-f_int from one-point quads with hourglass control, f_bv the bulk viscosity, f_c the contact
+f_int from the element of ``options.element``: the F-bar Q4 with 2x2 Gauss points of the
+implicit solver (internal force only, state per Gauss point) or one-point quads with
+Flanagan–Belytschko hourglass control (state per element), f_bv the bulk viscosity, f_c the contact
 forces with the punch at its programmed position at t_{n+1}. The step is safety x the stable
 step (:mod:`mpfem.compaction.dynamics`), updated every ``stable_step_every`` steps; a fixed
 ``time_step`` above the stable step is refused unless ``force_time_step``. Monitors: the energy
@@ -18,6 +20,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from mpfem.assembly import assemble_vector
 from mpfem.compaction.bookkeeping import CompactionError, RunLog
 from mpfem.compaction.dynamics import (
     bulk_viscosity_force,
@@ -31,7 +34,13 @@ from mpfem.compaction.measures import EnergyLedger, element_fields
 from mpfem.compaction.model import CompactionModel, ContactStates, evaluate_contacts
 from mpfem.compaction.options import ExplicitOptions
 from mpfem.compaction.state import SolverState
-from mpfem.element import ElementInversionError, OnePointState, onepoint_quad_forces
+from mpfem.element import (
+    ElementInversionError,
+    OnePointState,
+    QuadState,
+    fbar_quad_forces,
+    onepoint_quad_forces,
+)
 from mpfem.element.mass import lumped_mass
 from mpfem.solver.explicit import TimeStepError
 
@@ -81,18 +90,26 @@ class ExplicitSetup:
         return options.safety_factor * stable, stable
 
 
-def initial_explicit_state(model: CompactionModel) -> SolverState:
-    """Virgin state at rest at t = 0."""
+def initial_explicit_state(model: CompactionModel, options: ExplicitOptions) -> SolverState:
+    """Virgin state at rest at t = 0 (material state per Gauss point for ``element = "fbar"``,
+    per element for "onepoint")."""
     n, m = model.mesh.n_nodes, model.mesh.n_elements
     onepoint = OnePointState.initial(m)
+    if options.element == "fbar":
+        quad = QuadState.initial(m)
+        material = quad.elastic_left_cauchy_green, quad.equivalent_plastic_strain
+        stress = np.zeros((m, 4, 4))
+    else:
+        material = onepoint.elastic_left_cauchy_green, onepoint.equivalent_plastic_strain
+        stress = np.zeros((m, 4))
     zeros = np.zeros((n, 2))
     return SolverState(
         nodes=model.mesh.nodes.copy(),
         velocity=zeros.copy(),
         previous_increment=zeros.copy(),
-        elastic_left_cauchy_green=onepoint.elastic_left_cauchy_green,
-        plastic_strain=onepoint.equivalent_plastic_strain,
-        stress=np.zeros((m, 4)),
+        elastic_left_cauchy_green=material[0],
+        plastic_strain=material[1],
+        stress=stress,
         hourglass_force=onepoint.hourglass_force,
         hourglass_work=onepoint.hourglass_work,
         internal_force=zeros.copy(),
@@ -112,6 +129,35 @@ def initial_explicit_state(model: CompactionModel) -> SolverState:
     )
 
 
+def _internal_force(model, options, state: SolverState, nodes: np.ndarray, dt: float):
+    """Nodal internal force (n, 2) at ``nodes``; stores the new material state in ``state``."""
+    elements = model.mesh.elements
+    if options.element == "fbar":
+        quad_n = QuadState(state.elastic_left_cauchy_green, state.plastic_strain)
+        quad = fbar_quad_forces(
+            nodes, state.nodes, elements, model.params, quad_n, dt, tangent=False
+        )
+        state.elastic_left_cauchy_green = quad.state.elastic_left_cauchy_green
+        state.plastic_strain = quad.state.equivalent_plastic_strain
+        state.stress = quad.stress
+        return assemble_vector(elements, quad.internal_force, len(nodes)).reshape(-1, 2)
+    onepoint_n = OnePointState(
+        state.elastic_left_cauchy_green,
+        state.plastic_strain,
+        state.hourglass_force,
+        state.hourglass_work,
+    )
+    f_int, stress, onepoint = onepoint_quad_forces(
+        nodes, state.nodes, elements, model.params, onepoint_n, dt, options.hourglass_coefficient
+    )
+    state.elastic_left_cauchy_green = onepoint.elastic_left_cauchy_green
+    state.plastic_strain = onepoint.equivalent_plastic_strain
+    state.hourglass_force = onepoint.hourglass_force
+    state.hourglass_work = onepoint.hourglass_work
+    state.stress = stress
+    return f_int
+
+
 def _step(model, setup, options, program, state: SolverState, dt: float):
     """One central-difference step; returns the contacts at t_{n+1}."""
     mass = setup.mass[:, None]
@@ -122,16 +168,7 @@ def _step(model, setup, options, program, state: SolverState, dt: float):
     travel = program.punch_displacement(state.stage, time, state.stage_start, state.peak_travel)
     if state.stage == LOAD:
         travel = min(travel, program.target_displacement)
-    onepoint_n = OnePointState(
-        state.elastic_left_cauchy_green,
-        state.plastic_strain,
-        state.hourglass_force,
-        state.hourglass_work,
-    )
-    f_int, stress, onepoint = onepoint_quad_forces(
-        nodes, state.nodes, model.mesh.elements, model.params, onepoint_n, dt,
-        options.hourglass_coefficient,
-    )  # fmt: skip
+    f_int = _internal_force(model, options, state, nodes, dt)
     f_bv = bulk_viscosity_force(
         nodes, state.nodes, model.mesh.elements, setup.density, setup.area0, setup.modulus, dt,
         options.bulk_viscosity_linear, options.bulk_viscosity_quadratic,
@@ -151,11 +188,6 @@ def _step(model, setup, options, program, state: SolverState, dt: float):
         contacts.penalty_energy,
     )
     state.nodes, state.velocity, state.time, state.travel = nodes, velocity, time, travel
-    state.elastic_left_cauchy_green = onepoint.elastic_left_cauchy_green
-    state.plastic_strain = onepoint.equivalent_plastic_strain
-    state.hourglass_force = onepoint.hourglass_force
-    state.hourglass_work = onepoint.hourglass_work
-    state.stress = stress
     state.internal_force, state.viscous_force = f_int, f_bv
     state.contact_force, state.top_force = contacts.force, contacts.top_force
     state.contacts = contacts.next_states(False)

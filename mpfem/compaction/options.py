@@ -32,7 +32,9 @@ Explicit (``kind = "explicit"``)::
     target_time_step = 0.0       # or scale element masses so that each allows this dt, s
     bulk_viscosity_linear = 0.06        # b1 (Abaqus default)
     bulk_viscosity_quadratic = 1.2      # b2 (Abaqus default)
-    hourglass_coefficient = 0.01 # Flanagan–Belytschko stiffness (see ExplicitOptions)
+    element = "onepoint"         # one-point Q4 with hourglass control, or "fbar": the
+                                 # implicit solver's F-bar Q4, 2x2 Gauss (see ExplicitOptions)
+    hourglass_coefficient = 0.01 # Flanagan–Belytschko stiffness, "onepoint" only
     stable_step_every = 100      # steps between stable-step updates
     kinetic_ratio_limit = 0.05   # warn when kinetic / internal energy exceeds this
     energy_balance_limit = 0.05  # stop when |balance error| / max energy exceeds this
@@ -93,6 +95,14 @@ class ExplicitOptions:
     on the coarse meshes of the tests (fineness 8) alpha = 0.05 raised the punch pressure at
     rho = 0.95 by 14% over alpha = 0.01 (2x2 Cu); the summary reports the hourglass energy as a
     fraction of the internal energy to check it.
+
+    ``element = "fbar"`` runs the implicit solver's F-bar Q4 (2x2 Gauss, no hourglass modes),
+    so that an implicit / explicit comparison tests the time integration alone. The default
+    stays "onepoint": on the tetragonal Cu benchmarks the F-bar element agreed no better with
+    the implicit pressures (4x4, fineness 8, 2 m/s: -7.6%, -12.6%, +20.3% at rho = 0.85, 0.90,
+    0.95 against -9.0%, -10.6%, +17.8%; 2x2: -0.5%, -5.9%, +2.9% against -2.5%, -4.3%,
+    +4.5%) at 1.1 to 1.8 times the wall time. The differences sit where P(rho) steps up as
+    pores close (a shift of the step by 0.003 in rho moves P there by 5-10%), not in the element.
     """
 
     safety_factor: float = 0.8
@@ -102,6 +112,7 @@ class ExplicitOptions:
     target_time_step: float = 0.0
     bulk_viscosity_linear: float = 0.06
     bulk_viscosity_quadratic: float = 1.2
+    element: str = "onepoint"
     hourglass_coefficient: float = 0.01
     stable_step_every: int = 100
     kinetic_ratio_limit: float = 0.05
@@ -117,6 +128,11 @@ _RANGES: dict[str, tuple[float, float, bool]] = {
     "safety_factor": (0.0, 1.0, True),
     "mass_scaling": (1.0, math.inf, False),
     "stabilisation": (0.0, 1.0, False),
+}
+# keys whose value is one of a few words
+_CHOICES: dict[str, tuple[str, ...]] = {
+    "linear_solver": ("direct", "krylov"),
+    "element": ("fbar", "onepoint"),
 }
 
 
@@ -146,8 +162,10 @@ def _typed(key: str, value: Any, default: Any) -> Any:
             raise SceneError(f"{where} must be true or false, got {value!r}")
         return value
     if isinstance(default, str):
-        if value not in ("direct", "krylov"):
-            raise SceneError(f"{where} must be 'direct' or 'krylov', got {value!r}")
+        choices = _CHOICES[key]
+        if not isinstance(value, str) or value not in choices:
+            words = " or ".join(map(repr, choices))
+            raise SceneError(f"{where} must be {words}, got {value!r}")
         return value
     if isinstance(default, int):
         if isinstance(value, bool) or not isinstance(value, int) or value < 0:

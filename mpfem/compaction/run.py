@@ -93,7 +93,7 @@ def run_compaction(
         log.restore(resume)
     else:
         if explicit:
-            state = initial_explicit_state(model)
+            state = initial_explicit_state(model, options)
         else:
             state = initial_implicit_state(model, options)
         _record_start(model, state, log)
