@@ -277,10 +277,12 @@ def test_snapshots_carry_the_fields(implicit_run):
 def test_krylov_linear_solver_matches_direct():
     """The pyamg-preconditioned GMRES option (tolerance 1e-10) reproduces the direct solver's
     history: Newton converges to the same tolerance from either, so the pressures agree to the
-    residual tolerance (1e-5 relative; 1e-4 allows the differing last iterates)."""
+    residual tolerance (1e-5 relative; 1e-4 allows the differing last iterates). Increments do
+    not grow (growth = 1), so a Newton iteration more or less in one solver cannot change the
+    increment sequence."""
     loading = "punch_displacement = 0.1\npunch_speed = 1.0\nunload = false"
-    direct, _ = _run("implicit", loading)
-    krylov, _ = _run("implicit", loading, 'linear_solver = "krylov"')
+    direct, _ = _run("implicit", loading, "growth = 1.0")
+    krylov, _ = _run("implicit", loading, 'growth = 1.0\nlinear_solver = "krylov"')
     p_direct = direct.column("punch_pressure_MPa")
     p_krylov = krylov.column("punch_pressure_MPa")
     assert p_direct.shape == p_krylov.shape
@@ -315,3 +317,27 @@ def test_excessive_penetration_is_warned():
     assert summary["statistics"]["max_penetration"] > 0.1
     warned = [w for w in summary["warnings"] if w.startswith("[penetration]")]
     assert len(warned) == 1 and "penalty_factor" in warned[0]
+
+
+def test_snapshots_carry_contact_forces_for_the_force_network(implicit_run):
+    """The peak-load snapshot holds the nodal contact forces. Two checks with known answers:
+    each particle is in equilibrium under its contact forces alone (the internal forces of a body
+    sum to zero for any stress field, so the sum is the Newton residual plus the stabilisation:
+    below 1e-4 of the sum of magnitudes, ten times the Newton tolerance 1e-5), and in the 2 x 2
+    compact every particle carries load at 4 contacts (one horizontal and one vertical
+    neighbour, one die wall, one punch)."""
+    from mpfem.analysis import find_contacts, snapshot_from_fields
+
+    recorder, _ = implicit_run
+    end_of_load = max(row["step"] for row in recorder.rows if row["stage"] == "load")
+    peak = next(s for s in recorder.snapshots if s.step == end_of_load)
+    force = peak.point_data["contact_force"]
+    body = np.zeros(len(peak.nodes), dtype=int)
+    body[peak.elements.ravel()] = np.repeat(peak.cell_data["body_id"], 4)
+    for b in range(4):
+        on_body = force[body == b]
+        assert np.linalg.norm(on_body.sum(axis=0)) < 1e-4 * np.linalg.norm(on_body, axis=1).sum()
+    height = next(r for r in recorder.rows if r["step"] == end_of_load)["cavity_height_mm"]
+    contacts = find_contacts(snapshot_from_fields(peak, die_width=4.0, cavity_height=height))
+    assert contacts.force_source == "contact_force"
+    assert contacts.coordination_numbers(walls=True, load_carrying=True).tolist() == [4, 4, 4, 4]

@@ -145,19 +145,27 @@ class RunLog:
         nodes: np.ndarray,
         cell_fields: dict[str, np.ndarray],
         label: str,
+        contact_force: np.ndarray | None = None,
     ) -> None:
-        """Write a field snapshot of the current configuration."""
+        """Write a field snapshot of the current configuration.
+
+        ``contact_force`` (n_nodes, 2) N/mm, the contact force on each node, is written as the
+        point field of the same name (the analysis reads force chains from it).
+        """
         mesh = self.model.mesh
         cell_data = dict(cell_fields)
         cell_data["body_id"] = mesh.element_body.copy()
         cell_data["material_id"] = mesh.element_material.copy()
+        point_data = {"displacement": nodes - mesh.nodes}
+        if contact_force is not None:
+            point_data["contact_force"] = np.array(contact_force, dtype=float)
         self.recorder.snapshot(
             FieldSnapshot(
                 step=step,
                 time_s=time_s,
                 nodes=nodes.copy(),
                 elements=mesh.elements.copy(),
-                point_data={"displacement": nodes - mesh.nodes},
+                point_data=point_data,
                 cell_data=cell_data,
             )
         )

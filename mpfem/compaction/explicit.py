@@ -314,11 +314,15 @@ def run_explicit(
         )
         fields = element_fields(state.stress, state.plastic_strain)
         if stage_before == LOAD and state.stage != LOAD:
-            log.snapshot(state.step, state.time, state.nodes, fields, "peak load")
+            log.snapshot(
+                state.step, state.time, state.nodes, fields, "peak load", state.contact_force
+            )
         elif state.stage == DONE:
-            log.snapshot(state.step, state.time, state.nodes, fields, "end")
+            log.snapshot(state.step, state.time, state.nodes, fields, "end", state.contact_force)
         elif snapshot_due:
-            log.snapshot(state.step, state.time, state.nodes, fields, "periodic")
+            log.snapshot(
+                state.step, state.time, state.nodes, fields, "periodic", state.contact_force
+            )
         if log.checkpoint_due():
             log.checkpoint(state.to_checkpoint())
     return state, "completed"

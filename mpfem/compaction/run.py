@@ -120,7 +120,7 @@ def _record_start(model: CompactionModel, state: SolverState, log: RunLog) -> No
     )
     log.record(log.row(0, 0.0, state.stage, 0.0, state.nodes, contacts, state.energy, 0, 0.0))
     fields = element_fields(state.stress, state.plastic_strain)
-    log.snapshot(0, 0.0, state.nodes, fields, "start")
+    log.snapshot(0, 0.0, state.nodes, fields, "start", state.contact_force)
 
 
 def _number(value: float) -> float | None:
