@@ -8,7 +8,7 @@ import json
 from mpfem.cli_pack import non_negative_float, positive_float
 from mpfem.fits import LAWS, FitResult, fit_history, history_path
 
-STAGES = ("load", "hold", "unload", "all")
+STAGES = ("load", "hold", "release", "all")
 
 
 def add_fit_parser(sub: argparse._SubParsersAction) -> None:

@@ -98,7 +98,7 @@ def density_pressure_table(rows: list[dict]) -> str:
     lines.append(f"{rho[0]:16.4f}   {pressure[0]:20.2f}   {strain[0]:11.4f}   (start)")
     for level in DENSITY_LEVELS:
         k = np.flatnonzero(rho >= level)
-        if k.size == 0 or k[0] == 0:
+        if k.size == 0 or k[0] == 0 or level > rho[-1] - 1e-6:  # the last row is printed below
             continue
         i = k[0]
         w = (level - rho[i - 1]) / (rho[i] - rho[i - 1])

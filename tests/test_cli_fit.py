@@ -30,7 +30,7 @@ def fit_json(argv: list[str], capsys) -> dict:
 @pytest.fixture
 def heckel_run(tmp_path):
     """An output folder whose history follows Heckel exactly while loading (P = 0 first row),
-    then holds and unloads at other densities."""
+    then holds and releases at other densities."""
     pressure = np.r_[0.0, np.linspace(20.0, 800.0, 10)]
     rho = 1.0 - np.exp(-(K * pressure + A))
     rows = [
@@ -40,7 +40,7 @@ def heckel_run(tmp_path):
     rows += [
         {"step": 11 + i, "stage": s, "relative_density": r, "punch_pressure_MPa": p}
         for i, (s, r, p) in enumerate(
-            [("hold", 0.97, 790.0), ("unload", 0.95, 300.0), ("unload", 0.94, 0.0)]
+            [("hold", 0.97, 790.0), ("release", 0.95, 300.0), ("release", 0.94, 0.0)]
         )
     ]
     (tmp_path / "history.csv").write_text(history_csv(rows))
@@ -49,7 +49,7 @@ def heckel_run(tmp_path):
 
 def test_json_output_recovers_heckel_parameters(heckel_run, capsys):
     """--json on history.csv: K and A of the loading rows to 1e-10 (exact data; rounding
-    only), 10 points used, the P = 0 row dropped, the hold and unload rows not read."""
+    only), 10 points used, the P = 0 row dropped, the hold and release rows not read."""
     d = fit_json([str(heckel_run / "history.csv"), "--law", "heckel"], capsys)
     assert d["parameters"]["K"]["value"] == pytest.approx(K, rel=1e-10)
     assert d["parameters"]["A"]["value"] == pytest.approx(A, rel=1e-10)

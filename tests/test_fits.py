@@ -265,11 +265,11 @@ def _rows(stages, rho, pressure):
 
 
 def test_history_fits_load_rows_only():
-    """Only 'load' rows are fitted by default: hold/unload rows with other densities would
+    """Only 'load' rows are fitted by default: hold/release rows with other densities would
     change the fit, yet the parameters equal the load-only data's to 1e-10."""
     pressure = np.linspace(20.0, 800.0, 8)
     rho = synthetic("heckel", pressure)
-    stages = ["load"] * 8 + ["hold"] * 2 + ["unload"] * 3
+    stages = ["load"] * 8 + ["hold"] * 2 + ["release"] * 3
     rows = _rows(
         stages, np.r_[rho, 0.97, 0.97, 0.96, 0.95, 0.94], np.r_[pressure, 800, 790, 400, 100, 0]
     )

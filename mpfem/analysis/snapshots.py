@@ -79,7 +79,7 @@ class Snapshot:
     punch_pressure : float or None
         Punch pressure at this instant, MPa (from the history), when known.
     stage : str or None
-        Stage of the run (``"load"``, ``"hold"``, ``"unload"``), when known.
+        Stage of the run (``"load"``, ``"hold"``, ``"release"``), when known.
     """
 
     time_s: float

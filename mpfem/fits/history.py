@@ -33,7 +33,7 @@ def history_points(rows: list[dict], stage: str | None = "load") -> tuple[np.nda
     rows : list of dict
         History rows (as from :func:`mpfem.results.files.read_history`).
     stage : str or None
-        Keep rows whose ``stage`` is this (``"load"``, ``"hold"``, ``"unload"``); None keeps all.
+        Keep rows whose ``stage`` is this (``"load"``, ``"hold"``, ``"release"``); None keeps all.
 
     Returns
     -------
