@@ -10,7 +10,8 @@ A solver calls, in this order of frequency:
   without pickle);
 - ``recorder.finish(summary)`` once at the end, ``summary`` a JSON-ready dict.
 
-``stage`` is ``"load"``, ``"hold"`` or ``"release"``. Units of the history: lengths mm, pressures MPa, time s; energies per unit thickness in 2D,
+``stage`` is ``"load"``, ``"hold"`` or ``"release"``. Units of the history: lengths mm, pressures
+MPa, time s; energies per unit thickness in 2D,
 N mm / mm (= mJ/mm); ``max_penetration`` as a fraction of the local element size.
 """
 
