@@ -6,20 +6,13 @@ import pytest
 import packings
 from mpfem.compaction import LoadingProgram, build_model, parse_options
 from mpfem.compaction.dynamics import bulk_viscosity_force, element_time_steps, quad_areas
-from mpfem.compaction.particle_contact import particle_contact_forces
 from mpfem.compaction.plane_contact import plane_forces
 from mpfem.contact import (
     ArctanCoulomb,
-    ContactSettings,
-    ContactState,
     PenaltyNormal,
-    contact_boundary,
-    contact_forces,
-    tributary_lengths,
 )
 from mpfem.element import QuadState, fbar_quad_forces
 from mpfem.material import PowerLaw
-from mpfem.mesh import mesh_packing
 from mpfem.scene import SceneError, parse_scene
 
 CU = PowerLaw(120000.0, 0.3, 448.0, 0.126)
@@ -167,26 +160,6 @@ def test_plane_contact_kernel_matches_numpy_twin_and_finite_differences():
         minus.flat[k] -= h
         numeric[:, k] = -(evaluate(plus).force - evaluate(minus).force).ravel() / (2 * h)
     np.testing.assert_allclose(tangent, numeric, rtol=1e-5, atol=1e-5 * np.abs(numeric).max())
-
-
-def test_particle_contact_equals_contact_forces_without_planes():
-    """Where every projection is regular, the guarded particle contact is contact_forces with
-    no planes (same search and kernel): forces and tangent equal to round-off (1e-12)."""
-    packing = packings.tetragonal(n=2, diameter=2.0, material="Cu")
-    mesh = mesh_packing(packing, fineness=8)
-    boundary = contact_boundary(mesh, [CU])
-    nodes = mesh.nodes.copy()
-    nodes[mesh.node_body == 1, 0] -= 0.01  # press the right disc into the left one
-    settings = ContactSettings(particle_friction=ArctanCoulomb(0.2, 0.01))
-    state = ContactState.initial(boundary.n_segments, 0)
-    lengths = tributary_lengths(boundary, mesh.nodes)
-    mine = particle_contact_forces(boundary, nodes, mesh.nodes, lengths, settings, state, 1.0, True)
-    reference = contact_forces(boundary, nodes, mesh.nodes, (), settings, state, 1.0, True)
-    assert np.abs(reference.force).max() > 0.0
-    np.testing.assert_allclose(mine.force, reference.force, rtol=1e-12, atol=1e-12)
-    np.testing.assert_allclose(
-        mine.stiffness_matrix().toarray(), reference.stiffness_matrix().toarray(), atol=1e-9
-    )
 
 
 def test_bulk_viscosity_of_uniform_compression():

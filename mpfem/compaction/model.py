@@ -1,7 +1,7 @@
 """A scene and its packing turned into arrays: mesh, material parameters, masses, contact.
 
 The die spans x in [0, W]; the bottom punch is fixed at y = 0 and the top punch at y = h(t).
-Particle pairs go through :mod:`mpfem.compaction.particle_contact`, the die walls (wall
+Particle pairs go through :func:`mpfem.contact.contact_forces` (no planes), the die walls (wall
 friction) and the punches (particle friction, as cu-packings-2d prescribes for the
 particle-punch interface) through :mod:`mpfem.compaction.plane_contact`.
 """
@@ -12,7 +12,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mpfem.compaction.particle_contact import particle_contact_forces
 from mpfem.compaction.plane_contact import PlaneContact, plane_forces
 from mpfem.contact import (
     ArctanCoulomb,
@@ -25,6 +24,7 @@ from mpfem.contact import (
     PenaltyNormal,
     RigidPlane,
     contact_boundary,
+    contact_forces,
     tributary_lengths,
 )
 from mpfem.contact.rigid import pack_planes
@@ -269,8 +269,8 @@ def evaluate_contacts(
     nodes_n = np.ascontiguousarray(nodes_n, dtype=np.float64)
     boundary = model.boundary
     lengths = tributary_lengths(boundary, nodes_n)
-    particles = particle_contact_forces(
-        boundary, nodes, nodes_n, lengths, model.settings, states.particles, dt, tangent
+    particles = contact_forces(
+        boundary, nodes, nodes_n, (), model.settings, states.particles, dt, tangent
     )
     slaves = boundary.slave_nodes
     modulus = boundary.body_modulus[boundary.segment_body]
