@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
+import packings
 from mpfem.results.files import FileRecorder, open_for_resume
 from mpfem.scene import SceneError, load_scene
 
@@ -63,6 +64,7 @@ def run_command(args: argparse.Namespace) -> None:
                 )
             shutil.rmtree(folder)
         scene = load_scene(args.scene)
+        packings.load(scene.packing_file)  # refuse a missing or invalid packing before writing
         folder.mkdir(parents=True, exist_ok=True)
         shutil.copyfile(args.scene, folder / "scene.toml")
         shutil.copyfile(scene.packing_file, folder / "packing.json")
