@@ -30,8 +30,8 @@ from mpfem.compaction.dynamics import (
     stable_step,
 )
 from mpfem.compaction.loading import DONE, HOLD, LOAD, LoadingProgram
-from mpfem.compaction.measures import EnergyLedger, element_fields
-from mpfem.compaction.model import CompactionModel, ContactStates, evaluate_contacts
+from mpfem.compaction.measures import element_fields
+from mpfem.compaction.model import CompactionModel, evaluate_contacts
 from mpfem.compaction.options import ExplicitOptions
 from mpfem.compaction.state import SolverState
 from mpfem.element import (
@@ -93,7 +93,7 @@ class ExplicitSetup:
 def initial_explicit_state(model: CompactionModel, options: ExplicitOptions) -> SolverState:
     """Virgin state at rest at t = 0 (material state per Gauss point for ``element = "fbar"``,
     per element for "onepoint")."""
-    n, m = model.mesh.n_nodes, model.mesh.n_elements
+    m = model.mesh.n_elements
     onepoint = OnePointState.initial(m)
     if options.element == "fbar":
         quad = QuadState.initial(m)
@@ -102,30 +102,8 @@ def initial_explicit_state(model: CompactionModel, options: ExplicitOptions) -> 
     else:
         material = onepoint.elastic_left_cauchy_green, onepoint.equivalent_plastic_strain
         stress = np.zeros((m, 4))
-    zeros = np.zeros((n, 2))
-    return SolverState(
-        nodes=model.mesh.nodes.copy(),
-        velocity=zeros.copy(),
-        previous_increment=zeros.copy(),
-        elastic_left_cauchy_green=material[0],
-        plastic_strain=material[1],
-        stress=stress,
-        hourglass_force=onepoint.hourglass_force,
-        hourglass_work=onepoint.hourglass_work,
-        internal_force=zeros.copy(),
-        contact_force=zeros.copy(),
-        viscous_force=zeros.copy(),
-        top_force=0.0,
-        contacts=ContactStates.initial(model.boundary.n_segments),
-        time=0.0,
-        stage_start=0.0,
-        travel=0.0,
-        peak_travel=0.0,
-        stage=LOAD,
-        step=0,
-        time_step=0.0,
-        previous_time_step=0.0,
-        energy=EnergyLedger(),
+    return SolverState.at_rest(
+        model.mesh.nodes, model.boundary.n_segments, material, stress, time_step=0.0
     )
 
 

@@ -17,8 +17,8 @@ from mpfem.assembly import sparsity_pattern
 from mpfem.compaction.bookkeeping import CompactionError, RunLog
 from mpfem.compaction.increment import solve_increment, stabilisation_stiffness
 from mpfem.compaction.loading import DONE, HOLD, LOAD, RELEASE, LoadingProgram
-from mpfem.compaction.measures import EnergyLedger, element_fields
-from mpfem.compaction.model import CompactionModel, ContactStates
+from mpfem.compaction.measures import element_fields
+from mpfem.compaction.model import CompactionModel
 from mpfem.compaction.options import ImplicitOptions
 from mpfem.compaction.state import SolverState
 from mpfem.contact import ContactParameterError
@@ -31,33 +31,15 @@ MERGE_FRACTION = 0.01
 
 def initial_implicit_state(model: CompactionModel, options: ImplicitOptions) -> SolverState:
     """Virgin state at t = 0: undeformed mesh, no stress, no contact history."""
-    n, m = model.mesh.n_nodes, model.mesh.n_elements
+    m = model.mesh.n_elements
     quad = QuadState.initial(m)
     initial, _, _ = options.increments(model.initial_height)
-    zeros = np.zeros((n, 2))
-    return SolverState(
-        nodes=model.mesh.nodes.copy(),
-        velocity=zeros.copy(),
-        previous_increment=zeros.copy(),
-        elastic_left_cauchy_green=quad.elastic_left_cauchy_green,
-        plastic_strain=quad.equivalent_plastic_strain,
-        stress=np.zeros((m, 4, 4)),
-        hourglass_force=np.zeros((m, 2)),
-        hourglass_work=np.zeros(m),
-        internal_force=zeros.copy(),
-        contact_force=zeros.copy(),
-        viscous_force=zeros.copy(),
-        top_force=0.0,
-        contacts=ContactStates.initial(model.boundary.n_segments),
-        time=0.0,
-        stage_start=0.0,
-        travel=0.0,
-        peak_travel=0.0,
-        stage=LOAD,
-        step=0,
+    return SolverState.at_rest(
+        model.mesh.nodes,
+        model.boundary.n_segments,
+        (quad.elastic_left_cauchy_green, quad.equivalent_plastic_strain),
+        np.zeros((m, 4, 4)),
         time_step=initial / model.nominal_speed,
-        previous_time_step=0.0,
-        energy=EnergyLedger(),
     )
 
 

@@ -12,6 +12,7 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
+from mpfem.compaction.loading import LOAD
 from mpfem.compaction.measures import EnergyLedger
 from mpfem.compaction.model import ContactStates
 from mpfem.contact import ContactState
@@ -64,6 +65,45 @@ class SolverState:
     time_step: float
     previous_time_step: float
     energy: EnergyLedger
+
+    @classmethod
+    def at_rest(
+        cls,
+        nodes: np.ndarray,
+        n_segments: int,
+        material: tuple[np.ndarray, np.ndarray],
+        stress: np.ndarray,
+        time_step: float,
+    ) -> SolverState:
+        """Virgin state at t = 0: undeformed ``nodes`` (n, 2) mm at rest, the given virgin
+        material state (be, ebar) and stress layout, no hourglass or contact history, zero
+        forces and energies, loading stage, first step duration ``time_step`` s."""
+        zeros = np.zeros_like(nodes)
+        m = len(stress)
+        return cls(
+            nodes=nodes.copy(),
+            velocity=zeros.copy(),
+            previous_increment=zeros.copy(),
+            elastic_left_cauchy_green=material[0],
+            plastic_strain=material[1],
+            stress=stress,
+            hourglass_force=np.zeros((m, 2)),
+            hourglass_work=np.zeros(m),
+            internal_force=zeros.copy(),
+            contact_force=zeros.copy(),
+            viscous_force=zeros.copy(),
+            top_force=0.0,
+            contacts=ContactStates.initial(n_segments),
+            time=0.0,
+            stage_start=0.0,
+            travel=0.0,
+            peak_travel=0.0,
+            stage=LOAD,
+            step=0,
+            time_step=time_step,
+            previous_time_step=0.0,
+            energy=EnergyLedger(),
+        )
 
     def to_checkpoint(self) -> dict:
         """Flat dict of arrays and numbers."""
