@@ -32,6 +32,7 @@ from mpfem.element.shape import (
     ElementInversionError,
     check_mesh_arrays,
     check_shape,
+    gather_element,
     natural_derivatives,
     spatial_gradients,
 )
@@ -116,12 +117,7 @@ def fbar_quad_kernel(
     dvec = np.empty(8)
     v = np.empty(4)
     for e in range(elements.shape[0]):
-        for a in range(4):
-            node = elements[e, a]
-            xe[a, 0] = nodes[node, 0]
-            xe[a, 1] = nodes[node, 1]
-            xne[a, 0] = nodes_n[node, 0]
-            xne[a, 1] = nodes_n[node, 1]
+        gather_element(nodes, nodes_n, elements, e, xe, xne)
         det_n0 = spatial_gradients(dn0, xne, grad_n)
         if det_n0 <= 0.0:
             return 2 * e

@@ -30,6 +30,7 @@ from mpfem.element.shape import (
     ElementInversionError,
     check_mesh_arrays,
     check_shape,
+    gather_element,
     mean_gradients,
 )
 from mpfem.material.kernels import update_point
@@ -92,12 +93,7 @@ def onepoint_quad_kernel(
     f = np.empty((2, 2))
     unused_tangent = np.empty((4, 4))
     for e in range(elements.shape[0]):
-        for a in range(4):
-            node = elements[e, a]
-            xe[a, 0] = nodes[node, 0]
-            xe[a, 1] = nodes[node, 1]
-            xne[a, 0] = nodes_n[node, 0]
-            xne[a, 1] = nodes_n[node, 1]
+        gather_element(nodes, nodes_n, elements, e, xe, xne)
         area_n = mean_gradients(xne, bn)
         if area_n <= 0.0:
             return 2 * e

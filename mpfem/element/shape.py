@@ -27,6 +27,17 @@ class ElementInversionError(ValueError):
         )
 
 
+@njit(cache=True, inline="always")
+def gather_element(nodes, nodes_n, elements, e, xe, xne):
+    """Copy the current (``xe``) and t_n (``xne``) coordinates of element ``e``'s 4 nodes, mm."""
+    for a in range(4):
+        node = elements[e, a]
+        xe[a, 0] = nodes[node, 0]
+        xe[a, 1] = nodes[node, 1]
+        xne[a, 0] = nodes_n[node, 0]
+        xne[a, 1] = nodes_n[node, 1]
+
+
 @njit(cache=True)
 def natural_derivatives(xi: float, eta: float, dn: np.ndarray) -> None:
     """Fill dn (2, 4) with dN_a/dxi (row 0) and dN_a/deta (row 1) at (xi, eta)."""
