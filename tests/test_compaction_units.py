@@ -94,6 +94,15 @@ def test_target_density_is_an_exact_punch_travel():
     assert program.load_end_time() == pytest.approx(program.target_displacement / 2.0, rel=1e-12)
 
 
+def test_pressure_target_alone_caps_the_travel_at_full_density():
+    """With only target_pressure the punch may travel until the solid fills the die:
+    h = A_s / W (rho = 1), here 12 / 4 = 3 mm of a 4 mm cavity, so 1 mm of travel (exact)."""
+    scene = parse_scene(SCENE.format(loading="target_pressure = 800.0\npunch_speed = 2.0"))
+    program = LoadingProgram.from_scene(scene, 4.0, 12.0, 4.0, 2.0)
+    assert program.target_displacement == pytest.approx(1.0, rel=1e-12)
+    assert program.target_pressure == 800.0
+
+
 def test_displacement_curve_end_time_inverts_the_curve():
     """A piecewise-linear curve reaches the target travel at the linearly interpolated time:
     curve (0, 0), (1 ms, 0.2 mm), (2 ms, 0.525 mm), target 0.4 mm -> t = 1 + 0.2/0.325 ms."""

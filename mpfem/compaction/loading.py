@@ -65,6 +65,9 @@ class LoadingProgram:
                 )
         if loading.punch_displacement is not None:
             target_displacement = loading.punch_displacement
+        if not np.isfinite(target_displacement):
+            # a pressure target alone: travel at most to full density (solid area fills the die)
+            target_displacement = initial_height - solid_area / width
         if target_displacement >= initial_height:
             raise SceneError(
                 f"[loading] the punch would travel {target_displacement:g} mm, beyond the "
