@@ -1,4 +1,5 @@
-"""The ``mpfem`` console command: subcommands ``pack``, ``show``, ``run``, ``fit`` and ``plot``.
+"""The ``mpfem`` console command: subcommands ``pack``, ``show``, ``run``, ``sweep``, ``fit``,
+``plot``.
 
 Errors in the arguments or the inputs end the command with one line ``mpfem: error: ...`` on
 standard error and exit status 2; no traceback.
@@ -16,6 +17,7 @@ from mpfem.cli_fit import add_fit_parser, run_fit
 from mpfem.cli_pack import add_pack_parser, run_pack, summary
 from mpfem.cli_plot import add_plot_parser, run_plot
 from mpfem.cli_run import add_run_parser, run_command
+from mpfem.cli_sweep import add_sweep_parser, sweep_command
 
 
 class CommandError(Exception):
@@ -43,6 +45,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub.required = True
     add_pack_parser(sub)
     add_run_parser(sub)
+    add_sweep_parser(sub)
     add_fit_parser(sub)
     add_plot_parser(sub)
     show = sub.add_parser(
@@ -82,6 +85,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             run_show(args)
         elif args.command == "run":
             run_command(args)
+        elif args.command == "sweep":
+            sweep_command(args)
         elif args.command == "fit":
             run_fit(args)
         elif args.command == "plot":

@@ -361,3 +361,41 @@ def plot_line_profiles(
     if labels:
         ax.legend()
     _save(fig, path)
+
+
+def plot_sweep_pressure(
+    series: dict[str, tuple[list[float], list[float]]],
+    path: str | os.PathLike,
+    parameter: str,
+    density: float,
+) -> None:
+    """Punch pressure (MPa) at one relative density against a swept parameter.
+
+    Parameters
+    ----------
+    series : dict of str to (values, pressures)
+        One line per label: the parameter's values (its own unit) and the punch pressures at
+        relative density ``density`` (MPa); drawn in increasing order of the values.
+    path : path-like
+        Output image.
+    parameter : str
+        The parameter's name (the sweep's vary key), the x axis label.
+    density : float
+        The relative density the pressures are taken at (-).
+    """
+    fig, ax = plt.subplots(figsize=(5.5, 4.0))
+    for k, (label, (values, pressures)) in enumerate(series.items()):
+        order = np.argsort(values)
+        ax.plot(
+            np.asarray(values, dtype=float)[order],
+            np.asarray(pressures, dtype=float)[order],
+            color=_COLOURS[k % len(_COLOURS)],
+            marker="o",
+            label=label,
+        )
+    ax.set_xlabel(parameter)
+    ax.set_ylabel(f"punch pressure at ρ = {density:.2f} (MPa)")
+    ax.grid(alpha=0.3)
+    if len(series) > 1:
+        ax.legend()
+    _save(fig, path)
