@@ -150,3 +150,13 @@ def test_atomic_write_keeps_old_file_on_failure(tmp_path, monkeypatch):
         packings.save(lattice.hcp(20, 2.0), target)
     assert target.read_bytes() == before
     assert [f.name for f in tmp_path.iterdir()] == ["p.json"]
+
+
+def test_atomic_write_gives_the_permissions_of_a_plain_open(tmp_path):
+    """An atomically written file gets the mode a plain open() would give it (0666 less the
+    umask), not the temporary file's private 0600: run outputs stay readable by a group."""
+    plain = tmp_path / "plain.txt"
+    plain.write_bytes(b"x")
+    atomic = tmp_path / "atomic.txt"
+    io.atomic_write_bytes(atomic, b"x")
+    assert atomic.stat().st_mode & 0o777 == plain.stat().st_mode & 0o777
