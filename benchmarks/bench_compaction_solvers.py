@@ -1,7 +1,7 @@
 """Implicit vs explicit punch pressure of the 4 x 4 tetragonal Cu compact at rho = 0.85, 0.90, 0.95.
 
 Run: ``python benchmarks/bench_compaction_solvers.py [fineness] [speeds] [elements]``
-(defaults ``8 2000 fbar,onepoint``; speeds in mm/s and elements comma-separated). Both solvers
+(defaults ``12 1000,2000 fbar``; speeds in mm/s and elements comma-separated). Both solvers
 press the 16-disc tetragonal packing of cu-packings-2d (E = 120 GPa, nu = 0.3, C = 448 MPa,
 n = 0.126, mu = 0.2 particle-particle and particle-punch, smooth die wall, 8.96 g/cm^3) to
 rho = 0.96 without release; the implicit run with increments of at most h0 / 400, each explicit
@@ -103,9 +103,9 @@ def pressures(kind: str, fineness: float, speed: float, options: str):
 
 
 def main() -> None:
-    fineness = float(sys.argv[1]) if len(sys.argv) > 1 else 8.0
-    speeds = [float(s) for s in (sys.argv[2] if len(sys.argv) > 2 else "2000").split(",")]
-    elements = (sys.argv[3] if len(sys.argv) > 3 else "fbar,onepoint").split(",")
+    fineness = float(sys.argv[1]) if len(sys.argv) > 1 else 12.0
+    speeds = [float(s) for s in (sys.argv[2] if len(sys.argv) > 2 else "1000,2000").split(",")]
+    elements = (sys.argv[3] if len(sys.argv) > 3 else "fbar").split(",")
     width = float(packings.tetragonal(n=16, diameter=DIAMETER, material="Cu").die.width)
     implicit, _, implicit_run, implicit_wall = pressures(
         "implicit", fineness, 1.0, "max_increment = 0.02"
