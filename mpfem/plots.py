@@ -399,3 +399,35 @@ def plot_sweep_pressure(
     if len(series) > 1:
         ax.legend()
     _save(fig, path)
+
+
+def plot_points(
+    series: list[tuple[np.ndarray, np.ndarray, str]],
+    path: str | os.PathLike,
+    x_label: str,
+    y_label: str,
+    lines: bool = False,
+) -> None:
+    """Several labelled (x, y) data sets on one axes: markers, or lines with markers.
+
+    Parameters
+    ----------
+    series : list of (x, y, label)
+        Data sets, each two arrays of equal length, in the units the axis labels state.
+    path : path-like
+        Output image.
+    x_label, y_label : str
+        Axis labels (with units).
+    lines : bool
+        Join each set's points in order.
+    """
+    fig, ax = plt.subplots(figsize=(5.5, 4.0))
+    for k, (x, y, label) in enumerate(series):
+        style = "-o" if lines else "o"
+        ax.plot(x, y, style, color=_COLOURS[k % len(_COLOURS)], label=label, markersize=4)
+    ax.set_xlabel(x_label)
+    ax.set_ylabel(y_label)
+    ax.grid(alpha=0.3)
+    if any(label for _, _, label in series):
+        ax.legend(fontsize=8)
+    _save(fig, path)

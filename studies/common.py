@@ -1,0 +1,245 @@
+"""What the studies share: scene building, cached runs, density lookups, particle kinematics.
+
+The studies are applications of the ``mpfem`` and ``packings`` libraries. Each study's compute
+script builds its packings and scenes here, runs them into ``OUT/<case>/`` (a normal run folder,
+see :mod:`mpfem.results.files`) and writes its derived numbers to ``OUT/results.json``; figure
+scripts read those folders only. Units as in the library: mm, MPa, s, g/cm^3.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import shutil
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+import tomli_w
+
+import packings
+from mpfem.analysis import RunOutput, Snapshot, read_run
+from mpfem.compaction import run_scene
+from mpfem.fits import fit_double_log, fit_heckel
+from mpfem.fits.history import history_points
+from mpfem.results.files import FileRecorder, open_for_resume, read_history
+from mpfem.scene import parse_scene
+from packings.io import atomic_write_bytes
+
+COMPLETED = ("completed", "max_steps")
+
+
+def scene_toml(
+    materials: dict[str, dict],
+    *,
+    contact: dict,
+    mesh: dict,
+    loading: dict,
+    solver: dict,
+    output: dict,
+) -> str:
+    """Scene TOML text (see :mod:`mpfem.scene`) for the packing file ``packing.json`` beside it."""
+    data = {
+        "packing": {"file": "packing.json"},
+        "materials": materials,
+        "contact": contact,
+        "mesh": mesh,
+        "loading": loading,
+        "solver": solver,
+        "output": output,
+    }
+    return tomli_w.dumps(data)
+
+
+def run_case(
+    folder: str | os.PathLike,
+    scene_text: str,
+    packing: packings.Packing,
+    progress: Callable[[str], None] | None = print,
+) -> dict:
+    """Run one compaction into ``folder`` unless the same scene and packing already finished there.
+
+    A folder holding the same ``scene.toml`` and ``packing.json`` and a summary whose status is
+    completed is reused as it is; one with the same inputs and a checkpoint but no final summary
+    (an interrupted run) is resumed; anything else is replaced by a fresh run.
+
+    Returns
+    -------
+    dict
+        The run's summary. A failed run raises its :class:`~mpfem.compaction.CompactionError`.
+    """
+    folder = Path(folder)
+    packing_bytes = _packing_bytes(packing)
+    same_inputs = (
+        (folder / "scene.toml").is_file()
+        and (folder / "scene.toml").read_text() == scene_text
+        and (folder / "packing.json").is_file()
+        and (folder / "packing.json").read_bytes() == packing_bytes
+    )
+    summary = _read_summary(folder) if same_inputs else None
+    if summary is not None and summary.get("status") in COMPLETED:
+        if progress is not None:
+            progress(f"{folder.name}: reusing the finished run in {folder}")
+        return summary
+    scene = parse_scene(scene_text, base=folder)
+    if same_inputs and (folder / "checkpoint.npz").is_file() and summary is None:
+        recorder, state = open_for_resume(folder)
+        if progress is not None:
+            progress(f"{folder.name}: resuming from step {int(state.get('step', -1))}")
+    else:
+        if folder.exists():
+            shutil.rmtree(folder)
+        folder.mkdir(parents=True)
+        atomic_write_bytes(folder / "packing.json", packing_bytes)
+        atomic_write_bytes(folder / "scene.toml", scene_text.encode())
+        recorder, state = FileRecorder(folder), None
+    prefixed = None if progress is None else (lambda line: progress(f"{folder.name}: {line}"))
+    return run_scene(scene, recorder, resume=state, progress=prefixed)
+
+
+def _packing_bytes(packing: packings.Packing) -> bytes:
+    """The packing file's bytes exactly as :func:`packings.save` writes them."""
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "packing.json"
+        packings.save(packing, path)
+        return path.read_bytes()
+
+
+def _read_summary(folder: Path) -> dict | None:
+    path = folder / "summary.json"
+    if not path.is_file():
+        return None
+    try:
+        return json.loads(path.read_text())
+    except json.JSONDecodeError:
+        return None
+
+
+def write_json(path: str | os.PathLike, data: dict) -> None:
+    """Write ``data`` as indented JSON, atomically (non-finite numbers become null)."""
+    atomic_write_bytes(Path(path), json.dumps(_finite(data), indent=1).encode())
+
+
+def _finite(value):
+    if isinstance(value, dict):
+        return {str(k): _finite(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_finite(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return _finite(value.tolist())
+    if isinstance(value, np.integer):
+        return int(value)
+    if isinstance(value, float | np.floating):
+        return float(value) if math.isfinite(value) else None
+    return value
+
+
+def loading_curve(folder: str | os.PathLike) -> tuple[np.ndarray, np.ndarray]:
+    """Relative density (-) and punch pressure (MPa) of a run's loading rows."""
+    return history_points(read_history(Path(folder) / "history.csv"), "load")
+
+
+def quasi_static_start(folder: str | os.PathLike, limit: float = 0.05) -> int:
+    """Index (in the loading rows) from which kinetic / internal energy stays at or below ``limit``.
+
+    The project's quasi-static criterion (KE / IE <= 5%); an explicit run's start-up, while the
+    first contacts form and the internal energy is still tiny, does not meet it.
+    """
+    rows = [r for r in read_history(Path(folder) / "history.csv") if r["stage"] == "load"]
+    kinetic = np.array([float(r["kinetic_energy"]) for r in rows])
+    internal = np.array([float(r["internal_energy"]) for r in rows])
+    dynamic = np.flatnonzero(kinetic > limit * internal)
+    return int(dynamic[-1] + 1) if dynamic.size else 0
+
+
+def read_rows(folder: str | os.PathLike) -> list[dict]:
+    """A run's history rows (every stage)."""
+    return read_history(Path(folder) / "history.csv")
+
+
+def density_at(rho: np.ndarray, pressure: np.ndarray, levels) -> list[float | None]:
+    """Relative density where the loading pressure first reaches each level, MPa (None: never).
+
+    Linear interpolation between the two rows around the first crossing.
+    """
+    return pressure_at(pressure, rho, levels)
+
+
+def pressure_at(rho: np.ndarray, pressure: np.ndarray, levels) -> list[float | None]:
+    """Punch pressure (MPa) where the loading curve first reaches each density (None: never).
+
+    Linear interpolation between the two rows around the first crossing.
+    """
+    out: list[float | None] = []
+    for level in levels:
+        above = np.flatnonzero(rho >= level)
+        if above.size == 0:
+            out.append(None)
+        elif above[0] == 0:
+            out.append(float(pressure[0]))
+        else:
+            i = above[0]
+            w = (level - rho[i - 1]) / (rho[i] - rho[i - 1])
+            out.append(float(pressure[i - 1] + w * (pressure[i] - pressure[i - 1])))
+    return out
+
+
+def fits(
+    rho: np.ndarray, pressure: np.ndarray, p_min: float = 1.0, initial_density: float | None = None
+) -> dict:
+    """Double-log and Heckel fits of a loading curve above ``p_min`` MPa.
+
+    ``initial_density`` is the double-log law's rho0 (default rho[0]). Returns
+    ``{"doublelog": {"R2", "m", "M"}, "heckel": {"R2", "K", "A"}}`` (M in MPa, K in 1/MPa).
+    """
+    rho0 = float(rho[0]) if initial_density is None else initial_density
+    double_log = fit_double_log(rho, pressure, initial_density=rho0, p_min=p_min)
+    heckel = fit_heckel(rho, pressure, p_min=p_min)
+    dl = {p.name: p.value for p in double_log.parameters}
+    hk = {p.name: p.value for p in heckel.parameters}
+    return {
+        "doublelog": {"R2": double_log.line.r_squared, **dl},
+        "heckel": {"R2": heckel.line.r_squared, **hk},
+    }
+
+
+def snapshot_index_at_density(run: RunOutput, density: float, stage: str = "load") -> int:
+    """Index of the ``stage`` snapshot whose relative density is nearest ``density``."""
+    best, best_gap = -1, math.inf
+    for k, (time_s, _) in enumerate(run.snapshot_files):
+        row = run.history_row_at(time_s)
+        if row is None or row.get("stage") != stage:
+            continue
+        gap = abs(float(row["relative_density"]) - density)
+        if gap < best_gap:
+            best, best_gap = k, gap
+    if best < 0:
+        raise ValueError(f"{run.folder}: no {stage!r} snapshot")
+    return best
+
+
+def snapshot_density(run: RunOutput, index: int) -> float:
+    """Relative density of the history row of snapshot ``index``."""
+    row = run.history_row_at(run.snapshot_files[index][0])
+    return float(row["relative_density"])
+
+
+def non_affine_displacement(start: Snapshot, now: Snapshot) -> np.ndarray:
+    """Per-particle centroid displacement not explained by uniform die compaction, mm.
+
+    Uniform (affine) compaction of the cavity from height H0 to H maps a centroid (X, Y) to
+    (X, Y H / H0) (bottom punch at y = 0, walls fixed). The distance of each particle's
+    centroid from that image measures how far it moved relative to its neighbours: sliding,
+    rolling and rearrangement, not the deformation every particle shares.
+    """
+    ratio = now.cavity_height / start.cavity_height
+    image = start.body_centroids * np.array([1.0, ratio])
+    return np.linalg.norm(now.body_centroids - image, axis=1)
+
+
+def open_run(folder: str | os.PathLike) -> RunOutput:
+    """The run output folder, opened for analysis (:func:`mpfem.analysis.read_run`)."""
+    return read_run(folder)

@@ -1,0 +1,193 @@
+"""cu-packings-2d: Cu discs from four initial packings pressed to high density.
+
+Run from the repository root::
+
+    python -m studies.cu_packings_2d.compute --quick -o runs/cu_packings_2d_quick
+    python -m studies.cu_packings_2d.compute -o runs/cu_packings_2d        # the paper's sizes
+
+Writes one run folder per packing (``OUT/<packing>/``, see :mod:`mpfem.results.files`) and
+``OUT/results.json`` with what the figures and the tests read: the loading curves' pressures at
+round densities, double-log and Heckel fits, the steepening of P(rho), the particles'
+non-affine displacement (sliding and rearrangement) and the coordination numbers at the paper's
+stage densities. A finished run is reused when the script is run again with the same settings.
+
+Material and friction: ../shared/reference/materials.toml [cu_packings_2d.Cu] (E = 120 GPa,
+nu = 0.30, C = 448 MPa, n = 0.126, mu = 0.2 between particles and against the punches, smooth
+die wall). The paper ran MSC Marc's explicit solver "under quasi-static conditions"; so do we.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from dataclasses import asdict, dataclass, replace
+from pathlib import Path
+
+import numpy as np
+
+import packings
+from mpfem.analysis import find_contacts
+from packings.deposit import deposit
+from packings.sizes import monodisperse
+from studies import common
+
+DIAMETER = 2.0  # mm
+COPPER = {"law": "power", "E": 120000.0, "nu": 0.3, "C": 448.0, "n": 0.126, "density": 8.96}
+LEVELS = (0.80, 0.85, 0.90, 0.95, 0.97, 0.99)
+# stage densities of the paper's Fig. 4 (the first is the initial packing)
+STAGES = {
+    "tetragonal": (0.782, 0.801, 0.851, 0.900, 0.986),
+    "hcp": (0.876, 0.899, 0.930, 0.962, 0.989),
+    "honeycomb": (0.602, 0.701, 0.799, 0.901, 0.990),
+    "random": (0.714, 0.800, 0.900, 0.990),
+}
+LATTICES = {"tetragonal": packings.tetragonal, "hcp": packings.hcp, "honeycomb": packings.honeycomb}
+SLIDING_DENSITY = 0.85  # density at which the non-affine displacement is compared
+
+
+@dataclass(frozen=True)
+class Size:
+    """One size of the study: packing sizes, mesh, loading and explicit-solver settings."""
+
+    discs: dict[str, int]
+    fineness: float
+    target_density: float
+    punch_speed: float  # mm/s
+    target_time_step: float  # s, mass scaling (0: none)
+    record_every: int
+    fields_every: int
+
+
+QUICK = Size(
+    discs={"tetragonal": 16, "hcp": 20, "honeycomb": 24, "random": 24},
+    fineness=6.0,
+    target_density=0.97,
+    punch_speed=2000.0,
+    target_time_step=6e-8,
+    record_every=1,
+    fields_every=5,
+)
+FULL = Size(
+    discs={"tetragonal": 16, "hcp": 20, "honeycomb": 80, "random": 65},
+    fineness=20.0,  # 300 elements, 321 nodes per disc: the paper's mesh
+    target_density=0.99,
+    punch_speed=500.0,
+    target_time_step=0.0,
+    record_every=2,
+    fields_every=10,
+)
+
+
+def build_packing(kind: str, n: int) -> packings.Packing:
+    """The initial packing: a lattice, or gravity deposition (seed 1) for ``random``."""
+    if kind == "random":
+        return deposit(monodisperse(n, DIAMETER), materials=np.full(n, "Cu"), seed=1)
+    return LATTICES[kind](n=n, diameter=DIAMETER, material="Cu")
+
+
+def scene_for(size: Size) -> str:
+    """The scene TOML shared by the four packings."""
+    solver = {"kind": "explicit", "element": "fbar"}
+    if size.target_time_step > 0.0:
+        solver["target_time_step"] = size.target_time_step
+    return common.scene_toml(
+        {"Cu": COPPER},
+        contact={"friction": 0.2, "wall_friction": 0.0},
+        mesh={"fineness": size.fineness},
+        loading={
+            "target_density": size.target_density,
+            "punch_speed": size.punch_speed,
+            "unload": False,
+        },
+        solver=solver,
+        output={"record_every": size.record_every, "fields_every": size.fields_every},
+    )
+
+
+def analyse(folder: Path, kind: str, summary: dict) -> dict:
+    """Derived numbers of one packing's run (see the module docstring)."""
+    rho, pressure = common.loading_curve(folder)
+    run = common.open_run(folder)
+    start = run.snapshot(0)
+    at = common.snapshot_index_at_density(run, SLIDING_DENSITY)
+    shift = common.non_affine_displacement(start, run.snapshot(at)) / DIAMETER
+    p085, p095 = common.pressure_at(rho, pressure, (0.85, 0.95))
+    quasi = common.quasi_static_start(folder)
+    stages = {}
+    for density in STAGES[kind][1:]:
+        if density > rho.max() + 0.005:
+            continue
+        k = common.snapshot_index_at_density(run, density)
+        cn = find_contacts(run.snapshot(k)).coordination_numbers(walls=True)
+        stages[f"{density:.3f}"] = {
+            "relative_density": common.snapshot_density(run, k),
+            "coordination": np.bincount(cn, minlength=9).tolist(),
+        }
+    final_cn = find_contacts(run.snapshot(common.snapshot_index_at_density(run, rho.max())))
+    final_counts = np.bincount(final_cn.coordination_numbers(walls=True), minlength=9)
+    return {
+        "particles": int(run.packing.n_particles),
+        "initial_density_discs": float(run.packing.relative_density()),
+        "initial_density_mesh": float(rho[0]),
+        "final_density": float(rho[-1]),
+        "pressure_at": dict(
+            zip(map(str, LEVELS), common.pressure_at(rho, pressure, LEVELS), strict=True)
+        ),
+        # fits on the quasi-static part of the loading (KE / IE <= 5% from there on), and on
+        # every row above 1 MPa (the explicit start-up included) for comparison
+        "quasi_static_from": {"density": float(rho[quasi]), "pressure_MPa": float(pressure[quasi])},
+        "fits": common.fits(rho[quasi:], pressure[quasi:], initial_density=float(rho[0])),
+        "fits_from_1MPa": common.fits(rho, pressure),
+        # mean dP/drho (MPa) from the start to rho = 0.85 and from 0.85 to 0.95
+        "slope_below_085": (p085 - pressure[0]) / (0.85 - rho[0]) if p085 is not None else None,
+        "slope_085_095": (p095 - p085) / 0.10 if p095 is not None else None,
+        "non_affine_at_085": {
+            "density": common.snapshot_density(run, at),
+            "rms_diameters": float(np.sqrt(np.mean(shift**2))),
+            "max_diameters": float(shift.max()),
+        },
+        "coordination_at_stages": stages,
+        "final_coordination": final_counts.tolist(),
+        "final_fraction_cn_5_6": float(final_counts[5:7].sum() / final_counts.sum()),
+        "wall_time_s": summary["statistics"]["wall_time_s"],
+        "steps": summary["statistics"]["steps"],
+        "max_kinetic_to_internal": summary["statistics"]["max_kinetic_to_internal"],
+        "warnings": summary.get("warnings", []),
+    }
+
+
+def main(argv: list[str] | None = None) -> dict:
+    """Run the study; returns what it writes to ``OUT/results.json``."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="the small size the tests use")
+    parser.add_argument("-o", "--output", required=True, help="output folder")
+    parser.add_argument("--only", nargs="*", choices=list(STAGES), help="these packings only")
+    parser.add_argument(
+        "--fineness",
+        type=float,
+        help="override the size's mesh fineness (and scale its target time step with it)",
+    )
+    parser.add_argument("--quiet", action="store_true", help="no progress lines")
+    args = parser.parse_args(argv)
+    size = QUICK if args.quick else FULL
+    if args.fineness:  # the same added mass: the target step scales with the element size
+        step = size.target_time_step * size.fineness / args.fineness
+        size = replace(size, fineness=args.fineness, target_time_step=step)
+    out = Path(args.output)
+    scene = scene_for(size)
+    results: dict = {"size": "quick" if args.quick else "full", "settings": asdict(size)}
+    results["cases"] = {}
+    for kind in args.only or list(STAGES):
+        start = time.perf_counter()
+        packing = build_packing(kind, size.discs[kind])
+        summary = common.run_case(
+            out / kind, scene, packing, progress=None if args.quiet else print
+        )
+        results["cases"][kind] = analyse(out / kind, kind, summary)
+        print(f"{kind}: {time.perf_counter() - start:.1f} s (run and analysis)")
+    common.write_json(out / "results.json", results)
+    return results
+
+
+if __name__ == "__main__":
+    main()

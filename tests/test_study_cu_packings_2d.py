@@ -1,0 +1,107 @@
+"""Reported trends of cu-packings-2d, checked on the study's quick size (studies/cu_packings_2d).
+
+The quick size presses 16 tetragonal, 20 HCP, 24 honeycomb and 24 random Cu discs (d = 2 mm,
+fineness 6, explicit, 2000 mm/s with mass scaling to a 6e-8 s step) to rho = 0.97. Each test
+names the statement of ../shared/reference/reported_trends.md it checks. Statements the quick
+size does not reproduce are expected failures with the reason found (studies/cu_packings_2d/
+README.md has the figures).
+"""
+
+import numpy as np
+import pytest
+
+from studies.cu_packings_2d import compute, figures
+
+
+@pytest.fixture(scope="module")
+def study(tmp_path_factory):
+    """Run the quick study once for this module: (results dict, output folder)."""
+    out = tmp_path_factory.mktemp("cu_packings_2d")
+    return compute.main(["--quick", "-o", str(out), "--quiet"]), out
+
+
+def case(study, kind: str) -> dict:
+    return study[0]["cases"][kind]
+
+
+def test_every_packing_reaches_the_target_density(study):
+    """The quick study presses all four packings to its target rho = 0.97 (the run stops there;
+    the recorded final density may overshoot by one recorded interval, 0.005)."""
+    for kind in compute.STAGES:
+        assert case(study, kind)["final_density"] == pytest.approx(0.97, abs=0.005), kind
+
+
+def test_pressure_rises_steeply_above_085_in_rearranging_packings(study):
+    """'P rises slowly while rho is low and steeply once rho > ~0.85' (Fig. 2). For the random
+    and honeycomb packings the mean slope dP/drho from 0.85 to 0.95 is at least twice the mean
+    slope from the start to 0.85 (a factor 2 is the least that "steeply" can mean). Tetragonal
+    and HCP are excluded: the paper says their pressure 'increases rapidly at the early stage'."""
+    for kind in ("random", "honeycomb"):
+        c = case(study, kind)
+        assert c["slope_085_095"] > 2.0 * c["slope_below_085"], kind
+
+
+def test_honeycomb_has_the_lowest_double_log_r2(study):
+    """'Double-log fit: R^2 ... lowest for honeycomb' (Fig. 3), fitted on the quasi-static part
+    of each loading curve (from where kinetic / internal energy stays below 5%)."""
+    r2 = {kind: case(study, kind)["fits"]["doublelog"]["R2"] for kind in compute.STAGES}
+    assert min(r2, key=r2.get) == "honeycomb", r2
+
+
+@pytest.mark.xfail(
+    reason="the symmetric tetragonal compact rises in steps as all its contacts engage their next "
+    "boundary node together; R^2 0.930 at fineness 6, 0.944 at 12, below random's 0.982 (README)",
+    strict=True,
+)
+def test_lattices_fit_the_double_log_law_better_than_random(study):
+    """'R^2 very high for tetragonal and HCP, high for random': both lattices' double-log R^2
+    exceed the random packing's (quasi-static part, as above)."""
+    r2 = {kind: case(study, kind)["fits"]["doublelog"]["R2"] for kind in compute.STAGES}
+    assert r2["tetragonal"] > r2["random"] and r2["hcp"] > r2["random"], r2
+
+
+def test_lattices_densify_without_sliding_while_random_and_honeycomb_rearrange(study):
+    """'Tetragonal and HCP densify by plastic deformation without relative sliding; honeycomb
+    slips locally and collapses; random first rearranges by sliding/rolling'. At rho = 0.85 the
+    RMS centroid displacement away from uniform compression stays below 5% of a diameter in
+    both lattices and is more than three times the larger of the two in random and
+    honeycomb packings."""
+    lattice = max(
+        case(study, k)["non_affine_at_085"]["rms_diameters"] for k in ("tetragonal", "hcp")
+    )
+    assert lattice < 0.05
+    for kind in ("random", "honeycomb"):
+        assert case(study, kind)["non_affine_at_085"]["rms_diameters"] > 3.0 * lattice, kind
+
+
+def test_random_coordination_shifts_up_and_five_six_dominate(study):
+    """'Coordination number (walls counted) shifts up with rho; near full density CN = 5 and 6
+    dominate' (Fig. 6, random packing): the mean CN grows from stage to stage and at the final
+    density more than half the particles have CN 5 or 6."""
+    c = case(study, "random")
+    histograms = [s["coordination"] for s in c["coordination_at_stages"].values()]
+    histograms.append(c["final_coordination"])
+    means = [np.dot(np.arange(len(h)), h) / np.sum(h) for h in histograms]
+    assert np.all(np.diff(means) > 0.0), means
+    assert c["final_fraction_cn_5_6"] > 0.5
+
+
+@pytest.mark.xfail(
+    reason="a coarse-mesh effect: at fineness 6 P(0.95) spreads 401-712 MPa; at fineness 12 "
+    "tetragonal and HCP agree within 5% (503.8, 529.4 MPa; study README)",
+    strict=True,
+)
+def test_curves_nearly_coincide_above_095(study):
+    """'Above rho ~ 0.95 the curves of the different packings nearly coincide': P(0.95) of each
+    packing lies within 20% of the four packings' mean (20% is what 'nearly' is read as; the
+    paper's Fig. 2 shows no scatter band)."""
+    p = np.array([case(study, k)["pressure_at"]["0.95"] for k in compute.STAGES])
+    assert np.all(np.abs(p - p.mean()) <= 0.2 * p.mean()), p
+
+
+def test_figures_are_written(study):
+    """The figure script draws every figure from the compute script's output (a PNG each)."""
+    written = figures.main([str(study[1])])
+    assert len(written) >= 4 + 4 + 1
+    for path in written:
+        assert path.stat().st_size > 1000, path

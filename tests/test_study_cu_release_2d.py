@@ -1,0 +1,79 @@
+"""Reported trends of cu-release-2d, checked on the study's quick size (studies/cu_release_2d).
+
+The quick size presses 20 gravity-deposited Cu discs (d = 1 mm, fineness 6, explicit, 1000 mm/s,
+mass scaling to a 3e-8 s step) to 800 MPa and releases them. Each test names the statement of
+../shared/reference/reported_trends.md it checks; statements the quick size does not reproduce
+are expected failures with the reason found (studies/cu_release_2d/README.md).
+"""
+
+import pytest
+
+from studies.cu_release_2d import compute, figures
+
+
+@pytest.fixture(scope="module")
+def study(tmp_path_factory):
+    """Run the quick study once for this module: (results dict, output folder)."""
+    out = tmp_path_factory.mktemp("cu_release_2d")
+    return compute.main(["--quick", "-o", str(out), "--quiet"]), out
+
+
+def test_three_densification_stages(study):
+    """'Three stages: rearrangement (rho rises quickly at low P), plastic deformation, then
+    from rho ~ 0.95 little gain for much pressure': the mean drho/dP falls from stage to stage
+    (below 10 MPa, from 10 MPa to rho = 0.95, above 0.95) by at least a factor 2 each time (the
+    least that a change of stage can mean)."""
+    s = study[0]["stages"]
+    assert s["slope_rearrangement"] > 2.0 * s["slope_plastic"]
+    assert s["slope_plastic"] > 2.0 * s["slope_bulk"]
+
+
+def test_double_log_law_fits_with_high_linearity(study):
+    """'Double-log law fits the simulated curve with high linearity': R^2 >= 0.95 on the
+    quasi-static part of the loading (from where kinetic / internal energy stays below 5%)."""
+    assert study[0]["fits"]["doublelog"]["R2"] >= 0.95
+
+
+def test_release_frees_the_compact_and_interiors_relax_but_keep_residual_stress(study):
+    """'After release particle interiors relax; residual stress stays': the release ends at zero
+    punch pressure (within 1 MPa: the force criterion of the release stage), the height
+    recovers (springback > 0), and the interior elements keep between 30% and 80% of their
+    peak-load von Mises stress (neither unchanged nor relaxed to nothing)."""
+    r = study[0]
+    assert r["final_stage"] == "release"
+    assert abs(r["final_punch_pressure_MPa"]) < 1.0
+    assert r["springback"]["height_recovered_mm"] > 0.0
+    assert 0.3 < r["residual_fraction"]["interior"] < 0.8
+
+
+@pytest.mark.xfail(
+    reason="the surface layer keeps the same fraction of its peak stress as the interior: 0.668 "
+    "vs 0.678 at fineness 6, 0.629 vs 0.627 at fineness 12 (README)",
+    strict=True,
+)
+def test_residual_stress_stays_at_particle_surfaces(study):
+    """'Large residual stress stays at contact areas and particle edges; interiors relax': the
+    surface-layer elements keep a larger fraction of their peak von Mises stress than the
+    interior elements, by at least 10% of the interior fraction."""
+    fraction = study[0]["residual_fraction"]
+    assert fraction["surface"] > 1.1 * fraction["interior"]
+
+
+@pytest.mark.xfail(
+    reason="20 discs in about four layers with smooth walls form no stress gradient with height "
+    "(correlation near 0 at peak and after release, README); the paper's statement rests on three "
+    "tracked particles",
+    strict=True,
+)
+def test_particles_near_the_upper_punch_keep_higher_stress(study):
+    """'Particles nearer the upper punch keep a higher mean von Mises stress': the correlation of
+    particle mean von Mises stress with centroid height is positive (> 0.3) after release."""
+    assert study[0]["particle_stress"]["released"]["height_stress_correlation"] > 0.3
+
+
+def test_figures_are_written(study):
+    """The figure script draws rho-P, the fit, nine stress snapshots and the height profile."""
+    written = figures.main([str(study[1])])
+    assert len(written) == 2 + 9 + 1
+    for path in written:
+        assert path.stat().st_size > 1000, path
