@@ -94,15 +94,19 @@ def _pressure_at(recorder, density):
 @pytest.mark.parametrize("fixture", ["implicit_run", "explicit_run"])
 def test_pressed_to_density_and_released(fixture, request):
     """Loading stops at rho = 0.97 (a box-measure target is met exactly: 1e-12); release ends
-    with zero punch force; the final snapshot keeps residual von Mises stress above half the
-    initial yield stress somewhere (plastic deformation locks in stress; an unloaded elastic
-    compact would be stress-free); springback (height recovered) is positive; penetration stays
-    below 1% of the element size (penalty factor 10 at ~600 MPa)."""
+    with zero punch force and the bottom punch unloaded; the final snapshot keeps residual von
+    Mises stress above half the initial yield stress somewhere (plastic deformation locks in
+    stress; an unloaded elastic compact would be stress-free); springback (height recovered) is
+    positive; penetration stays below 1% of the element size (penalty factor 10 at ~600 MPa)."""
     recorder, summary = request.getfixturevalue(fixture)
     assert summary["status"] == "completed"
     assert summary["peak"]["relative_density"] == pytest.approx(0.97, rel=1e-12)
     assert recorder.rows[-1]["stage"] == "release"
     assert recorder.rows[-1]["punch_pressure_MPa"] == 0.0
+    # the compact is free, not merely parted from a punch that outran its springback: the
+    # bottom punch carries < 1% of the peak load (the explicit release criterion)
+    peak = summary["peak"]["punch_pressure_MPa"]
+    assert abs(recorder.rows[-1]["bottom_pressure_MPa"]) < 0.01 * peak
     final = recorder.snapshots[-1]
     assert final.step == recorder.rows[-1]["step"]
     assert final.cell_data["von_mises"].max() > 0.5 * YIELD
@@ -341,3 +345,20 @@ def test_snapshots_carry_contact_forces_for_the_force_network(implicit_run):
     contacts = find_contacts(snapshot_from_fields(peak, die_width=4.0, cavity_height=height))
     assert contacts.force_source == "contact_force"
     assert contacts.coordination_numbers(walls=True, load_carrying=True).tolist() == [4, 4, 4, 4]
+
+
+def test_explicit_release_waits_for_the_compact_to_unload():
+    """With heavy mass scaling (target step 6e-8 s, about 10x the mass) the compact springs back
+    more slowly than the punch retracts at 2000 mm/s, so the punch parts from a still-loaded
+    compact; the release stage must go on until the bottom punch carries < 1% of the peak load
+    (the compact is free), and the height recovered must be positive."""
+    recorder, summary = _run(
+        "explicit",
+        "target_density = 0.9\npunch_speed = 2000.0",
+        'target_time_step = 6e-8\nelement = "fbar"',
+    )
+    peak = summary["peak"]["punch_pressure_MPa"]
+    assert recorder.rows[-1]["stage"] == "release"
+    assert recorder.rows[-1]["punch_pressure_MPa"] == 0.0
+    assert abs(recorder.rows[-1]["bottom_pressure_MPa"]) < 0.01 * peak
+    assert summary["springback"]["height_recovered_mm"] > 0.0

@@ -47,7 +47,10 @@ from mpfem.solver.explicit import TimeStepError
 # explicit runs record every record_every x RECORD_STRIDE steps (scene [output] record_every)
 RECORD_STRIDE = 100
 # strain whose elastic energy sets the scale below which the energy balance is not judged
+# (or the kinetic energy of the compact at the punch speed, if larger)
 BALANCE_FLOOR_STRAIN = 1e-3
+# release ends when the bottom punch carries less than this fraction of the peak punch force
+RELEASE_BOTTOM_FRACTION = 0.01
 # the kinetic / internal ratio is judged once the punch has done this fraction of its travel
 KINETIC_RATIO_FROM_TRAVEL = 0.1
 
@@ -174,17 +177,28 @@ def _step(model, setup, options, program, state: SolverState, dt: float):
     return contacts
 
 
-def _check_energy(state: SolverState, options: ExplicitOptions, log: RunLog) -> None:
+def _balance_floor(model: CompactionModel, setup: ExplicitSetup, speed: float) -> float:
+    """Energy scale (N mm / mm) below which the energy balance is not judged: the larger of the
+    elastic energy of the solid at a strain of BALANCE_FLOOR_STRAIN and the kinetic energy of
+    the compact (scaled masses) moving at the punch speed ``speed`` (mm/s)."""
+    elastic = 0.5 * model.largest_modulus * BALANCE_FLOOR_STRAIN**2 * model.solid_area
+    return max(elastic, 0.5 * float(setup.mass.sum()) * speed**2)
+
+
+def _check_energy(state: SolverState, options: ExplicitOptions, floor: float) -> None:
     """Stop on non-finite values or an energy-balance violation.
 
     The error is judged relative to the largest of the external work, the internal and kinetic
-    energies and a floor: the elastic energy of the solid at a strain of BALANCE_FLOOR_STRAIN.
-    The floor keeps the first steps, where central differences leave a kinetic energy of half
-    a step's velocity change (dt^2/8 F M^-1 F) against almost no work, from counting.
+    energies and a floor (:func:`_balance_floor`). With a constant step the balance error of
+    central differences is exactly -dt^2/8 F M^-1 F (F the net nodal force): the kinetic energy
+    of half a step's velocity change, which no work pays for. The floor keeps it from counting
+    while little work is done: in the first steps, and where the punch strikes nodes at rest
+    (F = k v dt for a penalty spring k and punch speed v, an error of (omega dt)^4 / 4 <= 1.3
+    times the struck nodes' kinetic energy at speed v, omega^2 = k / m, omega dt <= 2 x 0.8 x
+    0.94), which grows with mass scaling and punch speed like the compact's 1/2 M v^2. An
+    unstable step makes F, and with it the error, grow past any floor within a few steps.
     """
     energy = state.energy
-    model = log.model
-    floor = 0.5 * model.largest_modulus * BALANCE_FLOOR_STRAIN**2 * model.solid_area
     scale = max(abs(energy.external), energy.internal, energy.kinetic, floor)
     error = abs(energy.balance_error)
     finite = np.isfinite(energy.kinetic) and np.isfinite(error)
@@ -208,7 +222,15 @@ def _stage_over(state, program, contacts, log) -> bool:
         )
     if state.stage == HOLD:
         return state.time >= state.stage_start + program.hold_time
-    if contacts.top_force <= 0.0:
+    # release: the punch has let go and the compact has unloaded. A punch that retracts faster
+    # than the compact springs back loses contact while the compact is still loaded; the stage
+    # goes on until the bottom punch too carries less than RELEASE_BOTTOM_FRACTION of the peak
+    # load (the compact is free, its residual stresses balanced within it and by the walls).
+    peak_force = log.stats.peak_pressure * log.model.width
+    if (
+        contacts.top_force <= 0.0
+        and abs(contacts.bottom_force) <= RELEASE_BOTTOM_FRACTION * peak_force
+    ):
         return True
     if state.travel <= 0.0:
         log.warn("the punch went back to its initial position before the force vanished")
@@ -225,9 +247,12 @@ def run_explicit(
     setup: ExplicitSetup,
 ) -> tuple[SolverState, str]:
     """Step the explicit solver from ``state`` to the end of the program ("completed") or to
-    max_steps steps of this call ("max_steps", checkpoint written)."""
+    max_steps steps of this call ("max_steps", checkpoint written). A step that inverts an
+    element or breaks the energy balance raises CompactionError after checkpointing the state
+    before it."""
     stride = log.record_every * RECORD_STRIDE
     steps_here = 0
+    floor = _balance_floor(model, setup, program.speed)
     judge_from = KINETIC_RATIO_FROM_TRAVEL * min(program.target_displacement, model.initial_height)
     while state.stage != DONE:
         if options.max_steps and steps_here >= options.max_steps:
@@ -239,18 +264,23 @@ def run_explicit(
             except TimeStepError as error:
                 log.checkpoint(state.to_checkpoint())
                 raise CompactionError(f"explicit step {state.step}: {error}") from error
+        before = state.shallow_copy()
         try:
             contacts = _step(model, setup, options, program, state, state.time_step)
+            _check_energy(state, options, floor)
         except ElementInversionError as error:
+            log.checkpoint(before.to_checkpoint())
             body = int(model.mesh.element_body[error.element])
             raise CompactionError(
                 f"explicit step {state.step + 1}: element {error.element} of particle {body} "
                 f"inverted ({error}); lower safety_factor, raise hourglass_coefficient or "
                 "bulk_viscosity_linear, lower the punch speed or refine the mesh"
             ) from error
+        except CompactionError:
+            log.checkpoint(before.to_checkpoint())
+            raise
         steps_here += 1
         log.stats.steps += 1
-        _check_energy(state, options, log)
         if contacts.max_penetration_fraction > options.penetration_warning:
             log.warn(
                 f"penetration reached {contacts.max_penetration_fraction:.3f} of the element "

@@ -6,7 +6,9 @@ Increment control (MSC Marc style): an increment converged in at most ``easy_ite
 the next one by ``growth`` (up to ``max_increment``); a failed one (no convergence, inverted
 element) is retried at ``cutback`` times the size; after ``max_cutbacks`` consecutive failures
 or below ``min_increment`` the run writes a checkpoint and stops with a CompactionError saying
-what to change. The predictor is the last increment's displacement scaled to the new size.
+what to change; a singular tangent (a particle that nothing holds, without stabilisation) stops
+it at once, as no increment size cures it. The predictor is the last increment's displacement
+scaled to the new size.
 """
 
 from __future__ import annotations
@@ -15,10 +17,14 @@ import numpy as np
 
 from mpfem.assembly import sparsity_pattern
 from mpfem.compaction.bookkeeping import CompactionError, RunLog
-from mpfem.compaction.increment import solve_increment, stabilisation_stiffness
+from mpfem.compaction.increment import (
+    SingularTangentError,
+    solve_increment,
+    stabilisation_stiffness,
+)
 from mpfem.compaction.loading import DONE, HOLD, LOAD, RELEASE, LoadingProgram
 from mpfem.compaction.measures import element_fields
-from mpfem.compaction.model import CompactionModel
+from mpfem.compaction.model import CompactionModel, evaluate_contacts
 from mpfem.compaction.options import ImplicitOptions
 from mpfem.compaction.state import SolverState
 from mpfem.contact import ContactParameterError
@@ -72,6 +78,24 @@ def _failure_message(error: Exception, model: CompactionModel, state: SolverStat
         f"{state.travel:.6g} mm failed{where}: {error}. Increment {dt * speed:.3e} mm after "
         f"the allowed cutbacks. Try a smaller initial_increment / max_increment, more "
         f"max_iterations, a larger stabilisation, a lower [contact] penalty_factor or a finer mesh"
+    )
+
+
+def _singular_message(model: CompactionModel, state: SolverState, height: float, beta: float):
+    """The error of a singular tangent, naming the particles that touch nothing at the start of
+    the increment (their rigid-body motion is what nothing holds)."""
+    contacts = evaluate_contacts(model, state.nodes, state.nodes, height, state.contacts, 1.0, True)
+    touched = np.unique(contacts.rows[contacts.values != 0.0] // 2)
+    free = np.setdiff1d(np.arange(model.mesh.n_bodies), model.mesh.node_body[touched])
+    if free.size:
+        what = f"particle(s) {', '.join(map(str, free))}, which touch nothing"
+    else:
+        what = "a particle (turning about a single contact, say)"
+    remedy = "set [solver] stabilisation > 0 (default 1e-6)" if beta == 0.0 else "raise it"
+    return (
+        f"implicit increment {state.step + 1} in stage {state.stage!r} at punch travel "
+        f"{state.travel:.6g} mm: singular tangent, nothing holds the rigid-body motion of "
+        f"{what} (stabilisation = {beta:g}); {remedy}"
     )
 
 
@@ -137,6 +161,10 @@ def run_implicit(
                 model, state.nodes, quad_state, state.contacts, height, dt, start,
                 stabilisation, pattern, options, state.step + 1,
             )  # fmt: skip
+        except SingularTangentError as error:
+            log.checkpoint(state.to_checkpoint())
+            message = _singular_message(model, state, height, options.stabilisation)
+            raise CompactionError(message) from error
         except (NewtonConvergenceError, ElementInversionError, ContactParameterError) as error:
             log.stats.cutbacks += 1
             consecutive += 1

@@ -14,6 +14,7 @@ all contacts; its work 1/2 u . S u per increment is reported as numerical dissip
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -44,6 +45,22 @@ def stabilisation_stiffness(model: CompactionModel, beta: float) -> np.ndarray:
     """Diagonal S (2 n,) of the pseudo-viscous stabilisation, N/mm (see the module docstring)."""
     mass = model.node_mass
     return np.repeat(beta * model.largest_modulus * mass / mass.mean(), 2)
+
+
+class SingularTangentError(RuntimeError):
+    """The tangent is exactly singular: some rigid-body motion is held by nothing."""
+
+
+def direct_solve(matrix: sp.csc_matrix, rhs: np.ndarray) -> np.ndarray:
+    """scipy's sparse direct solve of K x = b. An exactly singular K raises
+    SingularTangentError where scipy would warn and return NaN: a smaller increment leaves a
+    free rigid-body motion free (its pivots may then merely miss the exact zero)."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", spla.MatrixRankWarning)
+        try:
+            return spla.spsolve(matrix, rhs)
+        except spla.MatrixRankWarning as error:
+            raise SingularTangentError(str(error)) from None
 
 
 def krylov_solver(tolerance: float):
@@ -78,10 +95,12 @@ def solve_increment(
 
     ``start`` (2 n,) is the predictor u0 (mm). Augmented-Lagrangian contact repeats the solve
     with updated multipliers until the penetration tolerance is met. Raises
-    NewtonConvergenceError (its ``__cause__`` an ElementInversionError where one inverted).
+    NewtonConvergenceError (its ``__cause__`` an ElementInversionError where one inverted), or
+    SingularTangentError from the direct solver.
     """
     elements = model.mesh.elements
-    linear = krylov_solver(options.krylov_tolerance) if options.linear_solver == "krylov" else None
+    krylov = options.linear_solver == "krylov"
+    linear = krylov_solver(options.krylov_tolerance) if krylov else direct_solve
     n = model.mesh.n_nodes
     states = contact_states
     normal = model.settings.normal

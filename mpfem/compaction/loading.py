@@ -4,11 +4,16 @@ Stages, in order: ``load`` (the punch moves down at the punch speed, or follows 
 displacement-time curve, until the target density, pressure or displacement is reached),
 ``hold`` (punch held at its final position for ``hold_time`` s: a constant-position hold, not a
 constant-pressure one), ``release`` (the punch retracts at the loading speed until its force is
-zero, i.e. no node touches it; the compact stays in the die with its residual stresses).
+zero, i.e. no node touches it, and, in the explicit solver, until the bottom punch carries less
+than 1% of the peak load too, so that a punch outrunning the compact's springback does not end
+the stage early; the compact stays in the die with its residual stresses).
 
 Relative density is the box measure rho = A_s / (W h), so a target density is a target punch
 height h = A_s / (W rho): targets of density and displacement are met exactly by the last
-increment; a target pressure is met by the first increment that reaches it.
+increment; a target pressure is met by the first increment that reaches it. No target may take
+the punch beyond full density (rho = 1): plastic flow keeps the solid's volume, so beyond it the
+particles make room by passing through one another (their polygon edges cross, which
+node-to-segment contact does not see) and the run would go on without complaint.
 """
 
 from __future__ import annotations
@@ -63,15 +68,17 @@ class LoadingProgram:
                     f"[loading] target_density {loading.target_density} is below the initial "
                     f"relative density {solid_area / (width * initial_height):.4f}"
                 )
+        full_density = initial_height - solid_area / width  # travel until A_s fills the die
         if loading.punch_displacement is not None:
             target_displacement = loading.punch_displacement
         if not np.isfinite(target_displacement):
-            # a pressure target alone: travel at most to full density (solid area fills the die)
-            target_displacement = initial_height - solid_area / width
-        if target_displacement >= initial_height:
+            # a pressure target alone: travel at most to full density
+            target_displacement = full_density
+        if target_displacement > full_density:
             raise SceneError(
-                f"[loading] the punch would travel {target_displacement:g} mm, beyond the "
-                f"cavity height {initial_height:g} mm"
+                f"[loading] the punch would travel {target_displacement:g} mm, beyond full "
+                f"density (rho = 1: the solid fills the cavity) at {full_density:.6g} mm, where "
+                "the particles could only overlap; give a smaller punch_displacement"
             )
         curve = np.array(loading.displacement_curve, dtype=float).reshape(-1, 2)
         return cls(

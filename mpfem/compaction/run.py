@@ -127,6 +127,18 @@ def _number(value: float) -> float | None:
     return float(value) if math.isfinite(value) else None
 
 
+def _finite_numbers(value):
+    """``value`` (nested dicts and lists) with every NaN or infinity replaced by None: a failed
+    run's state may hold them, and JSON has no spelling for them (it writes null)."""
+    if isinstance(value, dict):
+        return {key: _finite_numbers(item) for key, item in value.items()}
+    if isinstance(value, list):
+        return [_finite_numbers(item) for item in value]
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
 def _summary(scene, model, state: SolverState, log: RunLog, status: str, setup) -> dict:
     height = model.initial_height - state.travel
     energy = state.energy
@@ -199,4 +211,4 @@ def _summary(scene, model, state: SolverState, log: RunLog, status: str, setup) 
         )
         limit = parse_options("explicit", scene.solver.options).kinetic_ratio_limit
         summary["statistics"]["quasi_static"] = log.stats.max_kinetic_ratio <= limit
-    return summary
+    return _finite_numbers(summary)

@@ -8,7 +8,8 @@ arrays and numbers (stored as NPZ without pickle by the file recorder).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields
+import copy
+from dataclasses import dataclass, fields, replace
 
 import numpy as np
 
@@ -104,6 +105,14 @@ class SolverState:
             previous_time_step=0.0,
             energy=EnergyLedger(),
         )
+
+    def shallow_copy(self) -> SolverState:
+        """A copy sharing the arrays, with its own energy ledger: the state before a step, kept
+        for a checkpoint should the step fail (the solvers replace the arrays of a state, they
+        never write into them)."""
+        twin = copy.copy(self)
+        twin.energy = replace(self.energy)
+        return twin
 
     def to_checkpoint(self) -> dict:
         """Flat dict of arrays and numbers."""
