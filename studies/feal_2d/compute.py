@@ -1,0 +1,183 @@
+"""feal-3d in 2D: soft/hard disc mixtures, natural vs vibrated packing, to 200 MPa, hold, release.
+
+Run from the repository root::
+
+    python -m studies.feal_2d.compute --quick -o runs/feal_2d_quick
+    python -m studies.feal_2d.compute -o runs/feal_2d
+
+Two runs (``OUT/natural/`` and ``OUT/vibrated/``) of equal discs (d = 1 mm), 25 wt% soft
+(Al-like) and 75 wt% hard (Fe-like), gravity-deposited with the same seed, the second shaken
+while it settles; each pressed (explicit) to a punch pressure of 200 MPa, held, released.
+``OUT/results.json`` holds the densities at the paper's pressures (7, 50, 100, 200 MPa), soft
+against hard statistics of von Mises stress and plastic strain at 200 MPa and after release,
+layer densities (bottom, middle, top) at 200 MPa, and residual stress next to the die wall
+against the interior.
+
+Materials: ../shared/reference/materials.toml [feal_3d.soft], [feal_3d.hard] (densities
+2.70 and 7.87 g/cm^3 are handbook values the paper does not give), mu = 0.2, smooth die wall.
+The paper's vibration settings are not given; the shaking here is 60 Hz at a quarter of a
+diameter for 1 s during the fill.
+"""
+
+from __future__ import annotations
+
+import argparse
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+
+from mpfem.analysis import Snapshot, layer_densities, material_statistics, particle_statistics
+from packings import Vibration, assign_by_mass
+from packings.deposit import deposit
+from packings.sizes import monodisperse
+from studies import common
+
+DIAMETER = 1.0  # mm
+SOFT = {"law": "power", "E": 62590.0, "nu": 0.33, "C": 225.9, "n": 0.25, "density": 2.70}
+HARD = {"law": "power", "E": 120000.0, "nu": 0.25, "C": 575.3, "n": 0.237, "density": 7.87}
+SOFT_MASS_FRACTION = 0.25
+PRESSURES = (7.0, 50.0, 100.0, 200.0)  # MPa, the paper's Fig. 3 stages
+PEAK_PRESSURE = 200.0
+PACKINGS = {"natural": False, "vibrated": True}  # name -> shaken while filling
+VIBRATION = Vibration(
+    frequency_hz=60.0, amplitude_mm=0.25 * DIAMETER, duration_s=1.0, during_fill=True
+)
+
+
+@dataclass(frozen=True)
+class Size:
+    """Particles, mesh and explicit-solver settings of one size of the study."""
+
+    discs: int
+    fineness: float
+    punch_speed: float  # mm/s
+    target_time_step: float  # s (0: no mass scaling)
+    hold_time: float  # s
+    record_every: int
+    fields_every: int
+
+
+QUICK = Size(32, 6.0, 2000.0, 3e-8, 1e-4, 1, 4)
+FULL = Size(200, 12.0, 250.0, 0.0, 1e-3, 2, 10)
+
+
+def build_packing(vibrated: bool, discs: int, seed: int = 1):
+    """Equal discs, soft/hard by mass, deposited with or without shaking (same seed for both)."""
+    rng = np.random.default_rng(seed)
+    diameters = monodisperse(discs, DIAMETER)
+    mixture = assign_by_mass(
+        diameters,
+        {"soft": SOFT_MASS_FRACTION, "hard": 1.0 - SOFT_MASS_FRACTION},
+        {"soft": SOFT["density"], "hard": HARD["density"]},
+        rng,
+    )
+    packing = deposit(
+        diameters,
+        materials=mixture.material,
+        densities=mixture.densities,
+        seed=seed,
+        vibration=VIBRATION if vibrated else None,
+    )
+    packing.meta["mixture"] = mixture.to_meta()
+    return packing
+
+
+def scene_for(size: Size) -> str:
+    """The scene TOML shared by both packings."""
+    solver = {"kind": "explicit", "element": "fbar"}
+    if size.target_time_step > 0.0:
+        solver["target_time_step"] = size.target_time_step
+    return common.scene_toml(
+        {"soft": SOFT, "hard": HARD},
+        contact={"friction": 0.2, "wall_friction": 0.0},
+        mesh={"fineness": size.fineness},
+        loading={
+            "target_pressure": PEAK_PRESSURE,
+            "punch_speed": size.punch_speed,
+            "hold_time": size.hold_time,
+            "unload": True,
+        },
+        solver=solver,
+        output={"record_every": size.record_every, "fields_every": size.fields_every},
+    )
+
+
+def by_material(snapshot: Snapshot) -> dict:
+    """Soft and hard statistics of von Mises stress (MPa) and equivalent plastic strain."""
+    out = {}
+    for field in ("von_mises", "equivalent_plastic_strain"):
+        for label, stats in material_statistics(snapshot, field).items():
+            out.setdefault(label, {})[field] = asdict(stats)
+    return out
+
+
+def wall_and_interior(snapshot: Snapshot) -> dict:
+    """Mean particle von Mises stress (MPa) of particles within one diameter of a side wall
+    (by centroid) and of the others."""
+    stats = particle_statistics(snapshot)
+    x = stats.centroid[:, 0]
+    near = (x < DIAMETER) | (x > snapshot.die_width - DIAMETER)
+    return {
+        "near_wall_MPa": float(np.average(stats.mean[near], weights=stats.area[near])),
+        "interior_MPa": float(np.average(stats.mean[~near], weights=stats.area[~near])),
+        "near_wall_particles": int(near.sum()),
+    }
+
+
+def analyse(folder: Path, summary: dict) -> dict:
+    """Derived numbers of one run (see the module docstring)."""
+    rows = common.read_rows(folder)
+    load = [r for r in rows if r["stage"] == "load"]
+    rho = np.array([float(r["relative_density"]) for r in load])
+    pressure = np.array([float(r["punch_pressure_MPa"]) for r in load])
+    run = common.open_run(folder)
+    peak = run.snapshot(run.snapshot_near_pressure(PEAK_PRESSURE, "load"))
+    released = run.snapshot(-1)
+    layers = layer_densities(peak, 3)
+    return {
+        "particles": int(run.packing.n_particles),
+        "initial_density_discs": float(run.packing.relative_density()),
+        "mass_fractions": run.packing.meta.get("mixture", {}),
+        "initial_density_mesh": float(rho[0]),
+        "density_at_pressure": dict(
+            zip(map(str, PRESSURES), common.density_at(rho, pressure, PRESSURES), strict=True)
+        ),
+        "peak_density": float(rho.max()),
+        "final_density": float(rows[-1]["relative_density"]),
+        "final_stage": str(rows[-1]["stage"]),
+        "peak": {"materials": by_material(peak), "wall": wall_and_interior(peak)},
+        "released": {"materials": by_material(released), "wall": wall_and_interior(released)},
+        "layers_at_peak": dict(zip(layers.names, layers.density.tolist(), strict=True)),
+        "springback": summary.get("springback"),
+        "wall_time_s": summary["statistics"]["wall_time_s"],
+        "steps": summary["statistics"]["steps"],
+        "warnings": summary.get("warnings", []),
+    }
+
+
+def main(argv: list[str] | None = None) -> dict:
+    """Run the study; returns what it writes to ``OUT/results.json``."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="the small size the tests use")
+    parser.add_argument("-o", "--output", required=True, help="output folder")
+    parser.add_argument("--seed", type=int, default=1, help="packing seed (default 1)")
+    parser.add_argument("--quiet", action="store_true", help="no progress lines")
+    args = parser.parse_args(argv)
+    size = QUICK if args.quick else FULL
+    out = Path(args.output)
+    scene = scene_for(size)
+    results: dict = {"size": "quick" if args.quick else "full", "settings": asdict(size)}
+    results["seed"] = args.seed
+    for name, vibrated in PACKINGS.items():
+        packing = build_packing(vibrated, size.discs, args.seed)
+        summary = common.run_case(
+            out / name, scene, packing, progress=None if args.quiet else print
+        )
+        results[name] = analyse(out / name, summary)
+    common.write_json(out / "results.json", results)
+    return results
+
+
+if __name__ == "__main__":
+    main()

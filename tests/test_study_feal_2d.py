@@ -1,0 +1,110 @@
+"""Reported trends of feal-3d, checked in 2D on the study's quick size (studies/feal_2d).
+
+The quick size presses 32 equal discs (d = 1 mm, 16 soft + 16 hard: 25.5 wt% soft), natural
+and vibrated packings of the same seed, fineness 6, explicit (2000 mm/s, mass scaling to a
+3e-8 s step), to 200 MPa, holds 0.1 ms and releases. Each test names the statement of
+../shared/reference/reported_trends.md it checks (stated for 3D spheres; a 2D study checks what
+carries over). Statements the quick size does not reproduce are expected failures with the
+reason found (studies/feal_2d/README.md).
+"""
+
+import pytest
+
+from studies.feal_2d import compute, figures
+
+
+@pytest.fixture(scope="module")
+def study(tmp_path_factory):
+    """Run the quick study once for this module: (results dict, output folder)."""
+    out = tmp_path_factory.mktemp("feal_2d")
+    return compute.main(["--quick", "-o", str(out), "--quiet"]), out
+
+
+def material(study, packing: str, when: str, label: str, field: str) -> dict:
+    return study[0][packing][when]["materials"][label][field]
+
+
+def test_vibrated_is_denser_at_low_pressure_and_final_densities_close(study):
+    """'Vibrated initial packing is denser than the natural one, is denser at low P; final
+    densities of the two are close': at 50 MPa (a quarter of the peak pressure, the paper's
+    second stage) the vibrated compact is denser, and at 200 MPa the gap is less than half the
+    initial one (the difference shrinks under load). The paper's 7 MPa stage is left out: at the
+    quick size's punch speed it falls in the explicit start-up, where kinetic / internal energy
+    is 0.4-0.7 and the punch pressure does not measure the compact's resistance
+    (studies/feal_2d/README.md, which also gives 100 MPa over three seeds)."""
+    natural, vibrated = study[0]["natural"], study[0]["vibrated"]
+    assert vibrated["density_at_pressure"]["50.0"] > natural["density_at_pressure"]["50.0"]
+    start = vibrated["initial_density_mesh"] - natural["initial_density_mesh"]
+    end = abs(vibrated["peak_density"] - natural["peak_density"])
+    assert start > 0.0 and end < 0.5 * start
+
+
+def test_soft_particles_deform_more_and_carry_less_stress(study):
+    """'Soft particles deform far more than hard ones; hard particles carry the stress
+    concentrations': at 200 MPa, in both packings, the soft particles' mean plastic strain is
+    more than twice the hard particles' ("far more"), their mean von Mises stress is lower, and
+    the largest element stress is in a hard particle."""
+    for packing in ("natural", "vibrated"):
+        strain_soft = material(study, packing, "peak", "soft", "equivalent_plastic_strain")
+        strain_hard = material(study, packing, "peak", "hard", "equivalent_plastic_strain")
+        stress_soft = material(study, packing, "peak", "soft", "von_mises")
+        stress_hard = material(study, packing, "peak", "hard", "von_mises")
+        assert strain_soft["mean"] > 2.0 * strain_hard["mean"], packing
+        assert stress_soft["mean"] < stress_hard["mean"], packing
+        assert stress_hard["maximum"] > stress_soft["maximum"], packing
+
+
+def test_stress_levels_at_200_mpa_fall_in_the_reported_ranges(study):
+    """'At 200 MPa: hard particle von Mises 175-340 MPa, soft 137-240 MPa': the area-weighted
+    mean von Mises stress of each material lies inside its reported range (the range is the
+    tolerance), in both packings."""
+    for packing in ("natural", "vibrated"):
+        hard = material(study, packing, "peak", "hard", "von_mises")["mean"]
+        soft = material(study, packing, "peak", "soft", "von_mises")["mean"]
+        assert 175.0 <= hard <= 340.0, (packing, hard)
+        assert 137.0 <= soft <= 240.0, (packing, soft)
+
+
+def test_residual_stress_levels_after_release_fall_in_the_reported_ranges(study):
+    """'After release: hard centre ~80 MPa (range 60-250); soft range 25-175 MPa': the mean
+    residual von Mises stress of each material lies inside its reported range."""
+    for packing in ("natural", "vibrated"):
+        hard = material(study, packing, "released", "hard", "von_mises")["mean"]
+        soft = material(study, packing, "released", "soft", "von_mises")["mean"]
+        assert 60.0 <= hard <= 250.0, (packing, hard)
+        assert 25.0 <= soft <= 175.0, (packing, soft)
+
+
+@pytest.mark.xfail(
+    reason="packing-to-packing scatter at 32 discs: seed 1's natural compact has 74.7 MPa next to "
+    "the wall against 105.3 inside; 5 of 6 compacts of seeds 1-3 show the trend (README)",
+    strict=True,
+)
+def test_residual_stress_is_higher_next_to_the_die_wall(study):
+    """'Residual stress remains high near the die wall after release': after release the
+    particles within one diameter of a side wall have a higher mean von Mises stress than the
+    interior ones, in both packings."""
+    for packing in ("natural", "vibrated"):
+        wall = study[0][packing]["released"]["wall"]
+        assert wall["near_wall_MPa"] > wall["interior_MPa"], (packing, wall)
+
+
+@pytest.mark.xfail(
+    reason="packing-to-packing scatter at 32 discs with smooth walls: seed 1's vibrated compact "
+    "has bottom 0.8885 against top 0.8850; 4 of 6 compacts of seeds 1-3 show the trend (README)",
+    strict=True,
+)
+def test_density_is_lower_at_the_bottom_than_at_the_top(study):
+    """'Density is lower at the bottom of the compact than at the top (single-action pressing)':
+    at 200 MPa the bottom third is less dense than the top third, in both packings."""
+    for packing in ("natural", "vibrated"):
+        layers = study[0][packing]["layers_at_peak"]
+        assert layers["bottom"] < layers["top"], (packing, layers)
+
+
+def test_figures_are_written(study):
+    """The figure script draws rho-P, 2 x 6 stress snapshots, soft/hard and layer figures."""
+    written = figures.main([str(study[1])])
+    assert len(written) == 1 + 2 * 6 + 2 + 1
+    for path in written:
+        assert path.stat().st_size > 1000, path
