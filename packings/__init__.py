@@ -6,19 +6,23 @@ from packings.lattice import hcp, honeycomb, tetragonal
 from packings.mix import MaterialAssignment, assign_by_mass
 from packings.model import Die, Packing, PackingError
 from packings.sizes import GaussianSizes, bimodal, explicit, gaussian, monodisperse
+from packings.symmetry import LatticeInfo, SymmetryError, detect_lattice, unit_cell
 from packings.vibrate import Vibration
 
 __all__ = [
     "Die",
     "GaussianSizes",
+    "LatticeInfo",
     "MaterialAssignment",
     "Packing",
     "PackingError",
     "SettlingError",
+    "SymmetryError",
     "Vibration",
     "assign_by_mass",
     "bimodal",
     "default_width",
+    "detect_lattice",
     "explicit",
     "gaussian",
     "hcp",
@@ -27,4 +31,5 @@ __all__ = [
     "monodisperse",
     "save",
     "tetragonal",
+    "unit_cell",
 ]

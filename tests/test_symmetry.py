@@ -1,0 +1,180 @@
+"""Lattice detection, the square lattice's unit cell, and the cell against a whole compact."""
+
+import json
+
+import numpy as np
+import pytest
+
+import packings
+from mpfem.compaction import run_compaction
+from mpfem.results import MemoryRecorder
+from mpfem.scene import parse_scene
+from packings import LatticeInfo, SymmetryError, detect_lattice, lattice, unit_cell
+from packings.deposit import deposit
+from packings.io import dumps, from_dict
+from packings.model import Die, Packing
+from packings.sizes import monodisperse
+from packings.symmetry import DEFAULT_TOLERANCE
+
+DIAMETER = 2.0
+
+
+def _shifted(packing: Packing, index: int, shift: float) -> Packing:
+    """``packing`` with particle ``index`` moved by ``shift`` mm along x."""
+    centres = packing.centres.copy()
+    centres[index, 0] += shift
+    return Packing(packing.die, centres, packing.radii, packing.material, packing.meta)
+
+
+@pytest.mark.parametrize("n", [1, 4, 16, 25])
+def test_detects_tetragonal(n):
+    """Generated square lattices of 1, 4, 16, 25 discs are recognised with the generator's rows
+    and columns and spacing = d (the ideal sites are recomputed: round-off 1e-14 of d)."""
+    p = lattice.tetragonal(n, DIAMETER, material="Cu")
+    info = detect_lattice(p)
+    settings = p.meta["settings"]
+    assert info is not None and info.kind == "tetragonal" and info.variant == "square"
+    assert (info.rows, info.columns) == (settings["rows"], settings["columns"])
+    assert info.rows * info.columns == n
+    assert (info.spacing, info.row_spacing, info.diameter) == pytest.approx((DIAMETER,) * 3, 1e-14)
+    assert info.material == "Cu"
+
+
+def test_detects_hcp_20_and_alternating_rows():
+    """HCP of 20 discs (4 rows of 5) and an alternating-rows HCP (3 rows of 5, 4, 5) are
+    recognised as HCP with row spacing sqrt(3)/2 d (round-off 1e-14 of d), not as square."""
+    info = detect_lattice(lattice.hcp(20, DIAMETER))
+    assert info is not None and info.kind == "hcp" and info.variant == "equal rows"
+    assert (info.rows, info.columns) == (4, 5)
+    assert info.row_spacing == pytest.approx(np.sqrt(3.0) / 2.0 * DIAMETER, rel=1e-14)
+    alternating = lattice.hcp(rows=3, columns=5, diameter=DIAMETER)
+    assert alternating.meta["settings"]["variant"] == "alternating rows"
+    info = detect_lattice(alternating)
+    assert info is not None and (info.kind, info.variant) == ("hcp", "alternating rows")
+    assert (info.rows, info.columns) == (3, 5) and alternating.n_particles == 14
+
+
+def test_detection_survives_the_packing_file():
+    """A lattice written to and read back from its JSON text is still recognised: the file keeps
+    every digit the tolerance (1e-4 of d) needs."""
+    p = from_dict(json.loads(dumps(lattice.hcp(20, DIAMETER))))
+    assert detect_lattice(p) == detect_lattice(lattice.hcp(20, DIAMETER))
+
+
+def test_random_deposit_is_not_a_lattice():
+    """16 equal discs deposited by gravity in a die exactly 4 d wide (room for a 4 x 4 square
+    lattice) do not form one: no lattice is detected."""
+    p = deposit(monodisperse(16, DIAMETER), width=4 * DIAMETER, seed=1)
+    assert detect_lattice(p) is None
+
+
+def test_perturbed_lattices_are_rejected_within_tolerance():
+    """One disc of a 4 x 4 lattice moved by 10 x the tolerance is not a lattice; moved by a tenth
+    of it, it still is: the tolerance (a fraction of d) decides, in both directions."""
+    p = lattice.tetragonal(16, DIAMETER)
+    assert detect_lattice(_shifted(p, 5, 10 * DEFAULT_TOLERANCE * DIAMETER)) is None
+    assert detect_lattice(_shifted(p, 5, 0.1 * DEFAULT_TOLERANCE * DIAMETER)) is not None
+    rng = np.random.default_rng(3)
+    jitter = rng.uniform(-0.01, 0.01, p.centres.shape) * DIAMETER
+    jittered = Packing(p.die, p.centres + jitter, p.radii, p.material)
+    assert detect_lattice(jittered) is None
+
+
+def test_mixed_sizes_materials_and_other_packings_are_rejected():
+    """A square lattice with one disc 1% smaller, one with two materials, one in a die taller
+    than the lattice, a honeycomb and a 3D packing: none is a recognised lattice."""
+    p = lattice.tetragonal(16, DIAMETER)
+    radii = p.radii.copy()
+    radii[0] *= 0.99
+    assert detect_lattice(Packing(p.die, p.centres, radii, p.material)) is None
+    material = p.material.copy()
+    material[0] = "Fe"
+    assert detect_lattice(Packing(p.die, p.centres, p.radii, material)) is None
+    taller = Die(width=p.die.width, height=p.die.height + 0.1 * DIAMETER)
+    assert detect_lattice(Packing(taller, p.centres, p.radii, p.material)) is None
+    assert detect_lattice(lattice.honeycomb(80, DIAMETER)) is None
+    sphere = Packing(Die(2.0, 2.0, 2.0), [[1.0, 1.0, 1.0]], [1.0], ["powder"])
+    assert detect_lattice(sphere) is None
+    with pytest.raises(ValueError, match="tolerance"):
+        detect_lattice(p, tolerance=0.0)
+
+
+def test_unit_cell_geometry():
+    """The cell of a 4 x 4 Cu lattice is one Cu disc of the same diameter centred in a d x d die:
+    its box density equals the compact's, pi/4 (round-off 1e-14); meta names the lattice."""
+    compact = lattice.tetragonal(16, DIAMETER, material="Cu")
+    cell = unit_cell(compact)
+    assert cell.n_particles == 1 and cell.material.tolist() == ["Cu"]
+    assert (cell.die.width, cell.die.height) == pytest.approx((DIAMETER, DIAMETER), rel=1e-14)
+    assert cell.centres[0] == pytest.approx([DIAMETER / 2, DIAMETER / 2], rel=1e-14)
+    assert cell.radii[0] == pytest.approx(DIAMETER / 2, rel=1e-14)
+    assert cell.relative_density() == pytest.approx(compact.relative_density(), rel=1e-14)
+    assert cell.meta["unit_cell_of"]["n"] == 16 and cell.meta["unit_cell_of"]["rows"] == 4
+    assert isinstance(detect_lattice(cell), LatticeInfo)
+
+
+def test_unit_cell_refuses_hcp_and_random_packings():
+    """HCP (its mirror cell needs quarter and half discs) and a non-lattice raise SymmetryError,
+    a ValueError naming the reason."""
+    with pytest.raises(SymmetryError, match="quarters and halves"):
+        unit_cell(lattice.hcp(20, DIAMETER))
+    p = _shifted(lattice.tetragonal(4, DIAMETER), 0, 0.1)
+    with pytest.raises(ValueError, match="not a box-fitted"):
+        unit_cell(p)
+
+
+SCENE = """
+[packing]
+file = "unused.json"
+[materials.Cu]
+law = "power"
+E = 120000.0
+nu = 0.3
+C = 448.0
+n = 0.126
+[contact]
+friction = {friction}
+wall_friction = 0.0
+[mesh]
+fineness = 6
+[loading]
+target_density = 0.95
+unload = false
+[solver]
+kind = "implicit"
+initial_increment = {increment}
+max_increment = {increment}
+[output]
+fields_every = 100000
+"""
+
+
+def _history(packing: Packing, friction: float) -> tuple[np.ndarray, np.ndarray]:
+    """(relative density, punch pressure MPa) per increment of h0 / 200, cu-packings-2d Cu."""
+    scene = parse_scene(SCENE.format(friction=friction, increment=packing.die.height / 200))
+    recorder = MemoryRecorder()
+    run_compaction(scene, packing, recorder, progress=None)
+    return recorder.column("relative_density"), recorder.column("punch_pressure_MPa")
+
+
+def test_unit_cell_reproduces_frictionless_compact():
+    """The 2 x 2 Cu compact between smooth walls and frictionless punches and its unit cell give
+    the same punch pressure at every increment from rho = 0.80 to 0.95 within 1e-3.
+
+    Both take increments of h0 / 200, so their densities agree to round-off (1e-12). By mirror
+    symmetry every disc deforms identically; the pressures differ only by solver tolerances
+    (measured 1.4e-4: the Newton tolerance of 1e-5 moves it by a few 1e-4, and the pseudo-viscous
+    stabilisation acts on the discs' rigid-body motion, which the stacked compact has and the
+    cell has not). Control: with the paper's particle-punch friction mu = 0.2 the compact is
+    not a mirror repetition, and its pressure differs from the cell's by more than 1e-2 (33%
+    measured at rho = 0.95).
+    """
+    compact = packings.tetragonal(n=4, diameter=DIAMETER, material="Cu")
+    rho_cell, p_cell = _history(unit_cell(compact), 0.0)
+    rho, p = _history(compact, 0.0)
+    assert rho == pytest.approx(rho_cell, abs=1e-12)
+    dense = rho_cell >= 0.80
+    assert np.abs(p[dense] / p_cell[dense] - 1.0).max() < 1e-3
+    rho_friction, p_friction = _history(compact, 0.2)
+    p_friction_dense = np.interp(rho_cell[dense], rho_friction, p_friction)
+    assert np.abs(p_friction_dense / p_cell[dense] - 1.0).max() > 1e-2
