@@ -1,5 +1,5 @@
-"""The ``mpfem`` console command: subcommands ``pack``, ``show``, ``run``, ``sweep``, ``fit``,
-``plot``.
+"""The ``mpfem`` console command: subcommands ``pack``, ``show``, ``run``, ``plan``, ``sweep``,
+``fit``, ``plot``.
 
 Errors in the arguments or the inputs end the command with one line ``mpfem: error: ...`` on
 standard error and exit status 2; no traceback.
@@ -15,6 +15,7 @@ import packings
 from mpfem import __version__
 from mpfem.cli_fit import add_fit_parser, run_fit
 from mpfem.cli_pack import add_pack_parser, run_pack, summary
+from mpfem.cli_plan import add_plan_parser, run_plan
 from mpfem.cli_plot import add_plot_parser, run_plot
 from mpfem.cli_run import add_run_parser, run_command
 from mpfem.cli_sweep import add_sweep_parser, sweep_command
@@ -45,6 +46,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub.required = True
     add_pack_parser(sub)
     add_run_parser(sub)
+    add_plan_parser(sub)
     add_sweep_parser(sub)
     add_fit_parser(sub)
     add_plot_parser(sub)
@@ -85,6 +87,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             run_show(args)
         elif args.command == "run":
             run_command(args)
+        elif args.command == "plan":
+            run_plan(args)
         elif args.command == "sweep":
             sweep_command(args)
         elif args.command == "fit":

@@ -431,3 +431,44 @@ def plot_points(
     if any(label for _, _, label in series):
         ax.legend(fontsize=8)
     _save(fig, path)
+
+
+def plot_speed_accuracy(
+    wall_times: np.ndarray,
+    errors: np.ndarray,
+    labels: list[str],
+    path: str | os.PathLike,
+    target: float = 0.02,
+) -> None:
+    """Largest relative error against wall time, log axes, one labelled point per run.
+
+    Parameters
+    ----------
+    wall_times : ndarray, shape (k,)
+        Wall time of each run, s.
+    errors : ndarray, shape (k,)
+        Largest relative error of each run (dimensionless, 0.02 = 2%); must be > 0.
+    labels : list of str
+        One label per point (the mesh fineness, say).
+    path : path-like
+        Output image.
+    target : float
+        A relative error drawn as a dashed horizontal line (0 for none).
+    """
+    from matplotlib.ticker import FormatStrFormatter, LogLocator, NullFormatter
+
+    fig, ax = plt.subplots(figsize=(5.5, 4.0))
+    ax.loglog(wall_times, errors, "-o", color=_COLOURS[0], markersize=4)
+    for x, y, label in zip(wall_times, errors, labels, strict=True):
+        ax.annotate(label, (x, y), textcoords="offset points", xytext=(4, 4), fontsize=8)
+    if target > 0.0:
+        ax.axhline(target, color="0.5", linestyle="--", linewidth=1.0, label=f"target {target:g}")
+        ax.legend(fontsize=8)
+    for axis in (ax.xaxis, ax.yaxis):
+        axis.set_major_locator(LogLocator(base=10.0, subs=(1.0, 2.0, 5.0)))
+        axis.set_major_formatter(FormatStrFormatter("%g"))
+        axis.set_minor_formatter(NullFormatter())
+    ax.set_xlabel("wall time (s)")
+    ax.set_ylabel("largest relative error of the punch pressure")
+    ax.grid(alpha=0.3, which="both")
+    _save(fig, path)

@@ -1,0 +1,220 @@
+"""Speed against accuracy: mesh fineness (implicit) and punch speed / mass scaling (explicit).
+
+Run: ``python benchmarks/bench_speed_accuracy.py [-o speed_accuracy.png] [--no-explicit]``.
+The 16-disc tetragonal Cu compact of examples/cu_tetragonal16.toml (cu-packings-2d: E = 120 GPa,
+nu = 0.3, C = 448 MPa, n = 0.126, mu = 0.2 particle-particle and particle-punch, smooth die wall,
+8.96 g/cm^3) is pressed to rho = 0.96 without release by the implicit solver (increments of at
+most h0 / 400 = 0.02 mm, so that the history resolves P(rho) alike on every mesh) at fineness
+6, 8, 10, 12, 16, 20 and, as the reference, 24 (32 as a check of it). The error of a run is
+the relative difference of its punch pressure at rho = 0.80, 0.85, 0.90, 0.95 (interpolated in
+the history) to the reference's; the table gives each and their largest magnitude, the PNG the
+largest against the wall time (log axes, one point per fineness). A second table gives the
+errors at the disc-area density (exact disc areas over the cavity: equal punch travel on every
+mesh, where the meshed-area density of a coarse polygonal mesh starts lower). The explicit
+rows press the same compact at fineness 12 (one-point element, the default) at punch speeds
+1000, 2000, 4000 mm/s without mass scaling and at 1000 mm/s with a target time step sqrt(10)
+and 10 times the unscaled step (mass about 10 and 100 times, the added fraction printed), their
+errors against the implicit run at fineness 12. The cost figures printed (and the wall time per
+explicit step over COST_STEPS steps at fineness 6, 12, 24, 32) are the constants of
+:mod:`mpfem.plan`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import time
+
+import numpy as np
+
+import packings
+from mpfem.compaction import build_model, parse_options, run_compaction
+from mpfem.compaction.explicit import ExplicitSetup
+from mpfem.results import MemoryRecorder
+from mpfem.scene import parse_scene
+
+SCENE = """
+[packing]
+file = "unused.json"
+[materials.Cu]
+law = "power"
+E = 120000.0
+nu = 0.3
+C = 448.0
+n = 0.126
+density = 8.96
+[contact]
+friction = 0.2
+wall_friction = 0.0
+[mesh]
+fineness = {fineness}
+[loading]
+target_density = 0.96
+punch_speed = {speed}
+unload = false
+[solver]
+kind = "{kind}"
+{options}
+[output]
+record_every = 1
+fields_every = 100000
+"""
+DENSITIES = (0.80, 0.85, 0.90, 0.95)
+FINENESSES = (6, 8, 10, 12, 16, 20)
+REFERENCE_FINENESS = 24
+CHECK_FINENESS = 32  # convergence check of the reference
+EXPLICIT_FINENESS = 12
+IMPLICIT_OPTIONS = "max_increment = 0.02"
+SPEEDS = (1000.0, 2000.0, 4000.0)
+MASS_FACTORS = (10.0, 100.0)
+N_DISCS = 16
+COST_FINENESSES = (6, 12, 24, 32)
+COST_STEPS = 3000
+
+
+def packing() -> packings.Packing:
+    """The 4 x 4 tetragonal packing of 2 mm Cu discs (examples/cu_tetragonal16.json)."""
+    return packings.tetragonal(n=N_DISCS, diameter=2.0, material="Cu")
+
+
+def scene(kind: str, fineness: float, speed: float, options: str):
+    """The benchmark scene of one run."""
+    text = SCENE.format(fineness=fineness, speed=speed, kind=kind, options=options)
+    return parse_scene(text)
+
+
+def run(kind: str, fineness: float, speed: float, options: str) -> dict:
+    """One run: pressures at DENSITIES (MPa), wall time (s), steps, iterations, sizes."""
+    recorder = MemoryRecorder()
+    start = time.perf_counter()
+    summary = run_compaction(
+        scene(kind, fineness, speed, options), packing(), recorder, progress=None
+    )
+    wall = time.perf_counter() - start
+    pressure = recorder.column("punch_pressure_MPa")
+    stats = summary["statistics"]
+    return {
+        "pressures": np.interp(DENSITIES, recorder.column("relative_density"), pressure),
+        "pressures_disc": np.interp(DENSITIES, recorder.column("relative_density_disc"), pressure),
+        "wall": wall,
+        "steps": stats["steps"],
+        "iterations": stats["iterations"],
+        "elements": summary["model"]["elements"],
+        "added_mass": stats.get("added_mass_fraction", 0.0),
+        "kinetic": stats["max_kinetic_to_internal"],
+    }
+
+
+def errors(result: dict, reference: dict, key: str = "pressures") -> np.ndarray:
+    """Relative pressure errors at DENSITIES against the reference (``key``: "pressures" at
+    the meshed-area density, "pressures_disc" at the disc-area density)."""
+    return result[key] / reference[key] - 1.0
+
+
+def error_columns(error: np.ndarray) -> str:
+    """The four errors and the largest magnitude as table columns (percent)."""
+    return "  ".join(f"{100 * e:+7.2f}" for e in error) + f"  {100 * np.abs(error).max():6.2f}"
+
+
+def implicit_table(png: str) -> dict:
+    """Run the fineness ladder, print the table, save the chart; returns the fineness-12 run."""
+    runs = {f: run("implicit", f, 1.0, IMPLICIT_OPTIONS) for f in FINENESSES}
+    reference = run("implicit", REFERENCE_FINENESS, 1.0, IMPLICIT_OPTIONS)
+    check = run("implicit", CHECK_FINENESS, 1.0, IMPLICIT_OPTIONS)
+    header = "  ".join(f"e@{rho:.2f}%" for rho in DENSITIES)
+    print(f"implicit, reference fineness {REFERENCE_FINENESS}; errors in percent of it")
+    print(f"fineness  el/disc  wall (s)  steps  iters  {header}  max |e|%")
+    worst = []
+    for fineness, result in [*runs.items(), (REFERENCE_FINENESS, reference)]:
+        error = errors(result, reference)
+        worst.append(float(np.abs(error).max()))
+        print(
+            f"{fineness:8g}  {result['elements'] // N_DISCS:7d}  {result['wall']:8.1f}  "
+            f"{result['steps']:5d}  {result['iterations']:5d}  {error_columns(error)}"
+        )
+    print("reference pressures (MPa): " + ", ".join(f"{p:.2f}" for p in reference["pressures"]))
+    print(f"fineness 20 against 24 (convergence of the reference): max {100 * worst[-2]:.2f}%")
+    print(
+        f"check: fineness {CHECK_FINENESS} ({check['elements'] // N_DISCS} el/disc, "
+        f"{check['wall']:.1f} s, {check['steps']} steps) against 24: "
+        f"{error_columns(errors(check, reference))}"
+    )
+    print("the same runs at the disc-area density (relative_density_disc, equal punch travel):")
+    for fineness, result in [*runs.items(), (CHECK_FINENESS, check)]:
+        error = errors(result, reference, "pressures_disc")
+        print(f"{fineness:8g}  {error_columns(error)}")
+    within = [f for f, w in zip(FINENESSES, worst[:-1], strict=True) if w <= 0.02]
+    print(f"cheapest fineness within 2% of the reference: {within[0] if within else 'none'}")
+    print("cost: wall / (increments x elements), wall / (iterations x elements), s:")
+    for fineness, result in [*runs.items(), (REFERENCE_FINENESS, reference)]:
+        per_increment = result["wall"] / (result["steps"] * result["elements"])
+        per_iteration = result["wall"] / (result["iterations"] * result["elements"])
+        print(f"  fineness {fineness:g}: {per_increment:.3e}, {per_iteration:.3e}")
+    from mpfem import plots
+
+    walls = [r["wall"] for r in runs.values()]
+    plots.plot_speed_accuracy(
+        np.array(walls), np.array(worst[:-1]), [f"{f:g}" for f in FINENESSES], png
+    )
+    print(f"chart written to {png}")
+    return runs[EXPLICIT_FINENESS]
+
+
+def stable_time_step(fineness: float) -> float:
+    """The explicit step (s, safety factor included) of the unscaled model at the start."""
+    the_scene = scene("explicit", fineness, SPEEDS[0], "")
+    model = build_model(the_scene, packing())
+    options = parse_options("explicit", {})
+    dt, _ = ExplicitSetup(model, options).time_step(model, model.mesh.nodes, options)
+    return float(dt)
+
+
+def explicit_table(implicit: dict) -> None:
+    """Explicit runs at fineness 12 against the implicit run at the same fineness."""
+    dt = stable_time_step(EXPLICIT_FINENESS)
+    cases = [(speed, "", 1.0) for speed in SPEEDS]
+    for factor in MASS_FACTORS:
+        cases.append((SPEEDS[0], f"target_time_step = {float(math.sqrt(factor) * dt)!r}", factor))
+    print(f"\nexplicit, fineness {EXPLICIT_FINENESS}, against the implicit run at the same "
+          f"fineness; unscaled step {dt:.4e} s")  # fmt: skip
+    header = "  ".join(f"e@{rho:.2f}%" for rho in DENSITIES)
+    print(f"speed (mm/s)  mass x  wall (s)   steps  max KE/IE  {header}  max |e|%")
+    for speed, options, _ in cases:
+        result = run("explicit", EXPLICIT_FINENESS, speed, options)
+        print(
+            f"{speed:12g}  {1.0 + result['added_mass']:6.2f}  {result['wall']:8.1f}  "
+            f"{result['steps']:6d}  {result['kinetic']:9.2e}  "
+            f"{error_columns(errors(result, implicit))}"
+        )
+        per_step = result["wall"] / (result["steps"] * result["elements"])
+        print(f"              cost: wall / (steps x elements) = {per_step:.3e} s")
+
+
+def explicit_cost() -> None:
+    """Wall time per explicit step at several model sizes (COST_STEPS steps at the start)."""
+    print(f"\nexplicit cost, {COST_STEPS} steps at {SPEEDS[0]:g} mm/s from the start:")
+    print("fineness  elements  s per step  s per element-step")
+    for fineness in COST_FINENESSES:
+        result = run("explicit", fineness, SPEEDS[0], f"max_steps = {COST_STEPS}")
+        per_step = result["wall"] / result["steps"]
+        print(
+            f"{fineness:8g}  {result['elements']:8d}  {per_step:10.3e}  "
+            f"{per_step / result['elements']:18.3e}"
+        )
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("-o", "--output", default="speed_accuracy.png", help="chart (PNG)")
+    parser.add_argument("--no-explicit", action="store_true", help="skip the explicit rows")
+    args = parser.parse_args()
+    run("implicit", 6, 1.0, IMPLICIT_OPTIONS)  # numba compilation outside the timings
+    implicit = implicit_table(args.output)
+    if not args.no_explicit:
+        run("explicit", 6, 4000.0, "")
+        explicit_cost()
+        explicit_table(implicit)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,143 @@
+"""``mpfem plan``: mesh sizes, steps, wall time and expected accuracy of a scene, not run."""
+
+from __future__ import annotations
+
+import argparse
+from typing import TYPE_CHECKING
+
+import packings
+from mpfem.scene import SceneError, load_scene
+
+if TYPE_CHECKING:
+    from mpfem.plan import Plan
+
+
+def add_plan_parser(sub: argparse._SubParsersAction) -> None:
+    """Register ``mpfem plan``."""
+    p = sub.add_parser(
+        "plan",
+        help="estimate the size, steps and wall time of a scene without running it",
+        description="Load a scene (TOML) and its packing, build the mesh sizes and estimate the "
+        "steps and wall time of the run (loading and hold; release not included) and the "
+        "expected accuracy of its mesh fineness. Nothing is run or written.",
+    )
+    p.add_argument("scene", help="scene file (TOML)")
+    p.add_argument(
+        "--accuracy",
+        type=float,
+        default=0.02,
+        help="relative pressure error the suggested fineness must stay within (default 0.02)",
+    )
+
+
+def run_plan(args: argparse.Namespace) -> None:
+    """Print the plan of a scene."""
+    if not 0.0 < args.accuracy < 1.0:
+        raise SceneError(f"--accuracy must lie in (0, 1), got {args.accuracy:g}")
+    from mpfem import plan  # the solver's modules load only for this command
+
+    scene = load_scene(args.scene)
+    packing = packings.load(scene.packing_file)
+    result = plan.plan_scene(scene, packing)
+    cheapest = plan.cheapest_fineness(args.accuracy)
+    suggested = None
+    if cheapest is not None and cheapest != scene.mesh.fineness:
+        suggested = plan.plan_scene(plan.with_fineness(scene, cheapest), packing)
+    print(format_plan(result, args.accuracy, suggested))
+
+
+def _range(values) -> str:
+    low, high = int(values.min()), int(values.max())
+    return f"{low}" if low == high else f"{low}-{high}"
+
+
+def format_plan(result: Plan, accuracy: float, suggested: Plan | None = None) -> str:
+    """The plan as text: sizes, the labelled estimate and its basis, accuracy, suggestion
+    (``suggested``: the plan of the same scene at the suggested fineness, if another)."""
+    from mpfem import plan
+
+    mesh, scene = result.mesh, result.scene
+    lines = [
+        f"mesh: fineness {scene.mesh.fineness:g} ({scene.mesh.kind}), {len(mesh.elements)} "
+        "particles",
+        f"  per particle: {_range(mesh.elements)} elements, {_range(mesh.nodes)} nodes, "
+        f"{_range(2 * mesh.nodes)} DOFs, {_range(mesh.segments)} boundary segments",
+        f"  in total:     {mesh.n_elements} elements, {mesh.n_nodes} nodes, {mesh.n_dofs} DOFs, "
+        f"{mesh.n_segments} boundary segments",
+        f"  smallest element size (area / longest diagonal): {mesh.smallest_element_size:.4g} mm",
+        f"punch travel {result.travel:.6g} mm ({result.travel_basis}), loading time "
+        f"{result.loading_time:.6g} s, hold {scene.loading.hold_time:g} s",
+    ]
+    if result.time_step is not None:
+        seconds = plan.explicit_step_seconds(mesh.n_elements)
+        lines += [
+            f"ESTIMATE (explicit): about {result.expected_steps} steps, wall time about "
+            f"{_duration(result.wall_time)}",
+            f"  basis: {result.steps} steps of the first stable step {result.time_step:.4e} s "
+            "(the solver's,",
+            f"  mass scaling included) x {plan.EXPLICIT_STEP_GROWTH:g} as the step shrinks; "
+            f"{seconds:.3g} s per step =",
+            f"  {plan.EXPLICIT_STEP_SECONDS:.3g} s + {plan.EXPLICIT_ELEMENT_STEP_COST:.3g} s x "
+            "elements (measured, 2 cores)",
+        ]
+    else:
+        seconds = plan.implicit_increment_seconds(mesh.n_elements)
+        lines += [
+            f"ESTIMATE (implicit): about {result.expected_steps} increments, wall time about "
+            f"{_duration(result.wall_time)}",
+            f"  basis: {result.steps} increments if all converge easily x "
+            f"{plan.IMPLICIT_INCREMENT_GROWTH:g} (cutbacks);",
+            f"  {seconds:.3g} s per increment = {plan.IMPLICIT_INCREMENT_COST:.3g} s x "
+            f"(elements / 1000)^{plan.IMPLICIT_COST_EXPONENT:.2f}",
+            "  (measured, 2 cores, increments <= h0 / 400)",
+        ]
+        if result.wall_time_upper is not None:
+            lines.append(
+                "  larger increments cut back: measured up to "
+                f"{plan.LARGE_INCREMENT_WALL_RATIO:g}x this (h0 / 40, fineness 20): about "
+                f"{_duration(result.wall_time_upper)}"
+            )
+    lines.append("  release not included (its travel is the springback)")
+    lines += _accuracy_lines(result, accuracy)
+    if suggested is not None:
+        lines.append(
+            f"  at fineness {suggested.scene.mesh.fineness:g}: {suggested.mesh.n_elements} "
+            f"elements, wall time about {_duration(suggested.wall_time)} (estimate)"
+        )
+    return "\n".join(lines)
+
+
+def _accuracy_lines(result: Plan, accuracy: float) -> list[str]:
+    from mpfem import plan
+
+    measured = sorted(plan.ACCURACY_TABLE)
+    where = (
+        f"  (measured on the 16-disc tetragonal Cu compact, implicit, increments <= 0.02 mm, "
+        f"fineness {measured[0]:g}-{measured[-1]:g}\n  against {plan.REFERENCE_FINENESS:g})"
+    )
+    if result.expected_error is None:
+        lines = ["expected accuracy: outside the measured range", where]
+    else:
+        lines = [
+            f"expected accuracy: largest punch-pressure error about {result.expected_error:.1%} "
+            "at rho = 0.80-0.95, interpolated",
+            where,
+        ]
+    cheapest = plan.cheapest_fineness(accuracy)
+    if cheapest is None:
+        lines.append(f"no measured fineness is within {accuracy:.1%}")
+    else:
+        error = plan.ACCURACY_TABLE[cheapest]
+        lines.append(
+            f"cheapest measured fineness within {accuracy:.1%}: {cheapest:g} "
+            f"(error {error:.1%} there)"
+        )
+    return lines
+
+
+def _duration(seconds: float) -> str:
+    if seconds < 120.0:
+        return f"{seconds:.0f} s"
+    if seconds < 7200.0:
+        return f"{seconds / 60.0:.0f} min"
+    return f"{seconds / 3600.0:.1f} h"

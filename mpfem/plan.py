@@ -1,0 +1,299 @@
+"""What a scene will cost before it runs: mesh sizes, steps, wall time, expected accuracy.
+
+:func:`plan_scene` builds the mesh sizes of a scene's packing without running the solver,
+then estimates the number of steps and the wall time of the run:
+
+- explicit: the solver's own stable step (:class:`mpfem.compaction.explicit.ExplicitSetup`,
+  mass scaling and target_time_step included) on the built model at the start, the loading
+  (and hold) time, steps = time / step; expected steps = steps x ``EXPLICIT_STEP_GROWTH`` (the
+  step shrinks as the particles flatten), wall time = expected steps x
+  :func:`explicit_step_seconds` (a fixed cost per step plus a cost per element-step);
+- implicit: the increments the increment control takes if every increment converges easily
+  (initial increment, growth up to the largest; plus the hold increments); expected
+  increments = that x ``IMPLICIT_INCREMENT_GROWTH`` (cutbacks, slow increments), wall time =
+  expected increments x :func:`implicit_increment_seconds` (a power of the element count: the
+  sparse direct solve grows faster than the element loops), calibrated with increments of at
+  most h0 / 400; larger increments cut back (``wall_time_upper``, the largest measured ratio).
+
+Release is not estimated (its travel is the springback, unknown before the run). The expected
+accuracy of the mesh fineness is interpolated in ``ACCURACY_TABLE``, measured on the 16-disc
+tetragonal Cu compact only. Units: mm, s.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+import packings
+from mpfem.compaction.dynamics import quad_areas
+from mpfem.compaction.loading import LoadingProgram
+from mpfem.compaction.model import build_model, nominal_speed
+from mpfem.compaction.options import ExplicitOptions, ImplicitOptions, parse_options
+from mpfem.mesh import mesh_packing
+from mpfem.mesh.disc import (
+    divisions_for_fineness,
+    element_count,
+    node_count,
+    structured_unit_disc,
+)
+from mpfem.scene import Scene, SceneError
+
+# All constants measured with `python -u benchmarks/bench_speed_accuracy.py` (2026-12-13, the
+# 2-core shared machine; wall times there varied by up to 2.5x between two runs under other
+# load): the 16-disc tetragonal Cu compact of examples/cu_tetragonal16.toml pressed to
+# rho = 0.96, implicit increments <= 0.02 mm.
+# fineness -> largest relative error of the punch pressure at rho = 0.80, 0.85, 0.90, 0.95
+# against fineness 24 (which differs from fineness 32 by up to 5.4% itself)
+ACCURACY_TABLE: dict[float, float] = {
+    6.0: 0.4659,
+    8.0: 0.2150,
+    10.0: 0.1488,
+    12.0: 0.1421,
+    16.0: 0.2146,
+    20.0: 0.0980,
+}
+# fineness of the reference run of ACCURACY_TABLE
+REFERENCE_FINENESS = 24.0
+# implicit wall time per increment, s, of a model of 1000 elements, and its growth exponent with
+# the element count: t = IMPLICIT_INCREMENT_COST (elements / 1000)^IMPLICIT_COST_EXPONENT
+# (least squares in log-log over the 8 implicit runs, 528-12288 elements, 3.4-4.8 Newton
+# iterations per increment; the fit is within -13%..+11% of each)
+IMPLICIT_INCREMENT_COST = 0.0633
+IMPLICIT_COST_EXPONENT = 1.20
+# measured implicit increments / the all-easy count of implicit_increments: 1.00-1.04 on the
+# 8 runs (mean 1.01); with larger increments than 0.02 mm cutbacks are likely more frequent
+IMPLICIT_INCREMENT_GROWTH = 1.01
+# the largest increment (/ h0) of the calibration above; with larger increments the increments
+# cut back and failed Newton attempts (up to max_iterations each) cost time: with the default
+# h0 / 40 the same compact took 10.4 s for 25 increments at fineness 10 (12 planned, estimate
+# 1.2 s: 8.7x) and 101.6 s for 32 increments at fineness 20 (12 planned, 5.4 s: 18.8x)
+CALIBRATED_LARGEST_INCREMENT = 1.0 / 400.0
+LARGE_INCREMENT_WALL_RATIO = 18.8
+# explicit wall time per step, s: EXPLICIT_STEP_SECONDS + EXPLICIT_ELEMENT_STEP_COST x elements:
+# least squares over the explicit cost rows (3000 steps from the start, 528-12288 elements:
+# 3.64e-4 s + 3.58e-7 s x elements, within 2.6% of each; the fixed part is the Python work of a
+# step), times 1.42, the ratio of the whole fineness-12 run at 1000 mm/s (238.1 s / 166233
+# steps) to its first 3000 steps (contacts multiply as the compact closes)
+EXPLICIT_STEP_SECONDS = 5.17e-4
+EXPLICIT_ELEMENT_STEP_COST = 5.08e-7
+# measured explicit steps / (loading time / first step): 166233 / 163860 at fineness 12,
+# 1000 mm/s (the stable step shrinks as the particles flatten)
+EXPLICIT_STEP_GROWTH = 1.0145
+
+
+@dataclass(frozen=True)
+class MeshSizes:
+    """Sizes of the multi-body mesh of a scene.
+
+    Attributes
+    ----------
+    elements, nodes, segments : (N,) per particle: quads, nodes, boundary segments.
+    solid_area : meshed particle area, mm^2 (the area the relative density divides).
+    smallest_element_size : smallest area / longest diagonal of any element, mm (the length of
+        the explicit element step).
+    """
+
+    elements: np.ndarray
+    nodes: np.ndarray
+    segments: np.ndarray
+    solid_area: float
+    smallest_element_size: float
+
+    @property
+    def n_elements(self) -> int:
+        """Elements in total."""
+        return int(self.elements.sum())
+
+    @property
+    def n_nodes(self) -> int:
+        """Nodes in total."""
+        return int(self.nodes.sum())
+
+    @property
+    def n_dofs(self) -> int:
+        """Degrees of freedom in total (2 per node)."""
+        return 2 * self.n_nodes
+
+    @property
+    def n_segments(self) -> int:
+        """Contact boundary segments in total."""
+        return int(self.segments.sum())
+
+
+@dataclass(frozen=True)
+class Plan:
+    """The estimate of one run (see the module docstring for its basis).
+
+    Attributes
+    ----------
+    scene : the scene planned.
+    mesh : its mesh sizes.
+    travel : punch travel of the loading, mm; travel_basis says where it comes from.
+    loading_time : s of loading (travel / speed, or the curve's time to the travel).
+    time_step : explicit: the solver's first step, s (safety factor included); implicit: None.
+    steps : explicit steps at the first step, or implicit increments if every increment
+        converges easily (loading and hold).
+    expected_steps : steps x the measured ratio of real to planned steps (the explicit step
+        shrinks during the run; implicit increments are cut back).
+    wall_time : estimated wall time, s (expected_steps x the cost of a step).
+    wall_time_upper : implicit with increments larger than those of the calibration: the wall
+        time x LARGE_INCREMENT_WALL_RATIO (the largest ratio measured), s; else None.
+    expected_error : interpolated largest relative pressure error of the fineness, or None
+        outside the measured range.
+    """
+
+    scene: Scene
+    mesh: MeshSizes
+    travel: float
+    travel_basis: str
+    loading_time: float
+    time_step: float | None
+    steps: int
+    expected_steps: int
+    wall_time: float
+    wall_time_upper: float | None
+    expected_error: float | None
+
+
+def mesh_sizes(scene: Scene, packing: packings.Packing) -> MeshSizes:
+    """Mesh sizes of a scene's packing: by arithmetic for structured meshes, else by meshing."""
+    radii = np.asarray(packing.radii, dtype=float)
+    if scene.mesh.kind != "structured":
+        mesh = mesh_packing(packing, fineness=scene.mesh.fineness, kind=scene.mesh.kind)
+        xe = mesh.nodes[mesh.elements]
+        return MeshSizes(
+            elements=np.diff(mesh.body_element_start),
+            nodes=np.diff(mesh.body_node_start),
+            segments=np.diff(mesh.body_segment_start),
+            solid_area=float(mesh.element_areas().sum()),
+            smallest_element_size=float(_element_lengths(xe).min()),
+        )
+    m, k = divisions_for_fineness(scene.mesh.fineness)
+    unit = structured_unit_disc(m, k)
+    n = len(radii)
+    return MeshSizes(
+        elements=np.full(n, element_count(m, k)),
+        nodes=np.full(n, node_count(m, k)),
+        segments=np.full(n, 4 * m),
+        solid_area=float(np.sum(radii**2) * quad_areas(unit.nodes, unit.elements).sum()),
+        smallest_element_size=float(
+            _element_lengths(unit.nodes[unit.elements]).min() * radii.min()
+        ),
+    )
+
+
+def _element_lengths(xe: np.ndarray) -> np.ndarray:
+    """Area / longest diagonal of quads given by their corner coordinates (m, 4, 2), mm."""
+    x, y = xe[..., 0], xe[..., 1]
+    area = 0.5 * np.sum(x * np.roll(y, -1, axis=1) - np.roll(x, -1, axis=1) * y, axis=1)
+    d1, d2 = xe[:, 2] - xe[:, 0], xe[:, 3] - xe[:, 1]
+    return area / np.maximum(np.linalg.norm(d1, axis=1), np.linalg.norm(d2, axis=1))
+
+
+def loading_travel(
+    scene: Scene, packing: packings.Packing, solid_area: float
+) -> tuple[float, float, str]:
+    """(travel mm, loading time s, basis) of the loading stage, by the solver's own program."""
+    program = LoadingProgram.from_scene(
+        scene, float(packing.die.height), solid_area, float(packing.die.width), nominal_speed(scene)
+    )
+    loading = scene.loading
+    if loading.target_density is not None:
+        basis = f"exact: target density {loading.target_density:g}"
+    elif loading.punch_displacement is not None:
+        basis = f"exact: punch displacement {loading.punch_displacement:g} mm"
+    else:
+        basis = f"upper bound: full density (target pressure {loading.target_pressure:g} MPa)"
+    time = program.load_end_time()
+    travel = program.load_displacement(time)
+    if program.curve_times.size and travel < program.target_displacement:
+        basis = "exact: the end of the displacement curve"
+    return travel, time, basis
+
+
+def implicit_increments(options: ImplicitOptions, initial_height: float, travel: float) -> int:
+    """Loading increments of the increment control when every increment converges easily.
+
+    The first increment is the initial one; each next grows by ``growth`` up to the largest;
+    the last one takes the remainder (merged when below 1% of an increment, as the solver does).
+    """
+    initial, largest, _ = options.increments(initial_height)
+    covered, increment, count = 0.0, initial, 0
+    while travel - covered > 0.01 * increment:
+        covered += increment
+        count += 1
+        increment = min(increment * options.growth, largest)
+    return max(count, 1)
+
+
+def explicit_time_step(scene: Scene, packing: packings.Packing, options: ExplicitOptions) -> float:
+    """The explicit solver's first time step (s) for the scene: built model, mass scaling."""
+    from mpfem.compaction.explicit import ExplicitSetup
+
+    model = build_model(scene, packing)
+    dt, _ = ExplicitSetup(model, options).time_step(model, model.mesh.nodes, options)
+    return float(dt)
+
+
+def explicit_step_seconds(elements: int) -> float:
+    """Measured wall time (s) of one explicit step of a model of ``elements`` quads."""
+    return EXPLICIT_STEP_SECONDS + EXPLICIT_ELEMENT_STEP_COST * elements
+
+
+def implicit_increment_seconds(elements: int) -> float:
+    """Measured wall time (s) of one implicit increment of a model of ``elements`` quads."""
+    return IMPLICIT_INCREMENT_COST * (elements / 1000.0) ** IMPLICIT_COST_EXPONENT
+
+
+def expected_error(fineness: float) -> float | None:
+    """Largest relative pressure error at ``fineness``, interpolated in ACCURACY_TABLE (None
+    outside the measured range)."""
+    measured = sorted(ACCURACY_TABLE)
+    if not measured or not measured[0] <= fineness <= measured[-1]:
+        return None
+    return float(np.interp(fineness, measured, [ACCURACY_TABLE[f] for f in measured]))
+
+
+def cheapest_fineness(accuracy: float) -> float | None:
+    """The smallest measured fineness whose error is within ``accuracy`` (None if none is)."""
+    within = [f for f in sorted(ACCURACY_TABLE) if ACCURACY_TABLE[f] <= accuracy]
+    return within[0] if within else None
+
+
+def plan_scene(scene: Scene, packing: packings.Packing) -> Plan:
+    """Estimate the run of ``scene`` on ``packing`` without running it (see the module doc)."""
+    options = parse_options(scene.solver.kind, scene.solver.options)
+    if packing.dim != 2:
+        raise SceneError("only 2D packings can be compacted so far")
+    sizes = mesh_sizes(scene, packing)
+    travel, time, basis = loading_travel(scene, packing, sizes.solid_area)
+    hold = scene.loading.hold_time
+    upper = None
+    if isinstance(options, ExplicitOptions):
+        dt = explicit_time_step(scene, packing, options)
+        steps = math.ceil((time + hold) / dt)
+        expected = math.ceil(steps * EXPLICIT_STEP_GROWTH)
+        wall = expected * explicit_step_seconds(sizes.n_elements)
+    else:
+        dt = None
+        speed = nominal_speed(scene)
+        steps = implicit_increments(options, float(packing.die.height), speed * time)
+        steps += options.hold_increments if hold > 0.0 else 0
+        expected = math.ceil(steps * IMPLICIT_INCREMENT_GROWTH)
+        wall = expected * implicit_increment_seconds(sizes.n_elements)
+        largest = options.increments(float(packing.die.height))[1] / float(packing.die.height)
+        if largest > 1.01 * CALIBRATED_LARGEST_INCREMENT:
+            upper = wall * LARGE_INCREMENT_WALL_RATIO
+    return Plan(
+        scene, sizes, travel, basis, time, dt, steps, expected, wall, upper,
+        expected_error(scene.mesh.fineness),
+    )  # fmt: skip
+
+
+def with_fineness(scene: Scene, fineness: float) -> Scene:
+    """The same scene at another mesh fineness."""
+    return dataclasses.replace(scene, mesh=dataclasses.replace(scene.mesh, fineness=fineness))

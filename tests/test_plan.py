@@ -1,0 +1,202 @@
+"""``mpfem plan``: mesh sizes, travel, step counts and the explicit step agree with the solver."""
+
+import math
+
+import numpy as np
+import pytest
+
+import packings
+from mpfem import plan
+from mpfem.cli import main
+from mpfem.compaction import build_model, parse_options, run_compaction
+from mpfem.compaction.dynamics import element_time_steps
+from mpfem.results import MemoryRecorder
+from mpfem.scene import parse_scene
+
+SCENE = """
+[packing]
+file = "p.json"
+[materials.Cu]
+law = "power"
+E = 120000.0
+nu = 0.3
+C = 448.0
+n = 0.126
+density = 8.96
+[contact]
+friction = 0.2
+[mesh]
+fineness = {fineness}
+kind = "{mesh}"
+[loading]
+{target}
+punch_speed = 1000.0
+hold_time = {hold}
+unload = false
+[solver]
+kind = "{kind}"
+{options}
+"""
+
+
+def scene(
+    kind="implicit", fineness=8, target="target_density = 0.85", hold=0.0, options="", mesh=""
+):
+    text = SCENE.format(
+        kind=kind, fineness=fineness, target=target, hold=hold, options=options,
+        mesh=mesh or "structured",
+    )  # fmt: skip
+    return parse_scene(text)
+
+
+def mixed_packing() -> packings.Packing:
+    """Two 2 mm discs and two 1 mm discs side by side in a 6 x 2.5 mm die (sizes differ, so
+    per-particle counts and the smallest element size follow the small discs)."""
+    return packings.Packing(
+        centres=np.array([[1.0, 1.0], [3.0, 1.0], [4.5, 0.5], [5.5, 0.5]]),
+        radii=np.array([1.0, 1.0, 0.5, 0.5]),
+        material=np.array(["Cu"] * 4),
+        die=packings.Die(width=6.0, height=2.5),
+    )
+
+
+@pytest.mark.parametrize(
+    "mesh_kind, fineness", [("structured", 6), ("structured", 8), ("structured", 13), ("gmsh", 8)]
+)
+def test_mesh_sizes_equal_the_solver_model(mesh_kind, fineness):
+    """The counts (elements, nodes, DOFs, segments, per particle and in total; by arithmetic for
+    structured meshes, by meshing for gmsh), the meshed area and the smallest element length
+    equal those of the model the solver builds; counts exactly, areas and lengths to 1e-12
+    (round-off of summing in another order)."""
+    if mesh_kind == "gmsh":
+        pytest.importorskip("gmsh")
+    the_scene, packing = scene(fineness=fineness, mesh=mesh_kind), mixed_packing()
+    sizes = plan.mesh_sizes(the_scene, packing)
+    model = build_model(the_scene, packing)
+    mesh = model.mesh
+    np.testing.assert_array_equal(sizes.elements, np.diff(mesh.body_element_start))
+    np.testing.assert_array_equal(sizes.nodes, np.diff(mesh.body_node_start))
+    np.testing.assert_array_equal(sizes.segments, np.diff(mesh.body_segment_start))
+    assert (sizes.n_elements, sizes.n_nodes) == (mesh.n_elements, mesh.n_nodes)
+    assert (sizes.n_dofs, sizes.n_segments) == (model.n_dofs, model.boundary.n_segments)
+    assert sizes.solid_area == pytest.approx(model.solid_area, rel=1e-12)
+    # element_time_steps is L_e / c_d: times c_d it is the solver's element length
+    c_d = np.sqrt(120000.0 * 0.7 / (1.3 * 0.4) / model.element_density)
+    length = element_time_steps(mesh.nodes, mesh.elements, model.params, model.element_density)
+    assert sizes.smallest_element_size == pytest.approx((length * c_d).min(), rel=1e-12)
+
+
+@pytest.mark.parametrize("options", ["", "target_time_step = 5e-8", "mass_scaling = 4.0"])
+def test_explicit_step_is_the_solvers_first_step(options):
+    """The planned explicit step equals the step the solver takes first (same function on the
+    same model, mass scaling included): equal to 1e-12."""
+    the_scene = scene(kind="explicit", fineness=6, options=options)
+    packing = packings.tetragonal(n=4, diameter=2.0, material="Cu")
+    result = plan.plan_scene(the_scene, packing)
+    recorder = MemoryRecorder()
+    changed = parse_scene(
+        the_scene.source.replace('kind = "explicit"', 'kind = "explicit"\nmax_steps = 1')
+    )
+    summary = run_compaction(changed, packing, recorder, progress=None)
+    assert summary["final"]["step"] == 1
+    assert result.time_step == pytest.approx(summary["final"]["time_s"], rel=1e-12)
+
+
+def test_travel_and_explicit_step_count():
+    """Target density: travel = h0 - A_s / (W rho) exactly (1e-12); steps = ceil((loading time
+    + hold) / dt) with loading time = travel / speed; expected steps and wall time follow by the
+    module's constants."""
+    packing = packings.tetragonal(n=4, diameter=2.0, material="Cu")
+    the_scene = scene(kind="explicit", fineness=6, hold=1e-4)
+    result = plan.plan_scene(the_scene, packing)
+    travel = 4.0 - result.mesh.solid_area / (4.0 * 0.85)
+    assert result.travel == pytest.approx(travel, rel=1e-12)
+    assert result.loading_time == pytest.approx(travel / 1000.0, rel=1e-12)
+    assert result.steps == math.ceil((travel / 1000.0 + 1e-4) / result.time_step)
+    assert result.expected_steps == math.ceil(result.steps * plan.EXPLICIT_STEP_GROWTH)
+    assert result.wall_time == pytest.approx(
+        result.expected_steps * plan.explicit_step_seconds(result.mesh.n_elements), rel=1e-12
+    )
+
+
+def test_travel_of_pressure_and_curve_targets():
+    """A pressure target travels at most to full density, h0 - A_s / W (upper bound); a
+    displacement curve that stops short of it ends at its last point (0.3 mm at 2e-3 s)."""
+    packing = packings.tetragonal(n=4, diameter=2.0, material="Cu")
+    pressure = plan.plan_scene(scene(target="target_pressure = 300.0"), packing)
+    assert pressure.travel == pytest.approx(4.0 - pressure.mesh.solid_area / 4.0, rel=1e-12)
+    assert "upper bound" in pressure.travel_basis
+    curve = scene(target="punch_displacement = 0.5\ndisplacement_curve = [[0.0, 0.0], [2e-3, 0.3]]")
+    result = plan.plan_scene(curve, packing)
+    assert (result.travel, result.loading_time) == pytest.approx((0.3, 2e-3), rel=1e-12)
+
+
+def test_implicit_increment_count():
+    """Increments 0.02, 0.03, 0.045, 0.0675, 0.10125, 0.151875, then 0.2 (largest): 1.0 mm needs
+    9 (8 reach 0.815625); 0.615625 mm exactly 7; a remainder below 1% of an increment is merged
+    (0.615625 + 0.001 mm still 7). Counted by hand from the solver's increment rule."""
+    options = parse_options("implicit", {"initial_increment": 0.02, "max_increment": 0.2})
+    assert plan.implicit_increments(options, 8.0, 1.0) == 9
+    assert plan.implicit_increments(options, 8.0, 0.615625) == 7
+    assert plan.implicit_increments(options, 8.0, 0.615625 + 0.001) == 7
+
+
+def test_upper_wall_time_for_large_increments():
+    """Implicit increments larger than the calibration's h0 / 400 (the default h0 / 40) give an
+    upper wall time of LARGE_INCREMENT_WALL_RATIO x the estimate; at h0 / 400 there is none."""
+    packing = packings.tetragonal(n=4, diameter=2.0, material="Cu")
+    default = plan.plan_scene(scene(), packing)
+    assert default.wall_time_upper == pytest.approx(
+        default.wall_time * plan.LARGE_INCREMENT_WALL_RATIO, rel=1e-12
+    )
+    small = plan.plan_scene(scene(options="max_increment = 0.01"), packing)  # h0 = 4 mm
+    assert small.wall_time_upper is None
+
+
+def test_implicit_count_matches_an_easy_run():
+    """On a run whose increments all converge easily (no cutbacks), the solver takes exactly the
+    planned number of increments (hold increments included)."""
+    the_scene = scene(fineness=6, target="target_density = 0.80", hold=0.01)
+    packing = packings.tetragonal(n=4, diameter=2.0, material="Cu")
+    result = plan.plan_scene(the_scene, packing)
+    summary = run_compaction(the_scene, packing, MemoryRecorder(), progress=None)
+    assert summary["statistics"]["cutbacks"] == 0
+    assert summary["statistics"]["steps"] == result.steps
+
+
+def test_accuracy_table_lookup():
+    """Inside the measured range the error is interpolated linearly between neighbours, outside
+    it is None; the cheapest fineness within a target is the smallest measured one meeting it,
+    and none below the best measured error."""
+    table = plan.ACCURACY_TABLE
+    measured = sorted(table)
+    low, high = measured[0], measured[1]
+    assert plan.expected_error(0.5 * (low + high)) == pytest.approx(
+        0.5 * (table[low] + table[high])
+    )
+    assert plan.expected_error(measured[0] - 1.0) is None
+    assert plan.expected_error(measured[-1] + 1.0) is None
+    smallest = min(table.values())
+    best = plan.cheapest_fineness(smallest)
+    assert table[best] == smallest
+    assert all(table[f] > smallest for f in measured if f < best)
+    assert plan.cheapest_fineness(0.5 * smallest) is None
+
+
+def test_command_prints_and_refuses_bad_scenes(tmp_path, capsys):
+    """The command prints the sizes and the labelled estimate and exits 0; an unknown key, a
+    missing file and a bad --accuracy are one-line errors with exit status 2."""
+    packings.save(packings.tetragonal(n=4, diameter=2.0, material="Cu"), tmp_path / "p.json")
+    good = tmp_path / "s.toml"
+    good.write_text(scene(fineness=8).source)
+    assert main(["plan", str(good)]) == 0
+    out = capsys.readouterr().out
+    assert "4 particles" in out and "ESTIMATE (implicit)" in out and "basis:" in out
+    assert "expected accuracy" in out
+    bad = tmp_path / "bad.toml"
+    bad.write_text(scene().source.replace("[mesh]", "[mesh]\nresolution = 3"))
+    for argv in (["plan", str(bad)], ["plan", str(tmp_path / "none.toml")],
+                 ["plan", str(good), "--accuracy", "2"]):  # fmt: skip
+        assert main(argv) == 2
+        err = capsys.readouterr().err
+        assert err.startswith("mpfem: error:") and err.count("\n") == 1
