@@ -472,3 +472,46 @@ def plot_speed_accuracy(
     ax.set_ylabel("largest relative error of the punch pressure")
     ax.grid(alpha=0.3, which="both")
     _save(fig, path)
+
+
+def plot_dem_against_mpfem(
+    mpfem_curves: dict[str, tuple[np.ndarray, np.ndarray]],
+    dem_curves: dict[str, list[tuple[np.ndarray, np.ndarray, np.ndarray, str]]],
+    path: str | os.PathLike,
+    overlap_limit: float = 0.05,
+) -> None:
+    """Punch pressure against density by MPFEM and by rigid-disc DEM, and the DEM's overlap.
+
+    Parameters
+    ----------
+    mpfem_curves : dict packing label -> (rho, P)
+        MPFEM loading curves: relative density (dimensionless) and punch pressure (MPa).
+    dem_curves : dict packing label -> list of (rho, P, overlap, variant)
+        DEM curves of each packing (one colour per packing, one line style per variant):
+        relative density, punch pressure (MPa), overlap area over disc area (dimensionless),
+        arrays of equal length, and the variant's name for the legend.
+    path : path-like
+        Output image.
+    overlap_limit : float
+        Overlap fraction drawn as a dotted line on the right panel (0 for none).
+    """
+    styles = ["--", "-.", ":"]
+    fig, (left, right) = plt.subplots(1, 2, figsize=(11.0, 4.5))
+    for k, label in enumerate(dem_curves):
+        colour = _COLOURS[k % len(_COLOURS)]
+        if label in mpfem_curves:
+            rho_fem, p_fem = mpfem_curves[label]
+            left.plot(rho_fem, p_fem, "-", color=colour, label=f"{label}: MPFEM")
+        for m, (rho, pressure, overlap, variant) in enumerate(dem_curves[label]):
+            style = styles[m % len(styles)]
+            left.plot(rho, pressure, style, color=colour, label=f"{label}: DEM, {variant}")
+            right.plot(rho, overlap, style, color=colour, label=f"{label}: DEM, {variant}")
+    if overlap_limit > 0.0:
+        right.axhline(overlap_limit, color="0.5", linewidth=1.0, linestyle=":")
+    for ax in (left, right):
+        ax.set_xlabel("relative density (disc area / die area)")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+    left.set_ylabel("punch pressure (MPa)")
+    right.set_ylabel("DEM overlap area / disc area")
+    _save(fig, path)
