@@ -13,12 +13,14 @@ import math
 import os
 import shutil
 from collections.abc import Callable
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 import tomli_w
 
 import packings
+import packings.io
 from mpfem.analysis import RunOutput, Snapshot, read_run
 from mpfem.compaction import run_scene
 from mpfem.fits import fit_double_log, fit_heckel
@@ -70,7 +72,7 @@ def run_case(
         The run's summary. A failed run raises its :class:`~mpfem.compaction.CompactionError`.
     """
     folder = Path(folder)
-    packing_bytes = _packing_bytes(packing)
+    packing_bytes = packings.io.dumps(packing).encode()  # exactly what packings.save writes
     same_inputs = (
         (folder / "scene.toml").is_file()
         and (folder / "scene.toml").read_text() == scene_text
@@ -98,16 +100,6 @@ def run_case(
     return run_scene(scene, recorder, resume=state, progress=prefixed)
 
 
-def _packing_bytes(packing: packings.Packing) -> bytes:
-    """The packing file's bytes exactly as :func:`packings.save` writes them."""
-    import tempfile
-
-    with tempfile.TemporaryDirectory() as tmp:
-        path = Path(tmp) / "packing.json"
-        packings.save(packing, path)
-        return path.read_bytes()
-
-
 def _read_summary(folder: Path) -> dict | None:
     path = folder / "summary.json"
     if not path.is_file():
@@ -116,6 +108,36 @@ def _read_summary(folder: Path) -> dict | None:
         return json.loads(path.read_text())
     except json.JSONDecodeError:
         return None
+
+
+def explicit_solver(target_time_step: float) -> dict:
+    """The studies' [solver] table: explicit, F-bar quads, mass scaling to ``target_time_step``
+    s (0: none)."""
+    solver = {"kind": "explicit", "element": "fbar"}
+    if target_time_step > 0.0:
+        solver["target_time_step"] = target_time_step
+    return solver
+
+
+def add_fineness_option(parser) -> None:
+    """Add ``--fineness F`` (see :func:`with_fineness`) to a compute script's parser."""
+    parser.add_argument(
+        "--fineness",
+        type=float,
+        help="override the size's mesh fineness (and scale its target time step with it)",
+    )
+
+
+def with_fineness(size, fineness: float | None):
+    """``size`` (a study's frozen Size dataclass) at mesh ``fineness``, None: unchanged.
+
+    The mass-scaling target step scales with the element size, so the added mass stays that of
+    ``size``.
+    """
+    if not fineness:
+        return size
+    step = size.target_time_step * size.fineness / fineness
+    return replace(size, fineness=fineness, target_time_step=step)
 
 
 def write_json(path: str | os.PathLike, data: dict) -> None:

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import argparse
 import time
-from dataclasses import asdict, dataclass, replace
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
@@ -87,9 +87,6 @@ def build_packing(kind: str, n: int) -> packings.Packing:
 
 def scene_for(size: Size) -> str:
     """The scene TOML shared by the four packings."""
-    solver = {"kind": "explicit", "element": "fbar"}
-    if size.target_time_step > 0.0:
-        solver["target_time_step"] = size.target_time_step
     return common.scene_toml(
         {"Cu": COPPER},
         contact={"friction": 0.2, "wall_friction": 0.0},
@@ -99,7 +96,7 @@ def scene_for(size: Size) -> str:
             "punch_speed": size.punch_speed,
             "unload": False,
         },
-        solver=solver,
+        solver=common.explicit_solver(size.target_time_step),
         output={"record_every": size.record_every, "fields_every": size.fields_every},
     )
 
@@ -162,17 +159,10 @@ def main(argv: list[str] | None = None) -> dict:
     parser.add_argument("--quick", action="store_true", help="the small size the tests use")
     parser.add_argument("-o", "--output", required=True, help="output folder")
     parser.add_argument("--only", nargs="*", choices=list(STAGES), help="these packings only")
-    parser.add_argument(
-        "--fineness",
-        type=float,
-        help="override the size's mesh fineness (and scale its target time step with it)",
-    )
+    common.add_fineness_option(parser)
     parser.add_argument("--quiet", action="store_true", help="no progress lines")
     args = parser.parse_args(argv)
-    size = QUICK if args.quick else FULL
-    if args.fineness:  # the same added mass: the target step scales with the element size
-        step = size.target_time_step * size.fineness / args.fineness
-        size = replace(size, fineness=args.fineness, target_time_step=step)
+    size = common.with_fineness(QUICK if args.quick else FULL, args.fineness)
     out = Path(args.output)
     scene = scene_for(size)
     results: dict = {"size": "quick" if args.quick else "full", "settings": asdict(size)}

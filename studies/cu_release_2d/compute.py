@@ -19,7 +19,7 @@ C = 575.3 MPa, n = 0.237, mu = 0.2 between particles, smooth punch and die).
 from __future__ import annotations
 
 import argparse
-from dataclasses import asdict, dataclass, replace
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
@@ -54,9 +54,6 @@ FULL = Size(100, 16.0, 250.0, 0.0, 2, 10)  # fineness 16: 192 elements per disc 
 
 def scene_for(size: Size) -> str:
     """The scene TOML of the run."""
-    solver = {"kind": "explicit", "element": "fbar"}
-    if size.target_time_step > 0.0:
-        solver["target_time_step"] = size.target_time_step
     return common.scene_toml(
         {"Cu": COPPER},
         contact={"friction": 0.2, "wall_friction": 0.0},
@@ -66,7 +63,7 @@ def scene_for(size: Size) -> str:
             "punch_speed": size.punch_speed,
             "unload": True,
         },
-        solver=solver,
+        solver=common.explicit_solver(size.target_time_step),
         output={"record_every": size.record_every, "fields_every": size.fields_every},
     )
 
@@ -173,17 +170,10 @@ def main(argv: list[str] | None = None) -> dict:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="the small size the tests use")
     parser.add_argument("-o", "--output", required=True, help="output folder")
-    parser.add_argument(
-        "--fineness",
-        type=float,
-        help="override the size's mesh fineness (and scale its target time step with it)",
-    )
+    common.add_fineness_option(parser)
     parser.add_argument("--quiet", action="store_true", help="no progress lines")
     args = parser.parse_args(argv)
-    size = QUICK if args.quick else FULL
-    if args.fineness:  # the same added mass: the target step scales with the element size
-        step = size.target_time_step * size.fineness / args.fineness
-        size = replace(size, fineness=args.fineness, target_time_step=step)
+    size = common.with_fineness(QUICK if args.quick else FULL, args.fineness)
     out = Path(args.output)
     summary = common.run_case(
         out / "compact",

@@ -85,9 +85,6 @@ def build_packing(vibrated: bool, discs: int, seed: int = 1):
 
 def scene_for(size: Size) -> str:
     """The scene TOML shared by both packings."""
-    solver = {"kind": "explicit", "element": "fbar"}
-    if size.target_time_step > 0.0:
-        solver["target_time_step"] = size.target_time_step
     return common.scene_toml(
         {"soft": SOFT, "hard": HARD},
         contact={"friction": 0.2, "wall_friction": 0.0},
@@ -98,7 +95,7 @@ def scene_for(size: Size) -> str:
             "hold_time": size.hold_time,
             "unload": True,
         },
-        solver=solver,
+        solver=common.explicit_solver(size.target_time_step),
         output={"record_every": size.record_every, "fields_every": size.fields_every},
     )
 

@@ -141,7 +141,7 @@ def scene_for(size: Size, friction: float, initial_height: float) -> str:
             "displacement_curve": [[0.0, 0.0], [duration, travel]],
             "unload": False,
         },
-        solver={"kind": "explicit", "element": "fbar", "target_time_step": size.target_time_step},
+        solver=common.explicit_solver(size.target_time_step),
         output={"record_every": size.record_every, "fields_every": size.fields_every},
     )
 
