@@ -17,38 +17,12 @@ import sys
 import time
 
 import numpy as np
+from cu_scene import cu_scene
 
 from mpfem.compaction import run_compaction
 from mpfem.results import MemoryRecorder
-from mpfem.scene import parse_scene
 from packings.deposit import deposit
 from packings.sizes import monodisperse
-
-SCENE = """
-[packing]
-file = "random65.json"
-[materials.Cu]
-law = "power"
-E = 120000.0
-nu = 0.3
-C = 448.0
-n = 0.126
-density = 8.96
-[contact]
-friction = 0.2
-wall_friction = 0.0
-[mesh]
-fineness = {fineness}
-[loading]
-target_density = 0.95
-punch_speed = {speed}
-[solver]
-kind = "{kind}"
-{options}
-[output]
-record_every = 1
-fields_every = 1000
-"""
 
 
 def main() -> None:
@@ -64,7 +38,12 @@ def main() -> None:
         f"{packing.die.width:.3f} x {packing.die.height:.3f} mm ({packed:.1f} s)"
     )
     recorder = MemoryRecorder()
-    scene = parse_scene(SCENE.format(fineness=fineness, kind=kind, speed=speed, options=options))
+    scene = cu_scene(
+        fineness,
+        f"target_density = 0.95\npunch_speed = {speed}",
+        f'kind = "{kind}"\n{options}',
+        "record_every = 1\nfields_every = 1000",
+    )
     start = time.perf_counter()
     summary = run_compaction(scene, packing, recorder, progress=None)
     wall = time.perf_counter() - start

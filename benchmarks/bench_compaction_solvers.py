@@ -21,38 +21,13 @@ import sys
 import time
 
 import numpy as np
+from cu_scene import cu_scene
 
 import packings
 from mpfem.compaction import run_compaction
 from mpfem.results import MemoryRecorder
-from mpfem.scene import parse_scene
 
-SCENE = """
-[packing]
-file = "unused.json"
-[materials.Cu]
-law = "power"
-E = 120000.0
-nu = 0.3
-C = 448.0
-n = 0.126
-density = 8.96
-[contact]
-friction = 0.2
-wall_friction = 0.0
-[mesh]
-fineness = {fineness}
-[loading]
-target_density = 0.96
-punch_speed = {speed}
-unload = false
-[solver]
-kind = "{kind}"
-{options}
-[output]
-record_every = 1
-fields_every = 100000
-"""
+LOADING = "target_density = 0.96\npunch_speed = {speed}\nunload = false"
 DENSITIES = (0.85, 0.90, 0.95)
 DIAMETER = 2.0
 
@@ -92,7 +67,7 @@ def symmetry(recorder: MemoryRecorder, width: float) -> tuple[float, float]:
 def pressures(kind: str, fineness: float, speed: float, options: str):
     """Punch pressures at DENSITIES (MPa, interpolated), the summary, recorder, wall time (s)."""
     packing = packings.tetragonal(n=16, diameter=DIAMETER, material="Cu")
-    scene = parse_scene(SCENE.format(fineness=fineness, speed=speed, kind=kind, options=options))
+    scene = cu_scene(fineness, LOADING.format(speed=speed), f'kind = "{kind}"\n{options}')
     recorder = MemoryRecorder()
     start = time.perf_counter()
     summary = run_compaction(scene, packing, recorder, progress=None)

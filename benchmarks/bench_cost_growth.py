@@ -21,35 +21,7 @@ import sys
 import time
 
 import numpy as np
-
-SCENE = """
-[packing]
-file = "unused.json"
-[materials.Cu]
-law = "power"
-E = 120000.0
-nu = 0.3
-C = 448.0
-n = 0.126
-density = 8.96
-[contact]
-friction = 0.2
-wall_friction = 0.0
-[mesh]
-fineness = {fineness}
-[loading]
-target_density = 0.95
-punch_speed = 2000.0
-unload = false
-[solver]
-kind = "explicit"
-element = "fbar"
-max_steps = {steps}
-[output]
-record_every = 1000000
-fields_every = 1000000
-checkpoint_every = 1e9
-"""
+from cu_scene import cu_scene
 
 
 def one_case(n: int, fineness: float, steps: int) -> dict:
@@ -57,10 +29,14 @@ def one_case(n: int, fineness: float, steps: int) -> dict:
     import packings
     from mpfem.compaction import run_compaction
     from mpfem.results import MemoryRecorder
-    from mpfem.scene import parse_scene
 
     packing = packings.tetragonal(n=n, diameter=2.0, material="Cu")
-    scene = parse_scene(SCENE.format(fineness=fineness, steps=steps))
+    scene = cu_scene(
+        fineness,
+        "target_density = 0.95\npunch_speed = 2000.0\nunload = false",
+        f'kind = "explicit"\nelement = "fbar"\nmax_steps = {steps}',
+        "record_every = 1000000\nfields_every = 1000000\ncheckpoint_every = 1e9",
+    )
     start = time.perf_counter()
     summary = run_compaction(scene, packing, MemoryRecorder(), progress=None)
     wall = time.perf_counter() - start

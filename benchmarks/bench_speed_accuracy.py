@@ -26,39 +26,14 @@ import math
 import time
 
 import numpy as np
+from cu_scene import cu_scene
 
 import packings
 from mpfem.compaction import build_model, parse_options, run_compaction
 from mpfem.compaction.explicit import ExplicitSetup
 from mpfem.results import MemoryRecorder
-from mpfem.scene import parse_scene
 
-SCENE = """
-[packing]
-file = "unused.json"
-[materials.Cu]
-law = "power"
-E = 120000.0
-nu = 0.3
-C = 448.0
-n = 0.126
-density = 8.96
-[contact]
-friction = 0.2
-wall_friction = 0.0
-[mesh]
-fineness = {fineness}
-[loading]
-target_density = 0.96
-punch_speed = {speed}
-unload = false
-[solver]
-kind = "{kind}"
-{options}
-[output]
-record_every = 1
-fields_every = 100000
-"""
+LOADING = "target_density = 0.96\npunch_speed = {speed}\nunload = false"
 DENSITIES = (0.80, 0.85, 0.90, 0.95)
 FINENESSES = (6, 8, 10, 12, 16, 20)
 REFERENCE_FINENESS = 24
@@ -79,8 +54,7 @@ def packing() -> packings.Packing:
 
 def scene(kind: str, fineness: float, speed: float, options: str):
     """The benchmark scene of one run."""
-    text = SCENE.format(fineness=fineness, speed=speed, kind=kind, options=options)
-    return parse_scene(text)
+    return cu_scene(fineness, LOADING.format(speed=speed), f'kind = "{kind}"\n{options}')
 
 
 def run(kind: str, fineness: float, speed: float, options: str) -> dict:
