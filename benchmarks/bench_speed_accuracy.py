@@ -1,6 +1,7 @@
 """Speed against accuracy: mesh fineness (implicit) and punch speed / mass scaling (explicit).
 
-Run: ``python benchmarks/bench_speed_accuracy.py [-o speed_accuracy.png] [--no-explicit]``.
+Run: ``python benchmarks/bench_speed_accuracy.py [-o speed_accuracy.png] [--no-explicit]
+[--rotation R]``.
 The 16-disc tetragonal Cu compact of examples/cu_tetragonal16.toml (cu-packings-2d: E = 120 GPa,
 nu = 0.3, C = 448 MPa, n = 0.126, mu = 0.2 particle-particle and particle-punch, smooth die wall,
 8.96 g/cm^3) is pressed to rho = 0.96 without release by the implicit solver (increments of at
@@ -17,6 +18,13 @@ and 10 times the unscaled step (mass about 10 and 100 times, the added fraction 
 errors against the implicit run at fineness 12. The cost figures printed (and the wall time per
 explicit step over COST_STEPS steps at fineness 6, 12, 24, 32) are the constants of
 :mod:`mpfem.plan`.
+
+``--rotation R`` turns every disc mesh by R boundary node spacings ([mesh] rotation): with 0 (the
+default) every contact of the lattice starts vertex against vertex and P(rho) rises in steps
+whose densities move with the mesh; 0.25 puts vertices opposite facet middles. A run that fails
+(the implicit solver does not converge on turned meshes coarser than fineness 12) is listed
+with its error and left off the chart. The fineness tables of :mod:`mpfem.mesh.accuracy` are
+this benchmark's implicit tables at rotation 0 and 0.25.
 """
 
 from __future__ import annotations
@@ -29,7 +37,7 @@ import numpy as np
 from cu_scene import cu_scene
 
 import packings
-from mpfem.compaction import build_model, parse_options, run_compaction
+from mpfem.compaction import CompactionError, build_model, parse_options, run_compaction
 from mpfem.compaction.explicit import ExplicitSetup
 from mpfem.results import MemoryRecorder
 
@@ -45,6 +53,8 @@ MASS_FACTORS = (10.0, 100.0)
 N_DISCS = 16
 COST_FINENESSES = (6, 12, 24, 32)
 COST_STEPS = 3000
+# mesh rotation of every run, fraction of the boundary node spacing (set by --rotation)
+ROTATION = 0.0
 
 
 def packing() -> packings.Packing:
@@ -54,16 +64,21 @@ def packing() -> packings.Packing:
 
 def scene(kind: str, fineness: float, speed: float, options: str):
     """The benchmark scene of one run."""
-    return cu_scene(fineness, LOADING.format(speed=speed), f'kind = "{kind}"\n{options}')
+    solver = f'kind = "{kind}"\n{options}'
+    return cu_scene(fineness, LOADING.format(speed=speed), solver, rotation=ROTATION)
 
 
 def run(kind: str, fineness: float, speed: float, options: str) -> dict:
-    """One run: pressures at DENSITIES (MPa), wall time (s), steps, iterations, sizes."""
+    """One run: pressures at DENSITIES (MPa), wall time (s), steps, iterations, sizes; or
+    ``{"failed": message, "wall": s}`` when the solver stops with an error."""
     recorder = MemoryRecorder()
     start = time.perf_counter()
-    summary = run_compaction(
-        scene(kind, fineness, speed, options), packing(), recorder, progress=None
-    )
+    try:
+        summary = run_compaction(
+            scene(kind, fineness, speed, options), packing(), recorder, progress=None
+        )
+    except CompactionError as error:
+        return {"failed": str(error).split(";")[0], "wall": time.perf_counter() - start}
     wall = time.perf_counter() - start
     pressure = recorder.column("punch_pressure_MPa")
     stats = summary["statistics"]
@@ -90,34 +105,49 @@ def error_columns(error: np.ndarray) -> str:
     return "  ".join(f"{100 * e:+7.2f}" for e in error) + f"  {100 * np.abs(error).max():6.2f}"
 
 
-def implicit_table(png: str) -> dict:
-    """Run the fineness ladder, print the table, save the chart; returns the fineness-12 run."""
-    runs = {f: run("implicit", f, 1.0, IMPLICIT_OPTIONS) for f in FINENESSES}
+def implicit_table(png: str) -> dict | None:
+    """Run the fineness ladder, print the table, save the chart; returns the fineness-12 run
+    (None if it failed). Failed runs are listed with their error and left off the chart."""
+    all_runs = {f: run("implicit", f, 1.0, IMPLICIT_OPTIONS) for f in FINENESSES}
     reference = run("implicit", REFERENCE_FINENESS, 1.0, IMPLICIT_OPTIONS)
     check = run("implicit", CHECK_FINENESS, 1.0, IMPLICIT_OPTIONS)
+    if "failed" in reference:
+        raise SystemExit(f"the reference run failed: {reference['failed']}")
     header = "  ".join(f"e@{rho:.2f}%" for rho in DENSITIES)
     print(f"implicit, reference fineness {REFERENCE_FINENESS}; errors in percent of it")
     print(f"fineness  el/disc  wall (s)  steps  iters  {header}  max |e|%")
-    worst = []
+    for fineness, result in all_runs.items():
+        if "failed" in result:
+            print(f"{fineness:8g}  FAILED after {result['wall']:.1f} s: {result['failed']}")
+    runs = {f: r for f, r in all_runs.items() if "failed" not in r}
+    worst = {}
     for fineness, result in [*runs.items(), (REFERENCE_FINENESS, reference)]:
         error = errors(result, reference)
-        worst.append(float(np.abs(error).max()))
+        worst[fineness] = float(np.abs(error).max())
         print(
             f"{fineness:8g}  {result['elements'] // N_DISCS:7d}  {result['wall']:8.1f}  "
             f"{result['steps']:5d}  {result['iterations']:5d}  {error_columns(error)}"
         )
     print("reference pressures (MPa): " + ", ".join(f"{p:.2f}" for p in reference["pressures"]))
-    print(f"fineness 20 against 24 (convergence of the reference): max {100 * worst[-2]:.2f}%")
+    finest = max(runs)
     print(
-        f"check: fineness {CHECK_FINENESS} ({check['elements'] // N_DISCS} el/disc, "
-        f"{check['wall']:.1f} s, {check['steps']} steps) against 24: "
-        f"{error_columns(errors(check, reference))}"
+        f"fineness {finest:g} against {REFERENCE_FINENESS:g} (convergence of the reference): "
+        f"max {100 * worst[finest]:.2f}%"
     )
+    if "failed" in check:
+        print(f"check: fineness {CHECK_FINENESS} FAILED: {check['failed']}")
+    else:
+        print(
+            f"check: fineness {CHECK_FINENESS} ({check['elements'] // N_DISCS} el/disc, "
+            f"{check['wall']:.1f} s, {check['steps']} steps) against 24: "
+            f"{error_columns(errors(check, reference))}"
+        )
     print("the same runs at the disc-area density (relative_density_disc, equal punch travel):")
     for fineness, result in [*runs.items(), (CHECK_FINENESS, check)]:
-        error = errors(result, reference, "pressures_disc")
-        print(f"{fineness:8g}  {error_columns(error)}")
-    within = [f for f, w in zip(FINENESSES, worst[:-1], strict=True) if w <= 0.02]
+        if "failed" not in result:
+            error = errors(result, reference, "pressures_disc")
+            print(f"{fineness:8g}  {error_columns(error)}")
+    within = [f for f in runs if worst[f] <= 0.02]
     print(f"cheapest fineness within 2% of the reference: {within[0] if within else 'none'}")
     print("cost: wall / (increments x elements), wall / (iterations x elements), s:")
     for fineness, result in [*runs.items(), (REFERENCE_FINENESS, reference)]:
@@ -128,10 +158,10 @@ def implicit_table(png: str) -> dict:
 
     walls = [r["wall"] for r in runs.values()]
     plots.plot_speed_accuracy(
-        np.array(walls), np.array(worst[:-1]), [f"{f:g}" for f in FINENESSES], png
+        np.array(walls), np.array([worst[f] for f in runs]), [f"{f:g}" for f in runs], png
     )
     print(f"chart written to {png}")
-    return runs[EXPLICIT_FINENESS]
+    return runs.get(EXPLICIT_FINENESS)
 
 
 def stable_time_step(fineness: float) -> float:
@@ -181,10 +211,16 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("-o", "--output", default="speed_accuracy.png", help="chart (PNG)")
     parser.add_argument("--no-explicit", action="store_true", help="skip the explicit rows")
+    parser.add_argument(
+        "--rotation", type=float, default=0.0, help="[mesh] rotation of every run (default 0)"
+    )
     args = parser.parse_args()
-    run("implicit", 6, 1.0, IMPLICIT_OPTIONS)  # numba compilation outside the timings
+    global ROTATION
+    ROTATION = args.rotation
+    print(f"mesh rotation {ROTATION:g} of the boundary node spacing")
+    run("implicit", 12, 1.0, "max_steps = 5")  # numba compilation outside the timings
     implicit = implicit_table(args.output)
-    if not args.no_explicit:
+    if not args.no_explicit and implicit is not None:
         run("explicit", 6, 4000.0, "")
         explicit_cost()
         explicit_table(implicit)

@@ -10,26 +10,27 @@ release:
 (c) its unit cell (:func:`packings.unit_cell`: one disc in a 2 x 2 mm die), mu = 0 everywhere:
     its walls and punches stand for mirror planes, which carry no shear.
 
-Every run takes punch increments of its own initial height / ``increments`` (fixed: initial and
-largest increment equal), so the three see the same nominal strain increments and the same
-recorded densities. Printed: P (MPa, interpolated in the history) at rho = 0.80, 0.85, 0.90,
-0.95 for each run, the relative differences (c - a) / a and (c - b) / b, the wall time and
-increments of each run (after an untimed warm-up run of the cell, so numba loading is not
-counted) and the cost ratios a / c and b / c.
+The meshes are not turned (``[mesh] rotation = 0``): a turned disc mesh is not mirror-symmetric, so
+the compact would no longer be a mirror repetition of the cell. Every run takes punch increments of
+its own initial height / ``increments`` (fixed: initial and largest increment equal), so the three
+see the same nominal strain increments and the same recorded densities. Printed: P (MPa,
+interpolated in the history) at rho = 0.80, 0.85, 0.90, 0.95 for each run, the relative differences
+(c - a) / a and (c - b) / b, the wall time and increments of each run (after an untimed warm-up run
+of the cell, so numba loading is not counted) and the cost ratios a / c and b / c.
 
-Running the unit cell of a scene yourself: write its packing with
-``mpfem pack tetragonal --n 1 --diameter 2 --material Cu -o cell.json`` (or
-``packings.save(packings.unit_cell(packing), "cell.json")``), copy the scene (e.g.
-``examples/cu_tetragonal16.toml``), point ``[packing] file`` at ``cell.json``, set
-``[contact] friction = 0.0`` and ``wall_friction = 0.0``, and scale the length options of
-``[solver]`` by the cell's height over the compact's (``max_increment = 0.2`` for the 8 mm
-compact becomes ``0.05`` for the 2 mm cell); then ``mpfem run`` as usual. Its history's
-relative density and punch pressure stand for the whole frictionless compact; forces per unit
-thickness (N/mm) and energies are those of one disc (multiply by the number of discs). Adaptive
-increments grow with easy Newton convergence, so the cell, which converges more easily, takes
-a different (coarser) increment sequence than the compact; on coarse meshes P(rho) depends on
-it by about 1-2% at rho = 0.95 (fineness 10). For a like-for-like comparison fix the increment
-(``initial_increment = max_increment``, scaled), as this benchmark does.
+Running the unit cell of a scene yourself: write its packing with ``mpfem pack tetragonal --n 1
+--diameter 2 --material Cu -o cell.json`` (or ``packings.save(packings.unit_cell(packing),
+"cell.json")``), copy the scene (e.g. ``examples/cu_tetragonal16.toml``), point ``[packing] file``
+at ``cell.json``, set ``[contact] friction = 0.0`` and ``wall_friction = 0.0`` and ``[mesh]
+rotation = 0``, and scale the length options of ``[solver]`` by the cell's height over the
+compact's (``max_increment = 0.2`` for the 8 mm compact becomes ``0.05`` for the 2 mm cell); then
+``mpfem run`` as usual. Its history's relative density and punch pressure stand for the whole
+frictionless compact; forces per unit thickness (N/mm) and energies are those of one disc (multiply
+by the number of discs). Adaptive increments grow with easy Newton convergence, so the cell, which
+converges more easily, takes a different (coarser) increment sequence than the compact; on coarse
+meshes P(rho) depends on it by about 1-2% at rho = 0.95 (fineness 10). For a like-for-like
+comparison fix the increment (``initial_increment = max_increment``, scaled), as this benchmark
+does.
 
 Measured (2 shared cores, fineness 10, h0/400): the cell is within 1.1e-3 of (b) and within
 4.8e-3 of (a) at the four densities, at 1/10 to 1/12 of the wall time; at fineness 12 (a) and
@@ -63,6 +64,7 @@ friction = {friction}
 wall_friction = 0.0
 [mesh]
 fineness = {fineness}
+rotation = 0.0
 [loading]
 target_density = 0.95
 punch_speed = 1.0

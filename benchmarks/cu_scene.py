@@ -23,8 +23,10 @@ density = 8.96
 [contact]
 friction = 0.2
 wall_friction = 0.0
+{contact}
 [mesh]
 fineness = {fineness}
+rotation = {rotation}
 [loading]
 {loading}
 [solver]
@@ -39,8 +41,18 @@ def cu_scene(
     loading: str,
     solver: str,
     output: str = "record_every = 1\nfields_every = 100000",
+    rotation: float = 0.0,
+    contact: str = "",
 ) -> Scene:
-    """The parsed scene at mesh ``fineness`` (diameter / element size) with these table bodies."""
-    return parse_scene(
-        TEMPLATE.format(fineness=fineness, loading=loading, solver=solver, output=output)
+    """The parsed scene at mesh ``fineness`` (diameter / element size) and mesh ``rotation``
+    (fraction of the boundary node spacing) with these table bodies; ``contact``: more lines
+    of the [contact] table (penalty_factor, slip_velocity, ...)."""
+    text = TEMPLATE.format(
+        fineness=fineness,
+        rotation=rotation,
+        contact=contact,
+        loading=loading,
+        solver=solver,
+        output=output,
     )
+    return parse_scene(text)

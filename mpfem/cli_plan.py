@@ -39,11 +39,47 @@ def run_plan(args: argparse.Namespace) -> None:
     scene = load_scene(args.scene)
     packing = packings.load(scene.packing_file)
     result = plan.plan_scene(scene, packing)
-    cheapest = plan.cheapest_fineness(args.accuracy)
+    setting = suggested_setting(scene.mesh.fineness, scene.mesh.rotation, args.accuracy)
     suggested = None
-    if cheapest is not None and cheapest != scene.mesh.fineness:
-        suggested = plan.plan_scene(plan.with_fineness(scene, cheapest), packing)
+    if setting is not None:
+        rotation, fineness = setting
+        suggested = plan.plan_scene(plan.with_fineness(scene, fineness, rotation), packing)
     print(format_plan(result, args.accuracy, suggested))
+    warning = lattice_warning(packing, scene.mesh.rotation)
+    if warning:
+        print(warning)
+
+
+def lattice_warning(packing: packings.Packing, rotation: float) -> str | None:
+    """A note for a lattice packing meshed unturned (its contacts start vertex against vertex,
+    so P(rho) rises in steps); None otherwise."""
+    if rotation != 0.0:
+        return None
+    info = packings.detect_lattice(packing)
+    if info is None:
+        return None
+    return (
+        f"note: the packing is a {info.kind} lattice and [mesh] rotation is 0: its contacts start "
+        "vertex against vertex and P(rho) rises\n  in steps of up to 50% whose densities move "
+        "with the mesh; rotation = 0.25 removes them (the implicit solver\n  needs fineness "
+        ">= 12 on turned meshes)"
+    )
+
+
+def suggested_setting(
+    fineness: float, rotation: float, accuracy: float
+) -> tuple[float, float] | None:
+    """(rotation, fineness) to suggest instead of the scene's: the cheapest charted setting
+    within ``accuracy`` (relative) when it differs from the scene's; None otherwise."""
+    from mpfem import plan
+
+    best = plan.best_charted(accuracy)
+    if best is None:
+        return None
+    best_rotation, best_fineness, _ = best
+    if (best_rotation, best_fineness) == (rotation, fineness):
+        return None
+    return best_rotation, best_fineness
 
 
 def _range(values) -> str:
@@ -91,6 +127,11 @@ def format_plan(result: Plan, accuracy: float, suggested: Plan | None = None) ->
             f"(elements / 1000)^{plan.IMPLICIT_COST_EXPONENT:.2f}",
             "  (measured, 2 cores, increments <= h0 / 400)",
         ]
+        if scene.mesh.rotation != 0.0:
+            lines.append(
+                f"  x {plan.TURNED_MESH_ITERATION_RATIO:g} for the turned mesh (its Newton "
+                "iterations, measured)"
+            )
         if result.wall_time_upper is not None:
             lines.append(
                 "  larger increments cut back: measured up to "
@@ -101,8 +142,9 @@ def format_plan(result: Plan, accuracy: float, suggested: Plan | None = None) ->
     lines += _accuracy_lines(result, accuracy)
     if suggested is not None:
         lines.append(
-            f"  at fineness {suggested.scene.mesh.fineness:g}: {suggested.mesh.n_elements} "
-            f"elements, wall time about {_duration(suggested.wall_time)} (estimate)"
+            f"  at fineness {suggested.scene.mesh.fineness:g}, rotation "
+            f"{suggested.scene.mesh.rotation:g}: {suggested.mesh.n_elements} elements, wall time "
+            f"about {_duration(suggested.wall_time)} (estimate)"
         )
     return "\n".join(lines)
 
@@ -110,27 +152,38 @@ def format_plan(result: Plan, accuracy: float, suggested: Plan | None = None) ->
 def _accuracy_lines(result: Plan, accuracy: float) -> list[str]:
     from mpfem import plan
 
-    measured = sorted(plan.ACCURACY_TABLE)
-    where = (
-        f"  (measured on the 16-disc tetragonal Cu compact, implicit, increments <= 0.02 mm, "
-        f"fineness {measured[0]:g}-{measured[-1]:g}\n  against {plan.REFERENCE_FINENESS:g})"
-    )
-    if result.expected_error is None:
-        lines = ["expected accuracy: outside the measured range", where]
+    rotation = result.scene.mesh.rotation
+    table = plan.accuracy_table(rotation)
+    if not table:
+        lines = [f"expected accuracy: mesh rotation {rotation:g} was not charted"]
     else:
-        lines = [
-            f"expected accuracy: largest punch-pressure error about {result.expected_error:.1%} "
-            "at rho = 0.80-0.95, interpolated",
-            where,
-        ]
-    cheapest = plan.cheapest_fineness(accuracy)
-    if cheapest is None:
-        lines.append(f"no measured fineness is within {accuracy:.1%}")
-    else:
-        error = plan.ACCURACY_TABLE[cheapest]
+        measured = sorted(table)
+        where = (
+            f"  (measured on the 16-disc tetragonal Cu compact, implicit, increments <= 0.02 mm, "
+            f"rotation {rotation:g},\n  fineness {measured[0]:g}-{measured[-1]:g} against "
+            f"{plan.REFERENCE_FINENESS:g})"
+        )
+        if result.expected_error is None:
+            lines = ["expected accuracy: outside the measured range", where]
+        else:
+            lines = [
+                f"expected accuracy: largest punch-pressure error about "
+                f"{result.expected_error:.1%} at rho = 0.80-0.95, interpolated",
+                where,
+            ]
+        cheapest = plan.cheapest_fineness(accuracy, rotation)
+        if cheapest is None:
+            lines.append(f"no measured fineness at rotation {rotation:g} is within {accuracy:.1%}")
+        else:
+            lines.append(
+                f"cheapest measured fineness within {accuracy:.1%} at rotation {rotation:g}: "
+                f"{cheapest:g} (error {table[cheapest]:.1%} there)"
+            )
+    best = plan.best_charted(accuracy)
+    if best is not None and best[0] != rotation:
         lines.append(
-            f"cheapest measured fineness within {accuracy:.1%}: {cheapest:g} "
-            f"(error {error:.1%} there)"
+            f"cheapest measured setting within {accuracy:.1%}: [mesh] rotation = {best[0]:g}, "
+            f"fineness = {best[1]:g} (error {best[2]:.1%})"
         )
     return lines
 

@@ -16,8 +16,8 @@ then estimates the number of steps and the wall time of the run:
   most h0 / 400; larger increments cut back (``wall_time_upper``, the largest measured ratio).
 
 Release is not estimated (its travel is the springback, unknown before the run). The expected
-accuracy of the mesh fineness is interpolated in ``ACCURACY_TABLE``, measured on the 16-disc
-tetragonal Cu compact only. Units: mm, s.
+accuracy of the mesh fineness is interpolated in the table of its mesh rotation
+(:mod:`mpfem.mesh.accuracy`), measured on the 16-disc tetragonal Cu compact only. Units: mm, s.
 """
 
 from __future__ import annotations
@@ -34,6 +34,14 @@ from mpfem.compaction.loading import LoadingProgram
 from mpfem.compaction.model import build_model, nominal_speed
 from mpfem.compaction.options import ExplicitOptions, ImplicitOptions, parse_options
 from mpfem.mesh import mesh_packing
+from mpfem.mesh.accuracy import (  # noqa: F401 (the accuracy figures are part of a plan)
+    ACCURACY_TABLES,
+    REFERENCE_FINENESS,
+    accuracy_table,
+    best_charted,
+    cheapest_fineness,
+    expected_error,
+)
 from mpfem.mesh.disc import (
     divisions_for_fineness,
     element_count,
@@ -46,18 +54,6 @@ from mpfem.scene import Scene, SceneError
 # 2-core shared machine; wall times there varied by up to 2.5x between two runs under other
 # load): the 16-disc tetragonal Cu compact of examples/cu_tetragonal16.toml pressed to
 # rho = 0.96, implicit increments <= 0.02 mm.
-# fineness -> largest relative error of the punch pressure at rho = 0.80, 0.85, 0.90, 0.95
-# against fineness 24 (which differs from fineness 32 by up to 5.4% itself)
-ACCURACY_TABLE: dict[float, float] = {
-    6.0: 0.4659,
-    8.0: 0.2150,
-    10.0: 0.1488,
-    12.0: 0.1421,
-    16.0: 0.2146,
-    20.0: 0.0980,
-}
-# fineness of the reference run of ACCURACY_TABLE
-REFERENCE_FINENESS = 24.0
 # implicit wall time per increment, s, of a model of 1000 elements, and its growth exponent with
 # the element count: t = IMPLICIT_INCREMENT_COST (elements / 1000)^IMPLICIT_COST_EXPONENT
 # (least squares in log-log over the 8 implicit runs, 528-12288 elements, 3.4-4.8 Newton
@@ -73,6 +69,11 @@ IMPLICIT_INCREMENT_GROWTH = 1.01
 # 1.2 s: 8.7x) and 101.6 s for 32 increments at fineness 20 (12 planned, 5.4 s: 18.8x)
 CALIBRATED_LARGEST_INCREMENT = 1.0 / 400.0
 LARGE_INCREMENT_WALL_RATIO = 18.8
+# implicit Newton iterations on turned meshes ([mesh] rotation 0.25) over unturned ones, same
+# compact and increments (bench_speed_accuracy.py --rotation 0.25, fineness 12 / 16 / 20 / 24:
+# 597 / 601 / 603 / 665 against 308 / 311 / 377 / 358 iterations, ratios 1.60-1.94); the
+# wall-time ratios were 2.8-3.9 under a different machine load
+TURNED_MESH_ITERATION_RATIO = 1.9
 # explicit wall time per step, s: EXPLICIT_STEP_SECONDS + EXPLICIT_ELEMENT_STEP_COST x elements:
 # least squares over the explicit cost rows (3000 steps from the start, 528-12288 elements:
 # 3.64e-4 s + 3.58e-7 s x elements, within 2.6% of each; the fixed part is the Python work of a
@@ -163,7 +164,12 @@ def mesh_sizes(scene: Scene, packing: packings.Packing) -> MeshSizes:
     """Mesh sizes of a scene's packing: by arithmetic for structured meshes, else by meshing."""
     radii = np.asarray(packing.radii, dtype=float)
     if scene.mesh.kind != "structured":
-        mesh = mesh_packing(packing, fineness=scene.mesh.fineness, kind=scene.mesh.kind)
+        mesh = mesh_packing(
+            packing,
+            fineness=scene.mesh.fineness,
+            kind=scene.mesh.kind,
+            rotation=scene.mesh.rotation,
+        )
         xe = mesh.nodes[mesh.elements]
         return MeshSizes(
             elements=np.diff(mesh.body_element_start),
@@ -249,21 +255,6 @@ def implicit_increment_seconds(elements: int) -> float:
     return IMPLICIT_INCREMENT_COST * (elements / 1000.0) ** IMPLICIT_COST_EXPONENT
 
 
-def expected_error(fineness: float) -> float | None:
-    """Largest relative pressure error at ``fineness``, interpolated in ACCURACY_TABLE (None
-    outside the measured range)."""
-    measured = sorted(ACCURACY_TABLE)
-    if not measured or not measured[0] <= fineness <= measured[-1]:
-        return None
-    return float(np.interp(fineness, measured, [ACCURACY_TABLE[f] for f in measured]))
-
-
-def cheapest_fineness(accuracy: float) -> float | None:
-    """The smallest measured fineness whose error is within ``accuracy`` (None if none is)."""
-    within = [f for f in sorted(ACCURACY_TABLE) if ACCURACY_TABLE[f] <= accuracy]
-    return within[0] if within else None
-
-
 def plan_scene(scene: Scene, packing: packings.Packing) -> Plan:
     """Estimate the run of ``scene`` on ``packing`` without running it (see the module doc)."""
     options = parse_options(scene.solver.kind, scene.solver.options)
@@ -285,15 +276,20 @@ def plan_scene(scene: Scene, packing: packings.Packing) -> Plan:
         steps += options.hold_increments if hold > 0.0 else 0
         expected = math.ceil(steps * IMPLICIT_INCREMENT_GROWTH)
         wall = expected * implicit_increment_seconds(sizes.n_elements)
+        if scene.mesh.rotation != 0.0:
+            wall *= TURNED_MESH_ITERATION_RATIO
         largest = options.increments(float(packing.die.height))[1] / float(packing.die.height)
         if largest > 1.01 * CALIBRATED_LARGEST_INCREMENT:
             upper = wall * LARGE_INCREMENT_WALL_RATIO
     return Plan(
         scene, sizes, travel, basis, time, dt, steps, expected, wall, upper,
-        expected_error(scene.mesh.fineness),
+        expected_error(scene.mesh.fineness, scene.mesh.rotation),
     )  # fmt: skip
 
 
-def with_fineness(scene: Scene, fineness: float) -> Scene:
-    """The same scene at another mesh fineness."""
-    return dataclasses.replace(scene, mesh=dataclasses.replace(scene.mesh, fineness=fineness))
+def with_fineness(scene: Scene, fineness: float, rotation: float | None = None) -> Scene:
+    """The same scene at another mesh fineness (and mesh rotation, if given)."""
+    mesh = dataclasses.replace(scene.mesh, fineness=fineness)
+    if rotation is not None:
+        mesh = dataclasses.replace(mesh, rotation=rotation)
+    return dataclasses.replace(scene, mesh=mesh)

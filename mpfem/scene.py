@@ -23,8 +23,12 @@ Parsed once into frozen dataclasses; unknown tables or keys and bad values raise
     augmented_lagrangian = false    # Uzawa iterations to bound penetration
 
     [mesh]
-    fineness = 12                   # diameter / element size (per particle)
+    fineness = 20                   # diameter / element size (per particle)
     kind = "structured"             # or "gmsh"
+    rotation = 0.25                 # turn of each particle mesh, fraction of its node spacing
+                                    # (default 0.25 from fineness 12 on, 0 below)
+    # accuracy = 0.02               # instead of fineness: the cheapest charted fineness within
+                                    # this relative pressure error (mpfem.mesh.accuracy)
 
     [loading]
     target_density = 0.95           # stop when reached; or target_pressure (MPa),
@@ -55,6 +59,13 @@ from typing import Any
 
 from mpfem.material import JohnsonCook, LinearHardening, PerfectlyPlastic, PowerLaw
 from mpfem.material.laws import MaterialParameterError
+from mpfem.mesh.accuracy import (
+    DEFAULT_FINENESS,
+    DEFAULT_ROTATION,
+    best_charted,
+    cheapest_fineness,
+    default_rotation,
+)
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -130,10 +141,28 @@ class ContactSpec:
 
 @dataclass(frozen=True)
 class MeshSpec:
-    """Meshing settings: fineness = diameter / element size."""
+    """Meshing settings: fineness = diameter / element size; rotation: the turn of every
+    particle mesh counter-clockwise, as a fraction of its boundary node spacing, in [0, 1).
 
-    fineness: float = 12.0
+    Rotation 0 puts a node of every structured disc mesh at 0, 90, 180 and 270 degrees: in a
+    tetragonal lattice the contacts then start vertex against vertex, and node-to-segment
+    contact engages there in jumps that the rho-P curve shows as steps of up to 50% at the
+    same densities on every mesh (benchmarks/bench_speed_accuracy.py). A turn of a quarter
+    spacing moves the contacts between nodes.
+
+    ``accuracy`` (relative, instead of ``fineness``): the fineness is the cheapest one charted
+    within it at this rotation, or at any charted rotation when none is given
+    (:mod:`mpfem.mesh.accuracy`); None when the fineness was given.
+
+    Defaults, from the charts of :mod:`mpfem.mesh.accuracy`: fineness 20 and rotation 0.25, the
+    cheapest charted setting within 2%; a scene that names a fineness below 12 and no rotation
+    gets rotation 0, because the implicit solver stalls on turned meshes that coarse.
+    """
+
+    fineness: float = DEFAULT_FINENESS
     kind: str = "structured"
+    rotation: float = DEFAULT_ROTATION
+    accuracy: float | None = None
 
 
 @dataclass(frozen=True)
@@ -310,13 +339,55 @@ def _contact(table: dict) -> ContactSpec:
 
 def _mesh(table: dict) -> MeshSpec:
     where = "mesh"
-    _known(table, {"fineness", "kind"}, where)
+    _known(table, {"fineness", "kind", "rotation", "accuracy"}, where)
     kwargs: dict[str, Any] = {}
     if "fineness" in table:
         kwargs["fineness"] = _number(table, "fineness", where, low=2.0, high=200.0)
     if "kind" in table:
         kwargs["kind"] = _choice(table, "kind", where, ("structured", "gmsh"))
+    if "rotation" in table:
+        kwargs["rotation"] = _number(table, "rotation", where, low=0.0)
+        if kwargs["rotation"] >= 1.0:
+            raise SceneError(
+                f"[mesh] rotation is a fraction of the node spacing in [0, 1), got "
+                f"{table['rotation']}"
+            )
+    if "accuracy" in table:
+        kwargs["accuracy"] = _number(table, "accuracy", where, low=0.0, low_open=True, high=1.0)
+        kwargs["rotation"], kwargs["fineness"] = _setting_for(
+            table, kwargs["accuracy"], kwargs.get("rotation")
+        )
+    elif "rotation" not in kwargs:
+        kwargs["rotation"] = default_rotation(kwargs.get("fineness", DEFAULT_FINENESS))
     return MeshSpec(**kwargs)
+
+
+def _setting_for(table: dict, accuracy: float, rotation: float | None) -> tuple[float, float]:
+    """(rotation, fineness) of [mesh] accuracy: the cheapest charted fineness within it at
+    ``rotation``, or over every charted rotation when None."""
+    if "fineness" in table:
+        raise SceneError("[mesh] give fineness or accuracy, not both")
+    if table.get("kind", "structured") != "structured":
+        raise SceneError("[mesh] accuracy is charted for structured meshes only; give fineness")
+    best = best_charted(accuracy)
+    if rotation is None:
+        if best is None:
+            raise SceneError(
+                f"[mesh] no charted mesh is within accuracy {accuracy:g}; give fineness"
+            )
+        return best[0], best[1]
+    fineness = cheapest_fineness(accuracy, rotation)
+    if fineness is None:
+        hint = (
+            f"; rotation = {best[0]:g} reaches it at fineness {best[1]:g} ({best[2]:.1%})"
+            if best is not None
+            else "; none of the charted settings does, give fineness"
+        )
+        raise SceneError(
+            f"[mesh] no charted fineness at rotation {rotation:g} is within accuracy "
+            f"{accuracy:g}{hint}"
+        )
+    return rotation, fineness
 
 
 def _loading(table: dict) -> LoadingSpec:

@@ -16,7 +16,9 @@ and punches: every disc deforms identically, so the cell has the compact's relat
 punch pressure at every punch travel, as long as the deformation stays symmetric (no buckling or
 disc slipping out of the column). The unit cell gets friction 0 at its walls and at its punches:
 its sides and ends stand for mirror planes, which carry no shear. It has no particle-particle
-contact, so the particle-particle coefficient does not enter.
+contact, so the particle-particle coefficient does not enter. The equivalence needs meshes with
+the lattice's mirror symmetry: mesh both with ``[mesh] rotation = 0`` (a turned disc mesh is
+not mirror-symmetric).
 
 The difference to a real compact is the friction of the real punches: with particle-punch
 friction (mu = 0.2 in cu-packings-2d) the top and bottom rows are held back where they touch the

@@ -186,3 +186,50 @@ def test_three_dimensional_and_broken_packings_raise():
     broken = Packing(Die(2.0, 2.0), np.ones((1, 2)), np.array([0.0]), np.array(["cu"]))
     with pytest.raises(MeshParameterError, match="particle 0"):
         mesh_packing(broken)
+
+
+@pytest.mark.parametrize("kind", ["structured", "gmsh"])
+def test_rotation_turns_every_particle_mesh_about_its_centre(kind):
+    """``rotation`` turns each body's mesh rigidly by rotation x 2 pi / (its boundary nodes).
+
+    Proves: node for node, (x - c) of the turned mesh equals the turn matrix applied to the
+    unturned mesh's (x - c) to 1e-12 relative (round-off); connectivity and segments are
+    unchanged, so element areas agree to 1e-12 relative and boundary nodes stay on the circle.
+    """
+    packing = small_packing()
+    plain = mesh_packing(packing, fineness=9.0, kind=kind)
+    turned = mesh_packing(packing, fineness=9.0, kind=kind, rotation=0.25)
+    assert np.array_equal(plain.elements, turned.elements)
+    assert np.array_equal(plain.boundary_segments, turned.boundary_segments)
+    for body in range(plain.n_bodies):
+        nodes = plain.body_nodes(body)
+        angle = 0.25 * 2.0 * np.pi / len(plain.boundary_nodes(body))
+        turn = np.array([[np.cos(angle), -np.sin(angle)], [np.sin(angle), np.cos(angle)]])
+        centre, radius = packing.centres[body], packing.radii[body]
+        expected = (plain.nodes[nodes] - centre) @ turn.T
+        assert np.abs(turned.nodes[nodes] - centre - expected).max() < 1e-12 * radius
+        ring = turned.nodes[turned.boundary_nodes(body)] - centre
+        assert np.abs(np.linalg.norm(ring, axis=1) / radius - 1.0).max() < 1e-12
+    assert np.allclose(turned.body_areas(), plain.body_areas(), rtol=1e-12, atol=0.0)
+
+
+def test_rotation_moves_the_nodes_off_the_lattice_contact_points():
+    """Unturned structured discs have a boundary node at 0 and 90 degrees (where tetragonal
+    contacts sit); a quarter-spacing turn puts the nearest node a quarter spacing away (exact
+    geometry, 1e-12 rad)."""
+    packing = small_packing()
+    for rotation, offset in ((0.0, 0.0), (0.25, 0.25)):
+        mesh = mesh_packing(packing, fineness=12.0, rotation=rotation)
+        ring = mesh.nodes[mesh.boundary_nodes(0)] - packing.centres[0]
+        angles = np.arctan2(ring[:, 1], ring[:, 0])
+        spacing = 2.0 * np.pi / len(angles)
+        for direction in (0.0, 0.5 * np.pi):
+            gap = np.abs(np.angle(np.exp(1j * (angles - direction)))).min()
+            assert abs(gap - offset * spacing) < 1e-12
+
+
+@pytest.mark.parametrize("rotation", [-0.1, 1.0, float("nan")])
+def test_rotation_outside_the_node_spacing_is_refused(rotation):
+    """A turn outside [0, 1) node spacings (or not a number) is refused, naming rotation."""
+    with pytest.raises(MeshParameterError, match="rotation"):
+        mesh_packing(small_packing(), fineness=8.0, rotation=rotation)

@@ -141,6 +141,19 @@ def test_implicit_increment_count():
     assert plan.implicit_increments(options, 8.0, 0.615625 + 0.001) == 7
 
 
+def test_turned_meshes_cost_the_measured_iteration_ratio_more():
+    """Implicit on a turned mesh: the same increments and sizes, the wall time times
+    TURNED_MESH_ITERATION_RATIO (1e-12; its Newton iterations, measured)."""
+    packing = packings.tetragonal(n=4, diameter=2.0, material="Cu")
+    turned = plan.plan_scene(scene(fineness=12), packing)
+    plain = plan.plan_scene(plan.with_fineness(turned.scene, 12.0, rotation=0.0), packing)
+    assert (plain.scene.mesh.rotation, turned.scene.mesh.rotation) == (0.0, 0.25)
+    assert turned.steps == plain.steps and turned.mesh.n_elements == plain.mesh.n_elements
+    assert turned.wall_time == pytest.approx(
+        plain.wall_time * plan.TURNED_MESH_ITERATION_RATIO, rel=1e-12
+    )
+
+
 def test_upper_wall_time_for_large_increments():
     """Implicit increments larger than the calibration's h0 / 400 (the default h0 / 40) give an
     upper wall time of LARGE_INCREMENT_WALL_RATIO x the estimate; at h0 / 400 there is none."""
@@ -164,23 +177,44 @@ def test_implicit_count_matches_an_easy_run():
     assert summary["statistics"]["steps"] == result.steps
 
 
-def test_accuracy_table_lookup():
+@pytest.mark.parametrize("rotation", sorted(plan.ACCURACY_TABLES))
+def test_accuracy_table_lookup(rotation):
     """Inside the measured range the error is interpolated linearly between neighbours, outside
-    it is None; the cheapest fineness within a target is the smallest measured one meeting it,
-    and none below the best measured error."""
-    table = plan.ACCURACY_TABLE
+    it (and for an unmeasured rotation) it is None; the cheapest fineness within a target is the
+    smallest measured one meeting it, and none below the best measured error."""
+    table = plan.accuracy_table(rotation)
     measured = sorted(table)
     low, high = measured[0], measured[1]
-    assert plan.expected_error(0.5 * (low + high)) == pytest.approx(
+    assert plan.expected_error(0.5 * (low + high), rotation) == pytest.approx(
         0.5 * (table[low] + table[high])
     )
-    assert plan.expected_error(measured[0] - 1.0) is None
-    assert plan.expected_error(measured[-1] + 1.0) is None
+    assert plan.expected_error(measured[0] - 1.0, rotation) is None
+    assert plan.expected_error(measured[-1] + 1.0, rotation) is None
+    assert plan.expected_error(measured[0], 0.123) is None
     smallest = min(table.values())
-    best = plan.cheapest_fineness(smallest)
+    best = plan.cheapest_fineness(smallest, rotation)
     assert table[best] == smallest
     assert all(table[f] > smallest for f in measured if f < best)
-    assert plan.cheapest_fineness(0.5 * smallest) is None
+    assert plan.cheapest_fineness(0.5 * smallest, rotation) is None
+
+
+def test_best_charted_setting_is_the_smallest_fineness_over_all_rotations():
+    """best_charted picks, among the tables' cheapest fineness within the target, the smallest
+    fineness, and reports its rotation and error; below every table's best error it is None."""
+    for target in (0.02, 0.05, 0.10, 0.25, 0.5):
+        candidates = [
+            (plan.cheapest_fineness(target, r), r)
+            for r in plan.ACCURACY_TABLES
+            if plan.cheapest_fineness(target, r) is not None
+        ]
+        best = plan.best_charted(target)
+        if not candidates:
+            assert best is None
+            continue
+        fineness, rotation = min(candidates)
+        assert best == (rotation, fineness, plan.ACCURACY_TABLES[rotation][fineness])
+    floor = min(min(t.values()) for t in plan.ACCURACY_TABLES.values())
+    assert plan.best_charted(0.5 * floor) is None
 
 
 def test_command_prints_and_refuses_bad_scenes(tmp_path, capsys):
@@ -193,6 +227,12 @@ def test_command_prints_and_refuses_bad_scenes(tmp_path, capsys):
     out = capsys.readouterr().out
     assert "4 particles" in out and "ESTIMATE (implicit)" in out and "basis:" in out
     assert "expected accuracy" in out
+    # fineness 8 gets rotation 0: the lattice note is printed; a turned mesh gets none
+    assert "is a tetragonal lattice and [mesh] rotation is 0" in out
+    turned = tmp_path / "t.toml"
+    turned.write_text(scene(fineness=8).source.replace("[mesh]", "[mesh]\nrotation = 0.25"))
+    assert main(["plan", str(turned)]) == 0
+    assert "lattice and [mesh] rotation" not in capsys.readouterr().out
     bad = tmp_path / "bad.toml"
     bad.write_text(scene().source.replace("[mesh]", "[mesh]\nresolution = 3"))
     for argv in (["plan", str(bad)], ["plan", str(tmp_path / "none.toml")],

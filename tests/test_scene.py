@@ -67,6 +67,8 @@ def test_johnson_cook_keys():
         ('kind = "implicit"', 'kind = "magic"', r"\[solver\] kind must be one of"),
         ("unload = true", "unload = 1", "unload must be true or false"),
         ("fineness = 12", "fineness = 1", r"\[mesh\] fineness must be >= 2"),
+        ("fineness = 12", "fineness = 12\nrotation = 1.0", r"\[mesh\] rotation .* \[0, 1\)"),
+        ("fineness = 12", "fineness = 12\nrotation = -0.25", r"\[mesh\] rotation must be >= 0"),
         ('file = "t.json"', "file = 3", "needs file"),
         ("density = 8.96", "density = 0.0", "density must be > 0"),
     ],
@@ -93,3 +95,50 @@ def test_displacement_curve():
     bad = BASE.replace("unload = true", "displacement_curve = [[0.001, 0.0], [0.0, 0.5]]")
     with pytest.raises(SceneError, match="displacement_curve"):
         parse_scene(bad)
+
+
+def test_mesh_defaults_follow_the_accuracy_charts():
+    """No [mesh] keys: fineness 20 and rotation 0.25 (mpfem.mesh.accuracy's defaults, the
+    cheapest charted setting within 2%); a fineness from 12 on without rotation is turned by
+    0.25, one below 12 is not (the implicit solver stalls on coarse turned meshes); a rotation
+    given is kept."""
+    from mpfem.mesh.accuracy import DEFAULT_FINENESS, DEFAULT_ROTATION, cheapest_fineness
+
+    assert (DEFAULT_ROTATION, DEFAULT_FINENESS) == (0.25, cheapest_fineness(0.02, 0.25))
+    bare = parse_scene(BASE.replace("[mesh]\nfineness = 12\n", "", 1))
+    assert (bare.mesh.fineness, bare.mesh.rotation) == (20.0, 0.25)
+    assert parse_scene(BASE).mesh.rotation == 0.25
+    coarse = parse_scene(BASE.replace("fineness = 12", "fineness = 10", 1))
+    assert coarse.mesh.rotation == 0.0
+    kept = parse_scene(BASE.replace("fineness = 12", "fineness = 10\nrotation = 0.25", 1))
+    assert kept.mesh.rotation == 0.25
+    plain = parse_scene(BASE.replace("fineness = 12", "fineness = 12\nrotation = 0", 1))
+    assert plain.mesh.rotation == 0.0
+
+
+def test_accuracy_chooses_the_cheapest_charted_fineness():
+    """[mesh] accuracy (instead of fineness) gives the smallest fineness of the charted table
+    of the scene's rotation whose error is within it (mpfem.mesh.accuracy); both keys, a target
+    no charted fineness meets, and a gmsh mesh are refused naming the problem."""
+    from mpfem.mesh.accuracy import ACCURACY_TABLES, cheapest_fineness
+
+    table = ACCURACY_TABLES[0.0]
+    target = sorted(table.values())[1]  # the second-best error: met by some fineness
+    given = f"accuracy = {target!r}\nrotation = 0"
+    scene = parse_scene(BASE.replace("fineness = 12", given, 1))
+    assert scene.mesh.fineness == cheapest_fineness(target, 0.0)
+    assert table[scene.mesh.fineness] <= target
+    assert all(table[f] > target for f in table if f < scene.mesh.fineness)
+    assert scene.mesh.accuracy == target and scene.mesh.rotation == 0.0
+    # without a rotation: the cheapest over the charted rotations (2%: only the turned mesh)
+    best = parse_scene(BASE.replace("fineness = 12", "accuracy = 0.02", 1)).mesh
+    assert (best.rotation, best.fineness) == (0.25, 20.0)
+    with pytest.raises(SceneError, match="fineness or accuracy, not both"):
+        parse_scene(BASE.replace("fineness = 12", f"fineness = 12\naccuracy = {target!r}", 1))
+    too_tight = 0.5 * min(table.values())
+    with pytest.raises(SceneError, match="no charted fineness at rotation 0 .* rotation = 0.25"):
+        parse_scene(BASE.replace("fineness = 12", f"accuracy = {too_tight!r}\nrotation = 0", 1))
+    with pytest.raises(SceneError, match="no charted mesh is within accuracy 0.001"):
+        parse_scene(BASE.replace("fineness = 12", "accuracy = 0.001", 1))
+    with pytest.raises(SceneError, match="structured meshes only"):
+        parse_scene(BASE.replace("fineness = 12", 'accuracy = 0.2\nkind = "gmsh"', 1))

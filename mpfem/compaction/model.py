@@ -143,7 +143,9 @@ def build_model(scene: Scene, packing) -> CompactionModel:
     """Mesh the packing and gather materials, masses and contact data of the scene."""
     if packing.dim != 2:
         raise SceneError("only 2D packings can be compacted so far")
-    mesh = mesh_packing(packing, fineness=scene.mesh.fineness, kind=scene.mesh.kind)
+    mesh = mesh_packing(
+        packing, fineness=scene.mesh.fineness, kind=scene.mesh.kind, rotation=scene.mesh.rotation
+    )
     missing = [label for label in mesh.materials if label not in scene.materials]
     if missing:
         raise SceneError(

@@ -8,6 +8,8 @@ likewise for elements and boundary segments, so per-body data are plain slices.
 
 from __future__ import annotations
 
+import dataclasses
+import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -187,6 +189,7 @@ def mesh_packing(
     target_elements: int | None = None,
     divisions: tuple[int, int] | None = None,
     subdivide: bool = False,
+    rotation: float = 0.0,
 ) -> MultiBodyMesh:
     """Mesh every particle of a 2D packing and join the meshes.
 
@@ -211,6 +214,11 @@ def mesh_packing(
         Structured core divisions m and outer layers k directly.
     subdivide : bool
         gmsh only: mesh at twice the size and split every element (all quads guaranteed).
+    rotation : float
+        Turn of every particle's mesh counter-clockwise, as a fraction of its boundary node
+        spacing (angle = rotation x 2 pi / boundary nodes), in [0, 1). 0 leaves a node on the
+        circle at 0, 90, 180 and 270 degrees (structured meshes), exactly where the contacts of
+        a tetragonal lattice sit (see ``MeshSpec`` in :mod:`mpfem.scene`).
 
     Returns
     -------
@@ -236,11 +244,15 @@ def mesh_packing(
         raise MeshParameterError("subdivide applies to gmsh meshes only")
     if kind == "gmsh" and (target_elements is not None or divisions is not None):
         raise MeshParameterError("target_elements and divisions apply to structured meshes only")
+    if not (math.isfinite(rotation) and 0.0 <= rotation < 1.0):
+        raise MeshParameterError(
+            f"rotation is a fraction of the boundary node spacing in [0, 1), got {rotation!r}"
+        )
     if divisions is not None and len(divisions) != 2:
         raise MeshParameterError(f"divisions must be a pair (m, k), got {divisions!r}")
     if target_elements is not None or divisions is not None:
         mk = divisions_for_element_count(target_elements) if divisions is None else divisions
-        unit = structured_unit_disc(*mk)
+        unit = _rotated(structured_unit_disc(*mk), rotation)
         return _assemble(centres, radii, labels, [unit], np.zeros(len(radii), dtype=np.int64))
     per_particle = _particle_fineness(radii, fineness, element_size)
     if kind == "structured":
@@ -251,9 +263,18 @@ def mesh_packing(
         build = _gmsh_builder()
     unique_keys = sorted(set(keys))
     lookup = {key: index for index, key in enumerate(unique_keys)}
-    units = [build(*key) for key in unique_keys]
+    units = [_rotated(build(*key), rotation) for key in unique_keys]
     which = np.array([lookup[key] for key in keys], dtype=np.int64)
     return _assemble(centres, radii, labels, units, which)
+
+
+def _rotated(unit: DiscMesh, rotation: float) -> DiscMesh:
+    """``unit`` turned counter-clockwise by ``rotation`` boundary node spacings."""
+    if rotation == 0.0:
+        return unit
+    angle = rotation * 2.0 * math.pi / len(unit.boundary)
+    turn = np.array([[math.cos(angle), -math.sin(angle)], [math.sin(angle), math.cos(angle)]])
+    return dataclasses.replace(unit, nodes=unit.nodes @ turn.T)
 
 
 def _gmsh_builder():
