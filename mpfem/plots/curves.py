@@ -195,6 +195,56 @@ def plot_points(
     _save(fig, path)
 
 
+def plot_knob_panels(
+    panels: list[tuple[str, str, np.ndarray, np.ndarray, list[str]]],
+    path: str | os.PathLike,
+    target: float = 0.02,
+) -> None:
+    """One speed-against-accuracy panel per knob: error against wall time, log axes.
+
+    Parameters
+    ----------
+    panels : list of (title, y label, wall times (s), errors, point labels)
+        One panel each; errors dimensionless (relative, or a density difference). A point with
+        error 0 (the reference run) is marked by a vertical dotted line at its wall time.
+    path : path-like
+        Output image.
+    target : float
+        A dashed horizontal line at this error in every panel (0 for none).
+    """
+    from matplotlib.ticker import FormatStrFormatter, LogLocator, NullFormatter
+
+    columns = min(3, len(panels))
+    rows = -(-len(panels) // columns)
+    fig, axes = plt.subplots(rows, columns, figsize=(5.0 * columns, 3.6 * rows), squeeze=False)
+    for ax, (title, ylabel, walls, errors, labels) in zip(axes.flat, panels, strict=False):
+        errors = np.asarray(errors, dtype=float)
+        shown = errors > 0.0
+        ax.loglog(np.asarray(walls)[shown], errors[shown], "o", color=_COLOURS[0], markersize=4)
+        for x, y, label, show in zip(walls, errors, labels, shown, strict=True):
+            if show:
+                ax.annotate(label, (x, y), textcoords="offset points", xytext=(4, 4), fontsize=7)
+            else:
+                ax.axvline(x, color=_COLOURS[1], linestyle=":", linewidth=1.0)
+                ax.annotate(
+                    f"reference {label}", (x, 0.5), xycoords=("data", "axes fraction"),
+                    rotation=90, fontsize=7, color=_COLOURS[1], ha="right", va="center",
+                )  # fmt: skip
+        if target > 0.0:
+            ax.axhline(target, color="0.5", linestyle="--", linewidth=1.0)
+        for axis in (ax.xaxis, ax.yaxis):
+            axis.set_major_locator(LogLocator(base=10.0, subs=(1.0, 2.0, 5.0)))
+            axis.set_major_formatter(FormatStrFormatter("%g"))
+            axis.set_minor_formatter(NullFormatter())
+        ax.set_title(title, fontsize=9)
+        ax.set_xlabel("wall time (s)")
+        ax.set_ylabel(ylabel, fontsize=8)
+        ax.grid(alpha=0.3, which="both")
+    for ax in list(axes.flat)[len(panels) :]:
+        ax.set_visible(False)
+    _save(fig, path)
+
+
 def plot_speed_accuracy(
     wall_times: np.ndarray,
     errors: np.ndarray,
