@@ -48,14 +48,11 @@ def test_honeycomb_has_the_lowest_double_log_r2(study):
     assert min(r2, key=r2.get) == "honeycomb", r2
 
 
-@pytest.mark.xfail(
-    reason="the symmetric tetragonal compact rises in steps as all its contacts engage their next "
-    "boundary node together; R^2 0.930 at fineness 6, 0.944 at 12, below random's 0.982 (README)",
-    strict=True,
-)
 def test_lattices_fit_the_double_log_law_better_than_random(study):
     """'R^2 very high for tetragonal and HCP, high for random': both lattices' double-log R^2
-    exceed the random packing's (quasi-static part, as above)."""
+    exceed the random packing's (quasi-static part, as above). Holds on turned meshes (the quick
+    size's [mesh] rotation 0.25); unturned, the tetragonal compact's contacts start vertex against
+    vertex, P(rho) rises in steps and its R^2 fell to 0.930, below random's 0.982 (README)."""
     r2 = {kind: case(study, kind)["fits"]["doublelog"]["R2"] for kind in compute.STAGES}
     assert r2["tetragonal"] > r2["random"] and r2["hcp"] > r2["random"], r2
 
@@ -87,7 +84,7 @@ def test_random_coordination_shifts_up_and_five_six_dominate(study):
 
 
 @pytest.mark.xfail(
-    reason="a coarse-mesh effect: at fineness 6 P(0.95) spreads 401-712 MPa; at fineness 12 "
+    reason="a coarse-mesh effect: at fineness 6 P(0.95) spreads 492-720 MPa; at fineness 12 "
     "tetragonal and HCP agree within 5% (503.8, 529.4 MPa; study README)",
     strict=True,
 )

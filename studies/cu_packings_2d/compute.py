@@ -56,6 +56,10 @@ class Size:
     target_time_step: float  # s, mass scaling (0: none)
     record_every: int
     fields_every: int
+    # [mesh] rotation (fraction of the boundary node spacing); None: the scene default (0.25 from
+    # fineness 12 on). Unturned lattice meshes start every contact vertex against vertex and
+    # P(rho) rises in steps (README, "Mesh")
+    rotation: float | None = None
 
 
 QUICK = Size(
@@ -66,6 +70,7 @@ QUICK = Size(
     target_time_step=6e-8,
     record_every=1,
     fields_every=5,
+    rotation=0.25,
 )
 FULL = Size(
     discs={"tetragonal": 16, "hcp": 20, "honeycomb": 80, "random": 65},
@@ -90,7 +95,8 @@ def scene_for(size: Size) -> str:
     return common.scene_toml(
         {"Cu": COPPER},
         contact={"friction": 0.2, "wall_friction": 0.0},
-        mesh={"fineness": size.fineness},
+        mesh={"fineness": size.fineness}
+        | ({"rotation": size.rotation} if size.rotation is not None else {}),
         loading={
             "target_density": size.target_density,
             "punch_speed": size.punch_speed,
