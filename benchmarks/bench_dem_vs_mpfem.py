@@ -38,59 +38,30 @@ import time
 from dataclasses import replace
 
 import numpy as np
+from cu_scene import cu_scene
 
 import packings
 from mpfem.compaction import run_compaction
 from mpfem.dem import DemCompaction, PlasticDiscContact, press
 from mpfem.plots import plot_dem_against_mpfem
 from mpfem.results import MemoryRecorder
-from mpfem.scene import parse_scene
 from packings.deposit import deposit
 from packings.sizes import monodisperse
 
-TETRAGONAL_SCENE = """
-[packing]
-file = "unused.json"
-[materials.Cu]
-law = "power"
-E = 120000.0
-nu = 0.3
-C = 448.0
-n = 0.126
-density = 8.96
-[contact]
-friction = 0.2
-wall_friction = 0.0
-[mesh]
-fineness = 10
-[loading]
-target_density = 0.96
-punch_speed = 1.0
-unload = false
-[solver]
-kind = "implicit"
-max_increment = 0.2
-[output]
-record_every = 1
-fields_every = 100000
-"""
-# the QUICK size of studies/cu_packings_2d/compute.py for its random packing (copied, so that
-# this script runs without the studies package on the path)
-RANDOM_SCENE = TETRAGONAL_SCENE.replace("fineness = 10", "fineness = 6").replace(
-    """target_density = 0.96
-punch_speed = 1.0
-unload = false
-[solver]
-kind = "implicit"
-max_increment = 0.2""",
-    """target_density = 0.97
-punch_speed = 2000.0
-unload = false
-[solver]
-kind = "explicit"
-element = "fbar"
-target_time_step = 6e-8""",
-)
+# (fineness, [loading], [solver]) of the MPFEM runs; the random one is the QUICK size of
+# studies/cu_packings_2d/compute.py (copied, so that this script runs without the studies package)
+MPFEM_RUNS = {
+    "tetragonal": (
+        10,
+        "target_density = 0.96\npunch_speed = 1.0\nunload = false",
+        'kind = "implicit"\nmax_increment = 0.2',
+    ),
+    "random": (
+        6,
+        "target_density = 0.97\npunch_speed = 2000.0\nunload = false",
+        'kind = "explicit"\nelement = "fbar"\ntarget_time_step = 6e-8',
+    ),
+}
 COPPER = {"E": 120000.0, "nu": 0.3, "C": 448.0, "n": 0.126}
 DIAMETER = 2.0  # mm
 RANDOM_DISCS = 24
@@ -116,8 +87,8 @@ def mpfem_curve(kind: str, friction: float) -> tuple[np.ndarray, np.ndarray, flo
     """MPFEM density (disc area / box) and punch pressure (MPa) of one packing, wall time (s).
 
     ``friction``: Coulomb coefficient between particles and on the punches (die wall smooth)."""
-    text = TETRAGONAL_SCENE if kind == "tetragonal" else RANDOM_SCENE
-    scene = parse_scene(text.replace("friction = 0.2\n", f"friction = {friction!r}\n"))
+    fineness, loading, solver = MPFEM_RUNS["tetragonal" if kind == "tetragonal" else "random"]
+    scene = cu_scene(fineness, loading, solver, friction=friction)
     packing = build_packing(kind)
     recorder = MemoryRecorder()
     start = time.perf_counter()

@@ -231,9 +231,9 @@ def implicit_knobs() -> list[tuple[str, list[tuple]]]:
     return [("implicit penalty factor", penalty), ("implicit largest increment", increments)]
 
 
-def unscaled_step(packing: packings.Packing) -> float:
-    """The explicit stable step (s, safety factor included) of the unscaled model at the start."""
-    scene = explicit_scene(MASS_SPEED)
+def unscaled_step(scene, packing: packings.Packing) -> float:
+    """The explicit stable step (s, safety factor included) of the unscaled ``scene`` at the
+    start."""
     model = build_model(scene, packing)
     options = parse_options("explicit", {"element": "fbar"})
     dt, _ = ExplicitSetup(model, options).time_step(model, model.mesh.nodes, options)
@@ -255,7 +255,7 @@ def explicit_knobs() -> list[tuple[str, list[tuple]]]:
         rows,
         reference,
     )
-    dt = unscaled_step(packing)
+    dt = unscaled_step(explicit_scene(MASS_SPEED), packing)
     rows = [(f"{MASS_SPEED:g} mm/s x1", by_speed.get(f"{MASS_SPEED:g} mm/s"))]
     for factor in MASS_FACTORS:
         solver = f"target_time_step = {math.sqrt(factor) * dt!r}"
@@ -332,9 +332,7 @@ def lattice_knobs() -> list[tuple[str, list[tuple]]]:
         rows,
         reference,
     )
-    model = build_model(lattice_scene(LATTICE_MASS_SPEED), packing)
-    options = parse_options("explicit", {"element": "fbar"})
-    dt = float(ExplicitSetup(model, options).time_step(model, model.mesh.nodes, options)[0])
+    dt = unscaled_step(lattice_scene(LATTICE_MASS_SPEED), packing)
     rows = [(f"{LATTICE_MASS_SPEED:g} mm/s x1", by_speed[f"{LATTICE_MASS_SPEED:g} mm/s"])]
     for factor in MASS_FACTORS:
         result = run(

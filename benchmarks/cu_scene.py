@@ -21,7 +21,7 @@ C = 448.0
 n = 0.126
 density = 8.96
 [contact]
-friction = 0.2
+friction = {friction}
 wall_friction = 0.0
 {contact}
 [mesh]
@@ -43,14 +43,17 @@ def cu_scene(
     output: str = "record_every = 1\nfields_every = 100000",
     rotation: float = 0.0,
     contact: str = "",
+    friction: float = 0.2,
 ) -> Scene:
     """The parsed scene at mesh ``fineness`` (diameter / element size) and mesh ``rotation``
     (fraction of the boundary node spacing) with these table bodies; ``contact``: more lines
-    of the [contact] table (penalty_factor, slip_velocity, ...)."""
+    of the [contact] table (penalty_factor, slip_velocity, ...); ``friction``: the Coulomb
+    coefficient between particles and on the punches."""
     text = TEMPLATE.format(
         fineness=fineness,
         rotation=rotation,
         contact=contact,
+        friction=friction,
         loading=loading,
         solver=solver,
         output=output,
