@@ -281,16 +281,18 @@ def test_loose_particle_without_stabilisation_is_a_clear_error():
 
 def test_default_stabilisation_holds_the_loose_particle_and_reports_its_energy():
     """With the default stabilisation (1e-6) the same run completes: the loose disc, on which
-    no force acts, stays exactly where it was (its dofs decouple, residual and predictor zero),
-    and the summary reports the stabilisation energy as a fraction of the internal energy,
-    numerical_dissipation / internal (1e-12), below the 1% warning bound (no warning)."""
+    no force acts, stays where it was to round-off, 1e-12 mm (its dofs decouple: the uniform
+    compression that predicts the first increment moves it, and the first Newton iteration,
+    linear in its dofs, takes it back; later predictors are zero there), and the summary reports
+    the stabilisation energy as a fraction of the internal energy, numerical_dissipation /
+    internal (1e-12), below the 1% warning bound (no warning)."""
     scene = _scene("implicit", LOOSE_LOADING, fineness=8)
     recorder, summary, error = _run(scene, _pressed_packing(0.2))
     assert error is None and summary["status"] == "completed"
     final = recorder.snapshots[-1]
     body = np.zeros(len(final.nodes), dtype=int)
     body[final.elements.ravel()] = np.repeat(final.cell_data["body_id"], 4)
-    assert np.all(final.point_data["displacement"][body == 4] == 0.0)
+    assert np.abs(final.point_data["displacement"][body == 4]).max() < 1e-12
     assert np.abs(final.point_data["displacement"][body == 2]).max() > 0.1
     energies = summary["energies"]
     fraction = energies["numerical_dissipation"] / energies["internal"]
@@ -322,15 +324,17 @@ def _count_cutbacks(recorder, options, initial_height):
 
 
 def test_increments_too_large_are_cut_back_and_counted():
-    """Increments of 0.4 mm (a tenth of the cavity, ten times the default largest) do not all
+    """Increments of 1 mm (a quarter of the cavity, 25 times the default largest) do not all
     converge: the run cuts back and still reaches rho = 0.9, and the summary's cutback count
     equals the halvings the history's increment sizes imply (the controller's rules replayed by
-    :func:`_count_cutbacks`); with the default increments the same loading needs none."""
+    :func:`_count_cutbacks`); with the default increments the same loading needs none. (Since
+    the first increment starts from a uniform compression, 0.4 mm converges without cutbacks:
+    measured 0 at 0.4 mm, 1 at 0.5, 2 at 0.6, 4 at 1.0.)"""
     loading = "target_density = 0.9\npunch_speed = 1.0\nunload = false"
-    large = "initial_increment = 0.4\nmax_increment = 0.4"
+    large = "initial_increment = 1.0\nmax_increment = 1.0"
     recorder, summary, error = _run(_scene("implicit", loading, large))
     assert error is None and summary["peak"]["relative_density"] == pytest.approx(0.9, rel=1e-12)
-    options = ImplicitOptions(initial_increment=0.4, max_increment=0.4)
+    options = ImplicitOptions(initial_increment=1.0, max_increment=1.0)
     counted = _count_cutbacks(recorder, options, 4.0)
     assert summary["statistics"]["cutbacks"] == counted > 0
     recorder, summary, _ = _run(_scene("implicit", loading))
@@ -431,3 +435,24 @@ def test_punch_travel_beyond_full_density_is_refused():
     scene = _scene("implicit", loading.format(travel=1.2))
     with pytest.raises(SceneError, match=r"travel 1\.2 mm, beyond full density .* at 1 mm"):
         LoadingProgram.from_scene(scene, 4.0, 12.0, 4.0, 1.0)
+
+
+def test_first_increment_of_a_vertex_contact_lattice_converges():
+    """The box-fitted 20-disc HCP Cu compact on unturned fineness-12 meshes starts with every
+    contact vertex against vertex (15-degree node spacing puts nodes at 0, 60, 120 degrees). Its
+    first implicit increment starts Newton from a uniform vertical compression by the punch
+    travel (nothing earlier to scale) and converges, as do the next ones: status "max_steps"
+    after 3 increments (one cutback on the way, measured). From a zero start the first increment
+    fails after every cutback (checked by replacing the predictor: CompactionError, the relative
+    residual staying near 1).
+    """
+    loading = "target_density = 0.95\npunch_speed = 1.0\nunload = false"
+    options = "initial_increment = 0.018\nmax_increment = 0.018\nmax_steps = 3"
+    text = SCENE.format(
+        kind="implicit", loading=loading, options=options, penalty=10.0, fineness=12
+    )
+    scene = parse_scene(text.replace("[mesh]\n", "[mesh]\nrotation = 0.0\n"))
+    assert scene.mesh.rotation == 0.0
+    _, summary, error = _run(scene, packings.hcp(20, 2.0, material="Cu"))
+    assert error is None and summary["status"] == "max_steps"
+    assert summary["statistics"]["steps"] == 3

@@ -67,6 +67,14 @@ def _plan(state: SolverState, program: LoadingProgram, release_dt: float):
     return dt, travel, False
 
 
+def _affine_predictor(model: CompactionModel, nodes: np.ndarray, travel: float) -> np.ndarray:
+    """u (2 n,) of a uniform vertical compression by the punch travel (mm): the first
+    increment's predictor, which has no previous increment to scale."""
+    u = np.zeros_like(nodes)
+    u[:, 1] = -travel * nodes[:, 1] / model.initial_height
+    return u.ravel()
+
+
 def _failure_message(error: Exception, model: CompactionModel, state: SolverState, dt, speed):
     cause = error.__cause__ if isinstance(error.__cause__, ElementInversionError) else error
     where = ""
@@ -157,6 +165,8 @@ def run_implicit(
         height = model.initial_height - travel
         scale = dt / state.previous_time_step if state.previous_time_step > 0.0 else 0.0
         start = (scale * state.previous_increment).ravel()
+        if state.step == 0 and state.stage == LOAD:
+            start = _affine_predictor(model, state.nodes, travel - state.travel)
         quad_state = QuadState(state.elastic_left_cauchy_green, state.plastic_strain)
         try:
             inc = solve_increment(
