@@ -2,11 +2,11 @@
 
 from packings.deposit import SettlingError, default_width
 from packings.io import load, save
-from packings.lattice import hcp, honeycomb, tetragonal
+from packings.lattice import hcp, hcp_mirror, honeycomb, tetragonal
 from packings.mix import MaterialAssignment, assign_by_mass
 from packings.model import Die, Packing, PackingError
 from packings.sizes import GaussianSizes, bimodal, explicit, gaussian, monodisperse
-from packings.symmetry import LatticeInfo, SymmetryError, detect_lattice, unit_cell
+from packings.symmetry import LatticeInfo, SymmetryError, column_cell, detect_lattice, unit_cell
 from packings.vibrate import Vibration
 
 __all__ = [
@@ -21,11 +21,13 @@ __all__ = [
     "Vibration",
     "assign_by_mass",
     "bimodal",
+    "column_cell",
     "default_width",
     "detect_lattice",
     "explicit",
     "gaussian",
     "hcp",
+    "hcp_mirror",
     "honeycomb",
     "load",
     "monodisperse",

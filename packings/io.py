@@ -2,6 +2,7 @@
 
     {"schema": "mpfem.packing/1", "dim": 2, "units": "mm",
      "die": {"width": W, "height": H},                 # 3D adds "depth"
+                                                       # optional "mirror_walls": true (2D)
      "particles": {"x": [...], "y": [...], "radius": [...], "material": [...]},  # 3D adds "z"
      "meta": {...}}
 
@@ -56,6 +57,8 @@ def to_dict(packing: Packing) -> dict[str, Any]:
     die: dict[str, float] = {"width": float(packing.die.width), "height": float(packing.die.height)}
     if packing.dim == 3:
         die["depth"] = float(packing.die.depth)
+    if packing.die.mirror_walls:
+        die["mirror_walls"] = True
     particles: dict[str, list] = {
         axis: packing.centres[:, k].tolist() for k, axis in enumerate(_AXES[packing.dim])
     }
@@ -112,7 +115,13 @@ def from_dict(data: Any) -> Packing:
             raise PackingError(f"'particles.{name}' has {len(col)} entries, 'radius' has {n}")
     if not all(isinstance(m, str) and m for m in material):
         raise PackingError("'particles.material' must hold non-empty strings")
-    die = Die(*die_values[:2], die_values[2] if dim == 3 else None)
+    mirror = data["die"].get("mirror_walls", False)
+    if not isinstance(mirror, bool):
+        raise PackingError(f"'die.mirror_walls' must be true or false, got {mirror!r}")
+    unknown = sorted(set(data["die"]) - set(die_keys) - {"mirror_walls"})
+    if unknown:
+        raise PackingError(f"unknown key(s) in 'die': {', '.join(unknown)}")
+    die = Die(*die_values[:2], die_values[2] if dim == 3 else None, mirror_walls=mirror)
     packing = Packing(
         die=die,
         centres=np.column_stack(columns[:-1]),

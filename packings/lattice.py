@@ -96,6 +96,52 @@ def hcp(
     return _build("hcp", _hcp_candidates, n, diameter, rows, columns, material)
 
 
+def hcp_mirror(
+    rows: int,
+    columns: int,
+    diameter: float = 1.0,
+    material: str = DEFAULT_MATERIAL,
+) -> Packing:
+    """HCP between mirror walls: a slice of the infinite triangular lattice, columns x d wide.
+
+    Even rows (from the bottom, the first on the bottom punch) hold ``columns`` whole discs
+    touching both walls; odd rows, offset by d/2, hold ``columns - 1`` whole discs and a half
+    disc on each wall, cut by it (``Die.mirror_walls``). The side walls are then mirror planes
+    of the lattice, so the compact is a slice of the infinite lattice, and
+    :func:`packings.symmetry.column_cell` reduces it to one column of half discs d/2 wide. Every
+    row holds ``columns`` disc areas: 4 rows of 5 give rho = 20 (pi/4) d^2 / (5 d (1 + 3 sqrt(3)/2)
+    d) = 0.8729, near the 0.876 cu-packings-2d reports for its 20-disc HCP packing (the
+    box-fitted :func:`hcp`: 0.7937).
+
+    Parameters
+    ----------
+    rows : int
+        Number of rows, >= 1.
+    columns : int
+        Whole discs of an even row, >= 1.
+    diameter : float
+        Disc diameter, mm.
+    material : str
+        Material label of every disc.
+    """
+    _check_arguments(None, diameter, rows, columns, material)
+    centres = []
+    for j in range(rows):
+        x = np.arange(columns) + 0.5 if j % 2 == 0 else np.arange(columns + 1.0)
+        centres.append(np.column_stack([x, np.full(len(x), 0.5 + j * SQRT3 / 2)]))
+    centres = np.vstack(centres) * diameter
+    height = (1.0 + (rows - 1) * SQRT3 / 2) * diameter
+    settings = {"n": len(centres), "diameter_mm": diameter, "rows": rows, "columns": columns}
+    settings |= {"variant": "mirror walls"}
+    return Packing(
+        die=Die(width=columns * diameter, height=height, mirror_walls=True),
+        centres=centres,
+        radii=np.full(len(centres), 0.5 * diameter),
+        material=np.full(len(centres), material),
+        meta={"generator": "hcp", "settings": settings},
+    )
+
+
 def honeycomb(
     n: int | None = None,
     diameter: float = 1.0,

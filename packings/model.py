@@ -18,6 +18,8 @@ from scipy.spatial import cKDTree
 OVERLAP_TOLERANCE = 0.01
 # Two surfaces closer than this fraction of the smaller radius count as touching.
 CONTACT_TOLERANCE = 0.005
+# A disc whose centre lies within this fraction of its radius of a mirror wall is cut by it.
+MIRROR_CENTRE_TOLERANCE = 1e-9
 
 
 class PackingError(ValueError):
@@ -36,11 +38,17 @@ class Die:
         Cavity height (bottom punch to top punch), mm.
     depth : float or None
         Cavity extent along y in 3D, mm; None in 2D.
+    mirror_walls : bool
+        2D only: the side walls x = 0 and x = width are mirror planes of a larger compact. A disc
+        centred on such a wall is then half a disc, cut by the wall (the half inside the die),
+        its cut face held on the wall by a symmetry condition (no normal displacement, no shear);
+        see :meth:`Packing.cut_sides`. The walls must then be frictionless.
     """
 
     width: float
     height: float
     depth: float | None = None
+    mirror_walls: bool = False
 
     @property
     def dim(self) -> int:
@@ -107,10 +115,25 @@ class Packing:
         """Particle diameters, mm, shape (N,)."""
         return 2.0 * self.radii
 
+    def cut_sides(self) -> np.ndarray:
+        """Which discs a mirror wall cuts, shape (N,) int: +1 centred on the left wall (the half
+        x >= 0 is the particle), -1 centred on the right wall (the half x <= width), 0 whole.
+
+        All zeros unless ``die.mirror_walls``.
+        """
+        sides = np.zeros(self.n_particles, dtype=np.int64)
+        if not self.die.mirror_walls or self.dim != 2:
+            return sides
+        slack = MIRROR_CENTRE_TOLERANCE * self.radii
+        sides[np.abs(self.centres[:, 0]) <= slack] = 1
+        sides[np.abs(self.centres[:, 0] - self.die.width) <= slack] = -1
+        return sides
+
     def particle_measures(self) -> np.ndarray:
-        """Area (2D, mm^2) or volume (3D, mm^3) of each particle, shape (N,)."""
+        """Area (2D, mm^2) or volume (3D, mm^3) of each particle inside the die, shape (N,):
+        half the disc for a disc cut by a mirror wall."""
         if self.dim == 2:
-            return np.pi * self.radii**2
+            return np.pi * self.radii**2 * np.where(self.cut_sides() != 0, 0.5, 1.0)
         return 4.0 / 3.0 * np.pi * self.radii**3
 
     def solid_measure(self) -> float:
@@ -168,10 +191,13 @@ class Packing:
         """Gap from each particle to each die wall, mm, shape (N, 2*dim).
 
         Column order: for each axis, the low wall then the high wall (2D: left, right, bottom
-        punch, top punch).
+        punch, top punch). A disc cut by a mirror wall has gap 0 to it (its cut face lies on it).
         """
         lo = self.centres - self.radii[:, None]
         hi = self.die.extent[None, :] - self.centres - self.radii[:, None]
+        sides = self.cut_sides()
+        lo[sides == 1, 0] = 0.0
+        hi[sides == -1, 0] = 0.0
         return np.stack([lo, hi], axis=2).reshape(self.n_particles, -1)
 
     def touching_pairs(self, tolerance: float = CONTACT_TOLERANCE) -> np.ndarray:
@@ -209,6 +235,8 @@ class Packing:
         ):
             if not np.isfinite(value) or value <= 0.0:
                 raise PackingError(f"die {name} must be a positive finite length, got {value}")
+        if self.die.mirror_walls and dim != 2:
+            raise PackingError("mirror walls are implemented for 2D packings only")
         bad = np.flatnonzero(~np.isfinite(self.centres).all(axis=1) | ~np.isfinite(self.radii))
         if bad.size:
             raise PackingError(f"particle {bad[0]} has a non-finite centre or radius")
@@ -228,6 +256,11 @@ class Packing:
                 f"particle {i} (centre {self.centres[i].round(6).tolist()} mm, radius "
                 f"{self.radii[i]:.6g} mm) is outside the die: it crosses the {wall} by "
                 f"{depth[worst] * self.radii[i]:.3g} mm"
+                + (
+                    " (a disc cut by a mirror wall must have its centre on the wall)"
+                    if self.die.mirror_walls and worst[1] < 2
+                    else ""
+                )
             )
 
     def _check_overlaps(self) -> None:

@@ -1,8 +1,10 @@
-"""Ordered packings: recognise the lattice, and reduce a square lattice to its unit cell.
+"""Ordered packings: recognise the lattice, and reduce it to its unit cell or column cell.
 
 Units: mm. :func:`detect_lattice` recognises the two box-fitted lattices of
 :mod:`packings.lattice` that a unit cell could stand for: the tetragonal (square) lattice and
-HCP (staggered rows). :func:`unit_cell` returns the reduced packing of a square lattice.
+HCP (staggered rows), and the mirror-walled HCP of :func:`packings.lattice.hcp_mirror`.
+:func:`unit_cell` returns the one-disc cell of a square lattice, :func:`column_cell` the
+one-column cell of a square lattice or a mirror-walled HCP.
 
 Why one disc in a d x d die is the square lattice's unit cell
 -------------------------------------------------------------
@@ -25,18 +27,26 @@ friction (mu = 0.2 in cu-packings-2d) the top and bottom rows are held back wher
 punches, and the compact is no longer a mirror repetition of one cell.
 ``benchmarks/bench_unit_cell.py`` measures both differences.
 
-HCP has no unit cell here
--------------------------
+HCP: the column cell of a mirror-walled compact
+------------------------------------------------
 A rectangular cell of the triangular lattice bounded by mirror planes cuts discs: its vertical
 sides run through the disc centres of every other row, its horizontal sides through the centres
-of a row. The smallest, d/2 wide and sqrt(3)/2 d tall, holds a quarter disc at two opposite
-corners; a cell d x sqrt(3)/2 d holds two quarters and a half. The cut faces need a symmetry
-condition (zero normal displacement, zero shear traction) on a mesh that ends there; this code
-meshes whole discs only. Moreover the box-fitted
-generator leaves half-disc gaps at the side walls of the offset rows, and its punches touch the
-first and last row tangentially: neither its walls nor its punches are mirror planes of the
-lattice (see :mod:`packings.lattice`), so no mirror cell reproduces that compact anyway.
-:func:`unit_cell` raises :class:`SymmetryError` for HCP.
+of a row. Between real punches (which touch the end rows, not cut them) only the vertical mirror
+planes remain, and the smallest cell is one column d/2 wide, from punch to punch, holding one
+half disc per row: the half of an even row's disc left of its centre (cut face on the cell's
+right side) and the half of an odd row's disc right of its centre (cut face on the left side).
+The cut faces carry the symmetry condition (no normal displacement, no shear), the round sides
+touch the cell walls where the discs touch their mirror images. :func:`column_cell` builds it;
+the half discs are meshed as the halves of the whole-disc O-grid (:func:`mpfem.mesh.disc.
+half_unit_disc`). It stands for :func:`packings.lattice.hcp_mirror`, the HCP whose side walls are
+mirror planes (odd rows end in half discs on the walls). The box-fitted :func:`packings.lattice.
+hcp` has none: it leaves half-disc gaps at the side walls of the offset rows, so its compact is
+not a mirror repetition of any cell.
+
+Since the column keeps the punches, it keeps their friction and the particle friction as well
+(the vertical mirror planes are mirror planes of the frictional problem too): only the die walls
+must be frictionless. The same column reduces the square lattice: one column of whole discs,
+d wide, for a compact with punch friction, where the one-disc cell needs frictionless punches.
 """
 
 from __future__ import annotations
@@ -45,8 +55,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from packings.lattice import SQRT3, tetragonal
-from packings.model import Packing
+from packings.lattice import SQRT3, hcp_mirror, tetragonal
+from packings.model import Die, Packing
 
 # Largest deviation of a centre, the radii or the die size from the ideal lattice, as a fraction
 # of the diameter: far above the round-off of a generated or saved lattice (1e-15), far below any
@@ -77,8 +87,10 @@ class LatticeInfo:
     diameter : float
         Disc diameter, mm.
     variant : str
-        ``"square"``, or for HCP ``"equal rows"`` (every row has ``columns`` discs) or
-        ``"alternating rows"`` (offset rows have one disc fewer), as :func:`packings.lattice.hcp`.
+        ``"square"``, or for HCP ``"equal rows"`` (every row has ``columns`` discs),
+        ``"alternating rows"`` (offset rows have one disc fewer), as :func:`packings.lattice.hcp`,
+        or ``"mirror walls"`` (offset rows end in half discs on mirror walls), as
+        :func:`packings.lattice.hcp_mirror`.
     material : str
         The material label of every disc.
     """
@@ -136,6 +148,8 @@ def detect_lattice(packing: Packing, tolerance: float = DEFAULT_TOLERANCE) -> La
     slack = tolerance * diameter
     if np.ptp(packing.diameters) > slack:
         return None
+    if packing.die.mirror_walls and packing.cut_sides().any():
+        return _detect_mirror_hcp(packing, diameter, slack)
     rows = _rows(packing.centres, slack)
     counts = [len(row) for row in rows]
     for kind, row_spacing, variant, shifts in _arrangements(counts):
@@ -164,6 +178,36 @@ def detect_lattice(packing: Packing, tolerance: float = DEFAULT_TOLERANCE) -> La
                 material=str(packing.material[0]),
             )
     return None
+
+
+def _detect_mirror_hcp(packing: Packing, diameter: float, slack: float) -> LatticeInfo | None:
+    """The mirror-walled HCP of :func:`packings.lattice.hcp_mirror`, or None."""
+    rows = _rows(packing.centres, slack)
+    columns = len(rows[0])
+    ideal = hcp_mirror(len(rows), columns, diameter, str(packing.material[0]))
+    if ideal.n_particles != packing.n_particles:
+        return None
+    expected = _rows(ideal.centres, slack)
+    if [len(row) for row in rows] != [len(row) for row in expected]:
+        return None
+    misfit = max(float(np.abs(a - b).max()) for a, b in zip(rows, expected, strict=True))
+    misfit = max(
+        misfit,
+        abs(packing.die.width - ideal.die.width),
+        abs(packing.die.height - ideal.die.height),
+    )
+    if misfit > slack:
+        return None
+    return LatticeInfo(
+        kind="hcp",
+        rows=len(rows),
+        columns=columns,
+        spacing=diameter,
+        row_spacing=SQRT3 / 2.0 * diameter,
+        diameter=diameter,
+        variant="mirror walls",
+        material=str(packing.material[0]),
+    )
 
 
 def _rows(centres: np.ndarray, slack: float) -> list[np.ndarray]:
@@ -233,13 +277,80 @@ def unit_cell(packing: Packing, tolerance: float = DEFAULT_TOLERANCE) -> Packing
         )
     if info.kind == "hcp":
         raise SymmetryError(
-            f"HCP ({info.rows} rows, {info.variant}) has no unit cell here: a mirror-symmetric "
-            "cell of staggered rows cuts discs into quarters and halves, which per-disc meshes "
-            "cannot make, and the box-fitted die walls and punches are not mirror planes of the "
-            "lattice; run the whole packing"
+            f"HCP ({info.rows} rows, {info.variant}) has no one-disc unit cell: a mirror cell "
+            "of staggered rows between frictionless punches cuts discs into quarters; "
+            + (
+                "use column_cell (one column of half discs, punch to punch)"
+                if info.variant == "mirror walls"
+                else "its box-fitted walls are no mirror planes either: build the compact with "
+                "packings.lattice.hcp_mirror and use column_cell"
+            )
         )
     cell = tetragonal(rows=1, columns=1, diameter=info.diameter, material=info.material)
     meta = dict(cell.meta) | {"unit_cell_of": info.to_meta() | {"n": packing.n_particles}}
     return Packing(
         die=cell.die, centres=cell.centres, radii=cell.radii, material=cell.material, meta=meta
+    ).validate()
+
+
+def column_cell(packing: Packing, tolerance: float = DEFAULT_TOLERANCE) -> Packing:
+    """The column cell of a square lattice or a mirror-walled HCP: one column, punch to punch.
+
+    Run it with the compact's scene: the particle and punch friction stay (the cell keeps the
+    punches and the particle contacts), the die walls must be frictionless (``wall_friction = 0``),
+    and the meshes unturned (``[mesh] rotation = 0``); for HCP the fineness must give an even
+    number of core divisions (half discs, see :func:`mpfem.mesh.disc.half_unit_disc`). It
+    reproduces the compact's relative density and punch pressure (MPa) at every punch travel as
+    long as the deformation keeps the mirror symmetry (see the module docstring).
+
+    Parameters
+    ----------
+    packing : Packing
+        A square lattice (:func:`packings.lattice.tetragonal`) or a mirror-walled HCP
+        (:func:`packings.lattice.hcp_mirror`).
+    tolerance : float
+        As :func:`detect_lattice`.
+
+    Returns
+    -------
+    Packing
+        Square lattice: ``rows`` whole discs in a die one diameter wide. HCP: ``rows`` half
+        discs in a mirror-walled die half a diameter wide, even rows cut by the right wall, odd
+        rows by the left. ``meta["unit_cell_of"]`` records the lattice it stands for.
+
+    Raises
+    ------
+    SymmetryError
+        For a packing that is not a recognised lattice, and for the box-fitted HCP.
+    """
+    info = detect_lattice(packing, tolerance)
+    if info is None or (info.kind == "hcp" and info.variant != "mirror walls"):
+        raise SymmetryError(
+            "the packing is not a square lattice or a mirror-walled HCP of equal discs of one "
+            f"material (within {tolerance:g} of the diameter): it has no column cell"
+            + (
+                "; the box-fitted HCP leaves half-disc gaps at its walls, which are no mirror "
+                "planes: build it with packings.lattice.hcp_mirror"
+                if info is not None
+                else ""
+            )
+        )
+    meta = {"generator": "column_cell", "unit_cell_of": info.to_meta() | {"n": packing.n_particles}}
+    if info.kind == "tetragonal":
+        column = tetragonal(
+            rows=info.rows, columns=1, diameter=info.diameter, material=info.material
+        )
+        return Packing(
+            die=column.die, centres=column.centres, radii=column.radii, material=column.material,
+            meta=meta,
+        ).validate()  # fmt: skip
+    d = info.diameter
+    rows = np.arange(info.rows)
+    centres = np.column_stack([np.where(rows % 2 == 0, 0.5 * d, 0.0), (0.5 + rows * SQRT3 / 2) * d])
+    return Packing(
+        die=Die(width=0.5 * d, height=packing.die.height, mirror_walls=True),
+        centres=centres,
+        radii=np.full(info.rows, 0.5 * d),
+        material=np.full(info.rows, info.material),
+        meta=meta,
     ).validate()

@@ -9,7 +9,14 @@ import packings
 from mpfem.compaction import run_compaction
 from mpfem.results import MemoryRecorder
 from mpfem.scene import parse_scene
-from packings import LatticeInfo, SymmetryError, detect_lattice, lattice, unit_cell
+from packings import (
+    LatticeInfo,
+    SymmetryError,
+    column_cell,
+    detect_lattice,
+    lattice,
+    unit_cell,
+)
 from packings.deposit import deposit
 from packings.io import dumps, from_dict
 from packings.model import Die, Packing
@@ -114,13 +121,54 @@ def test_unit_cell_geometry():
 
 
 def test_unit_cell_refuses_hcp_and_random_packings():
-    """HCP (its mirror cell needs quarter and half discs) and a non-lattice raise SymmetryError,
-    a ValueError naming the reason."""
-    with pytest.raises(SymmetryError, match="quarters and halves"):
+    """HCP (its one-disc mirror cell needs quarter discs), box-fitted or mirror-walled, and a
+    non-lattice raise SymmetryError, a ValueError naming the reason and the way out."""
+    with pytest.raises(SymmetryError, match="quarters; its box-fitted walls.*hcp_mirror"):
         unit_cell(lattice.hcp(20, DIAMETER))
+    with pytest.raises(SymmetryError, match="use column_cell"):
+        unit_cell(lattice.hcp_mirror(4, 5, DIAMETER))
     p = _shifted(lattice.tetragonal(4, DIAMETER), 0, 0.1)
     with pytest.raises(ValueError, match="not a box-fitted"):
         unit_cell(p)
+
+
+def test_detects_mirror_hcp():
+    """The mirror-walled HCP (4 rows of 5, half discs on the walls) is recognised as HCP with
+    variant "mirror walls"; one half disc moved off its site by 10 x the tolerance is not."""
+    p = lattice.hcp_mirror(4, 5, DIAMETER)
+    info = detect_lattice(p)
+    assert info is not None and (info.kind, info.variant) == ("hcp", "mirror walls")
+    assert (info.rows, info.columns) == (4, 5)
+    centres = p.centres.copy()
+    centres[np.flatnonzero(p.cut_sides())[0], 1] += 10 * DEFAULT_TOLERANCE * DIAMETER
+    assert detect_lattice(Packing(p.die, centres, p.radii, p.material, p.meta)) is None
+
+
+def test_column_cell_geometry():
+    """Column cells keep the compact's box density (1e-14) and height: the 4 x 4 square
+    lattice gives 4 whole discs in a d-wide die; the 4-row mirror HCP gives 4 half discs in a
+    d/2-wide mirror-walled die, cut alternately by the right wall (even rows) and the left."""
+    square = lattice.tetragonal(16, DIAMETER, material="Cu")
+    column = column_cell(square)
+    assert column.n_particles == 4 and column.die.width == pytest.approx(DIAMETER, rel=1e-14)
+    assert not column.cut_sides().any()
+    assert column.relative_density() == pytest.approx(square.relative_density(), rel=1e-14)
+    hcp = lattice.hcp_mirror(4, 5, DIAMETER, material="Cu")
+    column = column_cell(hcp)
+    assert column.die.mirror_walls and column.die.width == pytest.approx(DIAMETER / 2)
+    assert column.cut_sides().tolist() == [-1, 1, -1, 1]
+    assert column.die.height == hcp.die.height
+    assert column.relative_density() == pytest.approx(hcp.relative_density(), rel=1e-14)
+    assert column.meta["unit_cell_of"]["variant"] == "mirror walls"
+
+
+def test_column_cell_refuses_box_fitted_hcp_and_random_packings():
+    """The box-fitted HCP has no mirror walls (error names hcp_mirror); a random deposit is no
+    lattice."""
+    with pytest.raises(SymmetryError, match="hcp_mirror"):
+        column_cell(lattice.hcp(20, DIAMETER))
+    with pytest.raises(SymmetryError, match="no column cell"):
+        column_cell(deposit(monodisperse(16, DIAMETER), width=4 * DIAMETER, seed=1))
 
 
 SCENE = """
@@ -136,7 +184,8 @@ n = 0.126
 friction = {friction}
 wall_friction = 0.0
 [mesh]
-fineness = 6
+fineness = {fineness}
+rotation = 0.0
 [loading]
 target_density = 0.95
 unload = false
@@ -149,9 +198,13 @@ fields_every = 100000
 """
 
 
-def _history(packing: Packing, friction: float) -> tuple[np.ndarray, np.ndarray]:
+def _history(
+    packing: Packing, friction: float, fineness: float = 6.0
+) -> tuple[np.ndarray, np.ndarray]:
     """(relative density, punch pressure MPa) per increment of h0 / 200, cu-packings-2d Cu."""
-    scene = parse_scene(SCENE.format(friction=friction, increment=packing.die.height / 200))
+    scene = parse_scene(
+        SCENE.format(friction=friction, increment=packing.die.height / 200, fineness=fineness)
+    )
     recorder = MemoryRecorder()
     run_compaction(scene, packing, recorder, progress=None)
     return recorder.column("relative_density"), recorder.column("punch_pressure_MPa")
@@ -178,3 +231,32 @@ def test_unit_cell_reproduces_frictionless_compact():
     rho_friction, p_friction = _history(compact, 0.2)
     p_friction_dense = np.interp(rho_cell[dense], rho_friction, p_friction)
     assert np.abs(p_friction_dense / p_cell[dense] - 1.0).max() > 1e-2
+
+
+@pytest.mark.parametrize(
+    ("compact", "fineness", "start", "tolerance"),
+    [
+        (lattice.tetragonal(n=4, diameter=DIAMETER, material="Cu"), 6.0, 0.80, 1e-3),
+        (lattice.hcp_mirror(2, 2, DIAMETER, material="Cu"), 8.0, 0.86, 2e-3),
+    ],
+    ids=["tetragonal", "hcp"],
+)
+def test_column_cell_reproduces_frictional_compact(compact, fineness, start, tolerance):
+    """With the paper's particle and punch friction (mu = 0.2, smooth walls) a compact and its
+    column cell give the same punch pressure at every increment from rho = 0.80 (tetragonal) or
+    0.86 (HCP, rho0 0.83) up to 0.95: the column keeps the punches, and the vertical mirror
+    planes are mirror planes of the frictional problem too.
+
+    Tetragonal (2 x 2, whole discs): within 1e-3 (solver tolerances, as for the unit cell;
+    measured 1.5e-4). HCP (2 x 2 mirror-walled, halves of the same O-grid meshes): within 2e-3,
+    measured 6.7e-4, the contact discretisation differing a little: in-row contacts are disc
+    against disc in the compact and disc against a wall in the column, and a cut face's corner
+    node presses on a punch with a whole node's penalty.
+    """
+    column = column_cell(compact)
+    rho_cell, p_cell = _history(column, 0.2, fineness)
+    rho, p = _history(compact, 0.2, fineness)
+    assert rho == pytest.approx(rho_cell, abs=1e-12)
+    dense = rho_cell >= start
+    assert dense.sum() > 10
+    assert np.abs(p[dense] / p_cell[dense] - 1.0).max() < tolerance

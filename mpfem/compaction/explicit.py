@@ -144,6 +144,7 @@ def _step(model, setup, options, program, state: SolverState, dt: float):
     mass = setup.mass[:, None]
     acceleration = (state.contact_force - state.internal_force - state.viscous_force) / mass
     v_half = state.velocity + 0.5 * dt * acceleration
+    v_half[model.symmetry_nodes, 0] = 0.0  # cut faces stay on their mirror planes
     nodes = state.nodes + dt * v_half
     time = state.time + dt
     travel = program.punch_displacement(state.stage, time, state.stage_start, state.peak_travel)
@@ -157,6 +158,7 @@ def _step(model, setup, options, program, state: SolverState, dt: float):
     height = model.initial_height - travel
     contacts = evaluate_contacts(model, nodes, state.nodes, height, state.contacts, dt, False)
     velocity = v_half + 0.5 * dt * (contacts.force - f_int - f_bv) / mass
+    velocity[model.symmetry_nodes, 0] = 0.0
     dx = nodes - state.nodes
     state.energy.advance(
         dx,

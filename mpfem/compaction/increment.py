@@ -1,6 +1,7 @@
 """One implicit quasi-static increment: Newton–Raphson on the residual with contact.
 
-Unknown u = x - x_n (mm, all nodes free: the punches and walls act through penalty contact).
+Unknown u = x - x_n (mm, all nodes free but the cut faces of half discs on mirror walls, whose
+x displacement is held at zero: the punches and walls act through penalty contact).
 Residual and tangent
 
     r(u) = f_int(x) - f_c(x) + S u,   K = K_int + K_c + S,
@@ -124,8 +125,8 @@ def solve_increment(
         solution = newton_solve(
             residual,
             start,
-            np.empty(0, dtype=np.int64),
-            np.empty(0),
+            model.symmetry_dofs,
+            np.zeros(len(model.symmetry_dofs)),
             residual_tolerance=options.residual_tolerance,
             energy_tolerance=options.energy_tolerance,
             max_iterations=options.max_iterations,

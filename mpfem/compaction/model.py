@@ -58,6 +58,9 @@ class CompactionModel:
     solid_area : initial meshed particle area, mm^2 (per unit thickness).
     disc_area : exact area sum(pi R^2) of the discs, mm^2 (the polygonal mesh has less).
     nominal_speed : punch speed of the loading (or mean speed of the curve), mm/s.
+    symmetry_nodes : (p,) nodes on the cut faces of half discs on mirror walls: their x
+        displacement is held at zero (the symmetry condition of the mirror plane; the reaction
+        there is not part of the wall force).
     """
 
     mesh: MultiBodyMesh
@@ -73,6 +76,12 @@ class CompactionModel:
     solid_area: float
     disc_area: float
     nominal_speed: float
+    symmetry_nodes: np.ndarray
+
+    @property
+    def symmetry_dofs(self) -> np.ndarray:
+        """x dofs (p,) of the symmetry nodes, held at zero displacement."""
+        return 2 * self.symmetry_nodes
 
     @property
     def n_dofs(self) -> int:
@@ -158,6 +167,11 @@ def build_model(scene: Scene, packing) -> CompactionModel:
     density = np.array([spec.density or 1.0 for spec in specs]) * GRAM_PER_CUBIC_CENTIMETRE
     element_density = density[mesh.element_material]
     speed = nominal_speed(scene)
+    if packing.die.mirror_walls and scene.contact.wall_friction != 0.0:
+        raise SceneError(
+            "the packing's die walls are mirror planes (die.mirror_walls), which carry no "
+            f"shear: set [contact] wall_friction = 0 (it is {scene.contact.wall_friction:g})"
+        )
     settings, punch_friction = contact_settings(scene.contact, speed)
     return CompactionModel(
         mesh=mesh,
@@ -173,6 +187,7 @@ def build_model(scene: Scene, packing) -> CompactionModel:
         solid_area=float(mesh.element_areas().sum()),
         disc_area=float(mesh.body_reference_measures().sum()),
         nominal_speed=speed,
+        symmetry_nodes=mesh.cut_face_nodes(),
     )
 
 

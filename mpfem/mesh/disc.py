@@ -255,3 +255,60 @@ def structured_unit_disc(divisions: int, layers: int) -> DiscMesh:
     for array in (nodes, elements, boundary):
         array.setflags(write=False)
     return DiscMesh(nodes=nodes, elements=elements, boundary=boundary)
+
+
+@lru_cache(maxsize=256)
+def half_unit_disc(divisions: int, layers: int) -> DiscMesh:
+    """The half x >= 0 of :func:`structured_unit_disc`: the mesh a mirror plane x = 0 cuts.
+
+    The elements right of the vertical diameter, with the nodes they use. The O-grid is mirror
+    symmetric about x = 0 and, for even ``divisions``, has a straight line of nodes there (the
+    middle grid line of the core and the radial lines at 90 and 270 degrees), so the cut runs
+    along element edges and the half mesh is exactly the full mesh's half: a compact meshed
+    with whole discs and one meshed with halves on its mirror planes discretise the same
+    solid. Nodes on the cut get x = 0 exactly (the core patch leaves round-off of 1e-17).
+
+    Parameters
+    ----------
+    divisions : int
+        m, core divisions; must be even.
+    layers : int
+        k, outer layers.
+
+    Returns
+    -------
+    DiscMesh
+        ``(m^2 + 4 m k) / 2`` counter-clockwise quads; ``boundary`` runs counter-clockwise from
+        (0, -1) along the arc to (0, 1) and down the cut face back towards (0, -1).
+    """
+    m = int(divisions)
+    if m != divisions or m < 2 or m % 2:
+        raise MeshParameterError(
+            f"a half-disc mesh needs an even number of core divisions (>= 2), got {divisions!r}"
+        )
+    full = structured_unit_disc(m, layers)
+    centroid_x = full.nodes[full.elements, 0].mean(axis=1)
+    kept = full.elements[centroid_x > 0.0]
+    used = np.unique(kept)
+    renumber = np.full(len(full.nodes), -1, dtype=np.int64)
+    renumber[used] = np.arange(len(used))
+    nodes = full.nodes[used].copy()
+    elements = renumber[kept]
+    scale = 1.0 / m
+    on_cut = np.abs(nodes[:, 0]) < 1e-9 * scale
+    nodes[on_cut, 0] = 0.0
+    # the arc from 270 degrees (node angle -pi/2) counter-clockwise to 90 degrees
+    angle = np.arctan2(full.nodes[full.boundary, 1], full.nodes[full.boundary, 0])
+    arc = full.boundary[np.abs(angle) <= 0.5 * np.pi + 1e-12]
+    arc = arc[np.argsort(angle[np.abs(angle) <= 0.5 * np.pi + 1e-12])]
+    arc = renumber[arc]
+    cut = np.flatnonzero(on_cut)
+    cut = cut[np.argsort(-nodes[cut, 1])][1:-1]  # top to bottom, without the two arc ends
+    boundary = np.concatenate([arc, cut]).astype(np.int64)
+    if len(np.unique(boundary)) != len(boundary) or not np.allclose(
+        np.hypot(*nodes[arc].T), 1.0, atol=1e-12
+    ):
+        raise MeshParameterError(f"half-disc mesh ({m}, {layers}): the cut missed the node lines")
+    for array in (nodes, elements, boundary):
+        array.setflags(write=False)
+    return DiscMesh(nodes=nodes, elements=elements, boundary=boundary)

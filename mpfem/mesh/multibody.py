@@ -20,6 +20,7 @@ from mpfem.mesh.disc import (
     MeshParameterError,
     divisions_for_element_count,
     divisions_for_fineness,
+    half_unit_disc,
     structured_unit_disc,
 )
 from mpfem.mesh.topology import quad_signed_areas
@@ -66,6 +67,9 @@ class MultiBodyMesh:
         Radius of the disc (sphere) each body meshes, mm.
     body_material : ndarray of int, shape (n_bodies,)
         Index into ``materials`` of each body.
+    body_cut : ndarray of int, shape (n_bodies,), optional
+        Half discs cut by a mirror plane through their centre (2D): +1 the half x >= centre
+        (cut face on the left), -1 the half x <= centre, 0 a whole disc (the default).
     """
 
     nodes: np.ndarray
@@ -82,8 +86,11 @@ class MultiBodyMesh:
     body_centres: np.ndarray
     body_radii: np.ndarray
     body_material: np.ndarray
+    body_cut: np.ndarray | None = None
 
     def __post_init__(self) -> None:
+        if self.body_cut is None:
+            object.__setattr__(self, "body_cut", np.zeros(len(self.body_radii), dtype=np.int64))
         integer = (
             "elements",
             "element_body",
@@ -95,6 +102,7 @@ class MultiBodyMesh:
             "body_element_start",
             "body_segment_start",
             "body_material",
+            "body_cut",
         )
         for name in ("nodes", "body_centres", "body_radii", *integer):
             dtype = np.int64 if name in integer else np.float64
@@ -127,6 +135,8 @@ class MultiBodyMesh:
             raise MeshParameterError("element connectivity refers to nodes that do not exist")
         if self.body_material.size and self.body_material.max() >= len(self.materials):
             raise MeshParameterError("a material index is beyond the materials tuple")
+        if self.body_cut.shape != (n_bodies,) or not np.isin(self.body_cut, (-1, 0, 1)).all():
+            raise MeshParameterError(f"body_cut must hold {n_bodies} values of -1, 0 or 1")
 
     # ---- sizes -------------------------------------------------------------------------------
     @property
@@ -175,10 +185,20 @@ class MultiBodyMesh:
         return np.bincount(self.element_body, self.element_areas(), minlength=self.n_bodies)
 
     def body_reference_measures(self) -> np.ndarray:
-        """Exact area pi R^2 (2D, mm^2) or volume (3D, mm^3) of each body, (n_bodies,)."""
+        """Exact area pi R^2 (2D, mm^2; half of it for a half disc) or volume (3D, mm^3) of
+        each body, (n_bodies,)."""
         if self.dim == 2:
-            return np.pi * self.body_radii**2
+            return np.pi * self.body_radii**2 * np.where(self.body_cut != 0, 0.5, 1.0)
         return 4.0 / 3.0 * np.pi * self.body_radii**3
+
+    def cut_face_nodes(self) -> np.ndarray:
+        """Nodes on the cut faces of half discs (their x equals the disc centre's), sorted ids.
+
+        The symmetry condition of a mirror plane holds their x displacement at zero.
+        """
+        cut = self.body_cut[self.node_body] != 0
+        on_face = self.nodes[:, 0] == self.body_centres[self.node_body, 0]
+        return np.flatnonzero(cut & on_face)
 
 
 def mesh_packing(
@@ -226,6 +246,7 @@ def mesh_packing(
         Bodies in packing order.
     """
     centres, radii, labels = _validated_discs(packing)
+    sides = np.asarray(packing.cut_sides(), dtype=np.int64)
     given = {
         name: value
         for name, value in (
@@ -250,22 +271,48 @@ def mesh_packing(
         )
     if divisions is not None and len(divisions) != 2:
         raise MeshParameterError(f"divisions must be a pair (m, k), got {divisions!r}")
+    if sides.any() and (kind != "structured" or rotation != 0.0):
+        raise MeshParameterError(
+            f"the packing has {np.count_nonzero(sides)} half disc(s) on mirror walls: they need "
+            "structured meshes (kind = 'structured') that are not turned (rotation = 0), so that "
+            "the cut runs along a line of nodes and the mesh keeps the mirror symmetry"
+        )
     if target_elements is not None or divisions is not None:
         mk = divisions_for_element_count(target_elements) if divisions is None else divisions
-        unit = _rotated(structured_unit_disc(*mk), rotation)
-        return _assemble(centres, radii, labels, [unit], np.zeros(len(radii), dtype=np.int64))
-    per_particle = _particle_fineness(radii, fineness, element_size)
-    if kind == "structured":
-        keys = [divisions_for_fineness(f) for f in per_particle]
+        keys = [tuple(int(v) for v in mk)] * len(radii)
         build = structured_unit_disc
     else:
-        keys = [(float(f), subdivide) for f in per_particle]
-        build = _gmsh_builder()
+        per_particle = _particle_fineness(radii, fineness, element_size)
+        if kind == "structured":
+            keys = [divisions_for_fineness(f) for f in per_particle]
+            build = structured_unit_disc
+        else:
+            keys = [(float(f), subdivide) for f in per_particle]
+            build = _gmsh_builder()
+    keys = [(key, int(side)) for key, side in zip(keys, sides, strict=True)]
     unique_keys = sorted(set(keys))
     lookup = {key: index for index, key in enumerate(unique_keys)}
-    units = [_rotated(build(*key), rotation) for key in unique_keys]
+    units = [
+        _rotated(build(*key), rotation) if side == 0 else _half(key, side)
+        for key, side in unique_keys
+    ]
     which = np.array([lookup[key] for key in keys], dtype=np.int64)
-    return _assemble(centres, radii, labels, units, which)
+    return _assemble(centres, radii, labels, units, which, sides)
+
+
+def _half(divisions: tuple[int, int], side: int) -> DiscMesh:
+    """The half-disc mesh keeping x >= 0 (side +1) or x <= 0 (side -1, the first turned by 180
+    degrees, which the O-grid maps onto its own left half)."""
+    m, k = divisions
+    if m % 2:
+        raise MeshParameterError(
+            f"half discs need an even number of core divisions; this fineness gives ({m}, {k}): "
+            "choose a fineness whose structured mesh has even m (e.g. 8, 12, 16, 20, 24)"
+        )
+    half = half_unit_disc(m, k)
+    if side == 1:
+        return half
+    return dataclasses.replace(half, nodes=-half.nodes)
 
 
 def _rotated(unit: DiscMesh, rotation: float) -> DiscMesh:
@@ -338,6 +385,7 @@ def _assemble(
     labels: np.ndarray,
     units: list[DiscMesh],
     which: np.ndarray,
+    sides: np.ndarray | None = None,
 ) -> MultiBodyMesh:
     """Scale and translate unit-disc meshes ``units[which[b]]`` onto every particle ``b``."""
     n_bodies = len(radii)
@@ -377,4 +425,5 @@ def _assemble(
         body_centres=centres,
         body_radii=radii,
         body_material=body_material,
+        body_cut=sides,
     )

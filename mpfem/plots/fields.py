@@ -7,7 +7,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 from matplotlib.collections import LineCollection, PatchCollection, PolyCollection
-from matplotlib.patches import Circle, Patch
+from matplotlib.patches import Circle, Patch, Wedge
 
 from mpfem.plots.base import _COLOURS, _save, plt
 from packings.model import Packing
@@ -34,7 +34,10 @@ def plot_packing(packing: Packing, path: str | os.PathLike, title: str | None = 
     colour = {m: _COLOURS[k % len(_COLOURS)] for k, m in enumerate(labels)}
     w, h = packing.die.width, packing.die.height
     fig, ax = plt.subplots(figsize=(6.0, 6.0 * min(max(h / w, 0.4), 2.5)))
-    discs = [Circle(tuple(c), r) for c, r in zip(packing.centres, packing.radii, strict=True)]
+    discs = [
+        Circle(tuple(c), r) if side == 0 else Wedge(tuple(c), r, -90.0 * side, 90.0 * side)
+        for c, r, side in zip(packing.centres, packing.radii, packing.cut_sides(), strict=True)
+    ]  # a half disc on a mirror wall: the wedge inside the die
     ax.add_collection(
         PatchCollection(
             discs,
@@ -43,7 +46,11 @@ def plot_packing(packing: Packing, path: str | os.PathLike, title: str | None = 
             linewidth=0.4,
         )
     )
-    ax.plot([0, 0, w, w], [h, 0, 0, h], color="black", linewidth=2.0)  # die walls, bottom punch
+    if packing.die.mirror_walls:  # mirror planes dash-dotted, bottom punch solid
+        ax.plot([0, 0], [0, h], [w, w], [0, h], color="black", linewidth=1.2, linestyle="-.")
+        ax.plot([0, w], [0, 0], color="black", linewidth=2.0)
+    else:
+        ax.plot([0, 0, w, w], [h, 0, 0, h], color="black", linewidth=2.0)  # walls, bottom punch
     ax.plot([0, w], [h, h], color="#555555", linewidth=2.0, linestyle="--")  # top punch
     ax.set_aspect("equal")
     margin = 0.03 * max(w, h)
