@@ -1,40 +1,52 @@
-"""Unit cell vs the whole 4 x 4 tetragonal Cu compact: punch pressure and cost.
+"""Unit and column cells vs whole compacts (tetragonal 4 x 4, mirror-walled HCP 4 x 5): P and cost.
 
-Run: ``python benchmarks/bench_unit_cell.py [fineness] [increments]`` (defaults ``10 400``).
-Three implicit runs press discs of d = 2 mm with the material of cu-packings-2d (E = 120 GPa,
+Run: ``python benchmarks/bench_unit_cell.py [fineness] [increments]`` (defaults ``12 400``; HCP
+needs a fineness whose structured mesh has an even number of core divisions: 8, 12, 16, 20, 24).
+Implicit runs press discs of d = 2 mm with the material of cu-packings-2d (E = 120 GPa,
 nu = 0.3, C = 448 MPa, n = 0.126, 8.96 g/cm^3) and a smooth die wall to rho = 0.95, without
 release:
 
+Tetragonal, P at rho = 0.80, 0.85, 0.90, 0.95:
 (a) the 16-disc 4 x 4 lattice with mu = 0.2 particle-particle and particle-punch (the paper's);
 (b) the same lattice with mu = 0 everywhere;
 (c) its unit cell (:func:`packings.unit_cell`: one disc in a 2 x 2 mm die), mu = 0 everywhere:
-    its walls and punches stand for mirror planes, which carry no shear.
+    its walls and punches stand for mirror planes, which carry no shear;
+(d) its column cell (:func:`packings.column_cell`: one column of 4 discs, 2 mm wide), mu = 0.2:
+    it keeps the punches and their friction.
+HCP, P at rho = 0.88, 0.90, 0.92, 0.95:
+(e) the mirror-walled HCP (:func:`packings.hcp_mirror`, 4 rows of 5 disc areas, half discs on
+    the walls, rho0 = 0.873), mu = 0.2;
+(f) its column cell (4 half discs in a 1 mm wide mirror-walled die), mu = 0.2.
 
 The meshes are not turned (``[mesh] rotation = 0``): a turned disc mesh is not mirror-symmetric, so
 the compact would no longer be a mirror repetition of the cell. Every run takes punch increments of
-its own initial height / ``increments`` (fixed: initial and largest increment equal), so the three
+its own initial height / ``increments`` (fixed: initial and largest increment equal), so the runs
 see the same nominal strain increments and the same recorded densities. Printed: P (MPa,
-interpolated in the history) at rho = 0.80, 0.85, 0.90, 0.95 for each run, the relative differences
-(c - a) / a and (c - b) / b, the wall time and increments of each run (after an untimed warm-up run
-of the cell, so numba loading is not counted) and the cost ratios a / c and b / c.
+interpolated in the history) of each run, the relative differences of each cell to its compact,
+the wall time and increments of each run (after an untimed warm-up run of the unit cell, so numba
+loading is not counted) and the cost ratios.
 
-Running the unit cell of a scene yourself: write its packing with ``mpfem pack tetragonal --n 1
---diameter 2 --material Cu -o cell.json`` (or ``packings.save(packings.unit_cell(packing),
-"cell.json")``), copy the scene (e.g. ``examples/cu_tetragonal16.toml``), point ``[packing] file``
-at ``cell.json``, set ``[contact] friction = 0.0`` and ``wall_friction = 0.0`` and ``[mesh]
-rotation = 0``, and scale the length options of ``[solver]`` by the cell's height over the
-compact's (``max_increment = 0.2`` for the 8 mm compact becomes ``0.05`` for the 2 mm cell); then
-``mpfem run`` as usual. Its history's relative density and punch pressure stand for the whole
-frictionless compact; forces per unit thickness (N/mm) and energies are those of one disc (multiply
-by the number of discs). Adaptive increments grow with easy Newton convergence, so the cell, which
-converges more easily, takes a different (coarser) increment sequence than the compact; on coarse
-meshes P(rho) depends on it by about 1-2% at rho = 0.95 (fineness 10). For a like-for-like
-comparison fix the increment (``initial_increment = max_increment``, scaled), as this benchmark
-does.
+Running a cell of a scene yourself: write its packing with
+``packings.save(packings.column_cell(packing), "cell.json")`` (or ``unit_cell``), copy the scene
+(e.g. ``examples/cu_tetragonal16.toml``), point ``[packing] file`` at ``cell.json``, set
+``[mesh] rotation = 0`` and, for the one-disc unit cell, ``[contact] friction = 0.0`` and
+``wall_friction = 0.0`` (a column cell keeps the compact's friction; only its walls must be
+smooth), and scale the length options of ``[solver]`` by the cell's height over the compact's
+(a column is as high as its compact; the unit cell's ``max_increment = 0.2`` for the 8 mm
+compact becomes ``0.05`` for the 2 mm cell); then ``mpfem run`` as usual. Its history's relative
+density and punch pressure stand for the whole compact; forces per unit thickness (N/mm) and
+energies are those of the cell (multiply by the compact's width over the cell's). Adaptive
+increments grow with easy Newton convergence, so a cell, which converges more easily, takes a
+different (coarser) increment sequence than the compact; on coarse meshes P(rho) depends on it
+by about 1-2% at rho = 0.95 (fineness 10). For a like-for-like comparison fix the increment
+(``initial_increment = max_increment``, scaled), as this benchmark does.
 
-Measured (2 shared cores, fineness 10, h0/400): the cell is within 1.1e-3 of (b) and within
-4.8e-3 of (a) at the four densities, at 1/10 to 1/12 of the wall time; at fineness 12 (a) and
-the cell differ by 3.5% at rho = 0.95 (particle-punch friction), at fineness 6 by 7.1%.
+Measured (2 shared cores, defaults: fineness 12, h0/400): the unit cell (c) is within 1.3e-3 of
+(b) and 3.5e-2 of (a) (at rho 0.95: the punch friction it cannot carry) at 1/15 of (a)'s wall
+time; the column cell (d) is within 2.3e-5 of (a) at 1/5.1 of its wall time (2.28 against
+11.71 s); the HCP column (f) is within 2.0e-4 of its compact (e) at 1/11.1 of its wall time (0.75
+against 8.38 s). At fineness 10 (tetragonal only) the unit cell was within 1.1e-3 of (b) and
+4.8e-3 of (a) at 1/10 to 1/12 of the wall time.
 """
 
 from __future__ import annotations
@@ -77,12 +89,12 @@ max_increment = {increment}
 record_every = 1
 fields_every = 100000
 """
-DENSITIES = (0.80, 0.85, 0.90, 0.95)
+DENSITIES = {"tetragonal": (0.80, 0.85, 0.90, 0.95), "hcp": (0.88, 0.90, 0.92, 0.95)}
 DIAMETER = 2.0
 
 
-def press(packing: packings.Packing, friction: float, fineness: float, increments: int):
-    """Punch pressures at DENSITIES (MPa), wall time (s), increments and elements of one run."""
+def press(packing: packings.Packing, friction: float, fineness: float, increments: int, kind: str):
+    """Punch pressures at DENSITIES[kind] (MPa), wall time (s), increments and elements."""
     scene = parse_scene(
         SCENE.format(
             friction=friction, fineness=fineness, increment=packing.die.height / increments
@@ -93,36 +105,49 @@ def press(packing: packings.Packing, friction: float, fineness: float, increment
     summary = run_compaction(scene, packing, recorder, progress=None)
     wall = time.perf_counter() - start
     rho = recorder.column("relative_density")
-    pressure = np.interp(DENSITIES, rho, recorder.column("punch_pressure_MPa"))
+    pressure = np.interp(DENSITIES[kind], rho, recorder.column("punch_pressure_MPa"))
     return pressure, wall, summary["statistics"]["steps"], summary["model"]["elements"]
 
 
+def report(kind: str, runs: dict, pairs: list[tuple[str, str]]) -> None:
+    """Print the pressures of ``runs`` and the differences of each (cell, compact) pair."""
+    names = list(runs)
+    print("rho   " + "".join(f"  P_{name} (MPa)" for name in names)
+          + "".join(f"  ({c} - {a})/{a}" for c, a in pairs))  # fmt: skip
+    for k, rho in enumerate(DENSITIES[kind]):
+        line = f"{rho:.2f}" + "".join(f"  {runs[name][0][k]:11.3f}" for name in names)
+        for c, a in pairs:
+            line += f"  {(runs[c][0][k] - runs[a][0][k]) / runs[a][0][k]:+12.2e}"
+        print(line)
+    for name, (_, wall, steps, elements) in runs.items():
+        print(f"({name}) wall time {wall:7.2f} s, {steps} increments, {elements} elements")
+    for c, a in pairs:
+        print(f"cost ratio {a} / {c} = {runs[a][1] / runs[c][1]:.1f}")
+
+
 def main() -> None:
-    fineness = float(sys.argv[1]) if len(sys.argv) > 1 else 10.0
+    fineness = float(sys.argv[1]) if len(sys.argv) > 1 else 12.0
     increments = int(sys.argv[2]) if len(sys.argv) > 2 else 400
     compact = packings.tetragonal(n=16, diameter=DIAMETER, material="Cu")
     cell = packings.unit_cell(compact)
-    press(cell, 0.0, fineness, increments)  # warm-up: numba loading
+    press(cell, 0.0, fineness, increments, "tetragonal")  # warm-up: numba loading
+    print(f"Cu, d = {DIAMETER:g} mm, fineness {fineness:g}, increments of h0/{increments}")
+    print("tetragonal: (a) 4 x 4, mu = 0.2  (b) 4 x 4, mu = 0  (c) unit cell, mu = 0  "
+          "(d) column cell, mu = 0.2")  # fmt: skip
     runs = {
-        "a": press(compact, 0.2, fineness, increments),
-        "b": press(compact, 0.0, fineness, increments),
-        "c": press(cell, 0.0, fineness, increments),
+        "a": press(compact, 0.2, fineness, increments, "tetragonal"),
+        "b": press(compact, 0.0, fineness, increments, "tetragonal"),
+        "c": press(cell, 0.0, fineness, increments, "tetragonal"),
+        "d": press(packings.column_cell(compact), 0.2, fineness, increments, "tetragonal"),
     }
-    print(
-        f"tetragonal Cu, d = {DIAMETER:g} mm, fineness {fineness:g}, increments of h0/{increments}"
-    )
-    print("(a) 4 x 4, mu = 0.2   (b) 4 x 4, mu = 0   (c) unit cell, mu = 0")
-    print("rho    P_a (MPa)  P_b (MPa)  P_c (MPa)  (c - a)/a  (c - b)/b")
-    (p_a, *_), (p_b, *_), (p_c, *_) = runs.values()
-    for k, rho in enumerate(DENSITIES):
-        print(
-            f"{rho:.2f}  {p_a[k]:9.3f}  {p_b[k]:9.3f}  {p_c[k]:9.3f}  "
-            f"{(p_c[k] - p_a[k]) / p_a[k]:+.2e}  {(p_c[k] - p_b[k]) / p_b[k]:+.2e}"
-        )
-    for name, (_, wall, steps, elements) in runs.items():
-        print(f"({name}) wall time {wall:7.2f} s, {steps} increments, {elements} elements")
-    wall_c = runs["c"][1]
-    print(f"cost ratio a / c = {runs['a'][1] / wall_c:.1f}, b / c = {runs['b'][1] / wall_c:.1f}")
+    report("tetragonal", runs, [("c", "a"), ("c", "b"), ("d", "a")])
+    print("HCP between mirror walls: (e) 4 rows of 5, mu = 0.2  (f) column cell, mu = 0.2")
+    hcp = packings.hcp_mirror(4, 5, DIAMETER, material="Cu")
+    runs = {
+        "e": press(hcp, 0.2, fineness, increments, "hcp"),
+        "f": press(packings.column_cell(hcp), 0.2, fineness, increments, "hcp"),
+    }
+    report("hcp", runs, [("f", "e")])
 
 
 if __name__ == "__main__":

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import argparse
 
+import numpy as np
+
 import packings
 from packings import lattice
 
@@ -85,37 +87,67 @@ def add_pack_parser(sub: argparse._SubParsersAction) -> None:
         size.add_argument("--rows", type=positive_int, help="number of rows")
         size.add_argument("--columns", type=positive_int, help="discs (lattice sites) per row")
         p.add_argument("--diameter", type=positive_float, required=True, help="disc diameter, mm")
+        if name == "hcp":
+            p.add_argument(
+                "--mirror-walls",
+                action="store_true",
+                help="side walls as mirror planes: odd rows end in half discs on the walls (give "
+                "--rows and --columns; --columns counts the whole discs of an even row); "
+                "reducible with 'mpfem pack cell'",
+            )
         _add_common(p)
+    cell = kinds.add_parser(
+        "cell",
+        help="the column or unit cell of a lattice packing file",
+        description="Write the symmetry cell of a square lattice or a mirror-walled HCP "
+        "(packings.symmetry): 'column' (default) is one column from punch to punch, which keeps "
+        "the compact's particle and punch friction (the die walls must be smooth); 'unit' is the "
+        "one-disc cell of a square lattice, for frictionless punches and particles. Mesh cells "
+        "unturned ([mesh] rotation = 0).",
+    )
+    cell.add_argument("packing", help="lattice packing file (JSON)")
+    cell.add_argument("--cell", choices=("column", "unit"), default="column", help="which cell")
+    _add_common(cell, material=False)
     from mpfem.cli_random import add_random_parser
 
     add_random_parser(kinds, _add_common)
 
 
-def _add_common(p: argparse.ArgumentParser) -> None:
+def _add_common(p: argparse.ArgumentParser, material: bool = True) -> None:
     p.add_argument("-o", "--output", required=True, help="packing file to write (JSON)")
-    p.add_argument(
-        "--material",
-        default=lattice.DEFAULT_MATERIAL,
-        help=f"material label of all particles (default: {lattice.DEFAULT_MATERIAL}); "
-        "a scene matches it to its materials",
-    )
+    if material:
+        p.add_argument(
+            "--material",
+            default=lattice.DEFAULT_MATERIAL,
+            help=f"material label of all particles (default: {lattice.DEFAULT_MATERIAL}); "
+            "a scene matches it to its materials",
+        )
     p.add_argument("--plot", metavar="FILE.png", help="also draw the packing to this picture")
 
 
 def run_pack(args: argparse.Namespace) -> None:
     """Generate, validate, write and report a packing."""
-    if args.kind in LATTICES:
+    if args.kind == "cell":
+        source = packings.load(args.packing)
+        build = packings.column_cell if args.cell == "column" else packings.unit_cell
+        packing = build(source)
+    elif args.kind in LATTICES:
         if args.n is None and (args.rows is None or args.columns is None):
             raise ValueError("give --n, or both --rows and --columns")
         if args.n is not None and (args.rows is not None or args.columns is not None):
             raise ValueError("give --n or --rows/--columns, not both")
-        packing = LATTICES[args.kind](
-            n=args.n,
-            diameter=args.diameter,
-            rows=args.rows,
-            columns=args.columns,
-            material=args.material,
-        )
+        if getattr(args, "mirror_walls", False):
+            if args.n is not None:
+                raise ValueError("--mirror-walls needs --rows and --columns, not --n")
+            packing = lattice.hcp_mirror(args.rows, args.columns, args.diameter, args.material)
+        else:
+            packing = LATTICES[args.kind](
+                n=args.n,
+                diameter=args.diameter,
+                rows=args.rows,
+                columns=args.columns,
+                material=args.material,
+            )
     else:
         from mpfem.cli_random import random_packing
 
@@ -141,7 +173,12 @@ def summary(packing: packings.Packing) -> str:
         f"particles        {packing.n_particles} ({packing.dim}D; "
         + ", ".join(f"{m}: {c}" for m, c in counts.items())
         + ")",
-        f"die              {extent} mm",
+        f"die              {extent} mm"
+        + (
+            f", mirror walls ({np.count_nonzero(packing.cut_sides())} half discs)"
+            if die.mirror_walls
+            else ""
+        ),
         f"relative density {packing.relative_density():.4f}",
         f"diameter (mm)    mean {stats['mean']:.4g}, std {stats['std']:.3g}, "
         f"D10 {stats['D10']:.4g}, D50 {stats['D50']:.4g}, D90 {stats['D90']:.4g}",

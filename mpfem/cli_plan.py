@@ -6,6 +6,7 @@ import argparse
 from typing import TYPE_CHECKING
 
 import packings
+from mpfem.mesh.disc import MeshParameterError
 from mpfem.scene import SceneError, load_scene
 
 if TYPE_CHECKING:
@@ -39,15 +40,49 @@ def run_plan(args: argparse.Namespace) -> None:
     scene = load_scene(args.scene)
     packing = packings.load(scene.packing_file)
     result = plan.plan_scene(scene, packing)
-    setting = suggested_setting(scene.mesh.fineness, scene.mesh.rotation, args.accuracy)
+    if packing.cut_sides().any():  # half discs: unturned meshes only
+        cheapest = plan.cheapest_fineness(args.accuracy, 0.0)
+        same = cheapest is None or cheapest == scene.mesh.fineness
+        setting = None if same else (0.0, cheapest)
+    else:
+        setting = suggested_setting(scene.mesh.fineness, scene.mesh.rotation, args.accuracy)
     suggested = None
     if setting is not None:
         rotation, fineness = setting
-        suggested = plan.plan_scene(plan.with_fineness(scene, fineness, rotation), packing)
+        try:
+            suggested = plan.plan_scene(plan.with_fineness(scene, fineness, rotation), packing)
+        except MeshParameterError:  # e.g. an odd core division count for half discs
+            suggested = None
     print(format_plan(result, args.accuracy, suggested))
-    warning = lattice_warning(packing, scene.mesh.rotation)
-    if warning:
-        print(warning)
+    for note in (lattice_warning(packing, scene.mesh.rotation), cell_note(packing)):
+        if note:
+            print(note)
+
+
+def cell_note(packing: packings.Packing) -> str | None:
+    """The symmetry cell a lattice packing reduces to, with its measured accuracy and cost
+    (benchmarks/bench_unit_cell.py, fineness 12); None for anything else, and for a cell."""
+    info = packings.detect_lattice(packing)
+    if info is None or "unit_cell_of" in packing.meta:
+        return None
+    if info.kind == "hcp" and info.variant != "mirror walls":
+        return (
+            "note: a box-fitted HCP has no symmetry cell (its walls are no mirror planes); the "
+            "mirror-walled HCP\n  ('mpfem pack hcp --mirror-walls') reduces to a column of half "
+            "discs: within 2.0e-4 of its pressure at 1/11\n  of the wall time (measured, "
+            "benchmarks/bench_unit_cell.py)"
+        )
+    measured = (
+        "within 2.0e-4 of the compact's pressure at 1/11 of its wall time (4 rows of 5)"
+        if info.kind == "hcp"
+        else "within 2.3e-5 of the compact's pressure at 1/5 of its wall time (4 x 4)"
+    )
+    return (
+        f"note: the packing is a {info.kind} lattice ({info.variant}); its column cell "
+        "('mpfem pack cell PACKING -o cell.json')\n  keeps the friction and ran "
+        f"{measured},\n  measured at fineness 12, [mesh] rotation = 0, wall_friction = 0 "
+        "(benchmarks/bench_unit_cell.py)"
+    )
 
 
 def lattice_warning(packing: packings.Packing, rotation: float) -> str | None:
@@ -58,11 +93,16 @@ def lattice_warning(packing: packings.Packing, rotation: float) -> str | None:
     info = packings.detect_lattice(packing)
     if info is None:
         return None
+    remedy = (
+        "half discs on mirror walls cannot be turned,\n  so this packing keeps them"
+        if packing.cut_sides().any()
+        else "rotation = 0.25 removes them (the implicit solver\n  needs fineness >= 12 on "
+        "turned meshes)"
+    )
     return (
         f"note: the packing is a {info.kind} lattice and [mesh] rotation is 0: its contacts start "
         "vertex against vertex and P(rho) rises\n  in steps of up to 50% whose densities move "
-        "with the mesh; rotation = 0.25 removes them (the implicit solver\n  needs fineness "
-        ">= 12 on turned meshes)"
+        f"with the mesh; {remedy}"
     )
 
 

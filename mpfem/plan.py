@@ -161,9 +161,10 @@ class Plan:
 
 
 def mesh_sizes(scene: Scene, packing: packings.Packing) -> MeshSizes:
-    """Mesh sizes of a scene's packing: by arithmetic for structured meshes, else by meshing."""
+    """Mesh sizes of a scene's packing: by arithmetic for structured meshes of whole discs, else
+    by meshing (gmsh meshes, half discs on mirror walls)."""
     radii = np.asarray(packing.radii, dtype=float)
-    if scene.mesh.kind != "structured":
+    if scene.mesh.kind != "structured" or packing.cut_sides().any():
         mesh = mesh_packing(
             packing,
             fineness=scene.mesh.fineness,

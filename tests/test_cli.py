@@ -128,3 +128,35 @@ def test_console_command_has_no_traceback(tmp_path):
     assert result.returncode == 2
     assert "Traceback" not in result.stderr
     assert result.stderr.strip().count("\n") == 0
+
+
+def test_mirror_hcp_and_cells(tmp_path, capsys):
+    """``pack hcp --mirror-walls`` writes the mirror-walled HCP (22 particles, 4 halves, rho
+    0.8731, said in the summary); ``pack cell`` writes its column cell (4 halves, same density)
+    and the square lattice's column and unit cells; the HCP unit cell and --mirror-walls with
+    --n are one-line errors."""
+    hcp, cell = tmp_path / "m.json", tmp_path / "c.json"
+    argv = ["pack", "hcp", "--mirror-walls", "--rows", "4", "--columns", "5", "--diameter", "2"]
+    assert main([*argv, "-o", str(hcp)]) == 0
+    assert "mirror walls (4 half discs)" in capsys.readouterr().out
+    compact = packings.load(hcp)
+    assert compact.n_particles == 22 and compact.die.mirror_walls
+    assert main(["pack", "cell", str(hcp), "-o", str(cell), "--plot", str(tmp_path / "c.png")]) == 0
+    column = packings.load(cell)
+    assert column.cut_sides().tolist() == [-1, 1, -1, 1]
+    assert column.relative_density() == pytest.approx(compact.relative_density(), rel=1e-14)
+    assert "relative density 0.8731" in capsys.readouterr().out
+    square = tmp_path / "t.json"
+    assert main(["pack", "tetragonal", "--n", "16", "--diameter", "2", "-o", str(square)]) == 0
+    for which, n in (("column", 4), ("unit", 1)):
+        out = tmp_path / f"{which}.json"
+        assert main(["pack", "cell", str(square), "--cell", which, "-o", str(out)]) == 0
+        assert packings.load(out).n_particles == n
+    capsys.readouterr()
+    for bad, message in (
+        (["pack", "cell", str(hcp), "--cell", "unit"], "use column_cell"),
+        ([*argv[:3], "--n", "20", "--diameter", "2"], "needs --rows and --columns"),
+    ):
+        assert main([*bad, "-o", str(tmp_path / "x.json")]) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and message in err

@@ -232,7 +232,11 @@ def test_command_prints_and_refuses_bad_scenes(tmp_path, capsys):
     turned = tmp_path / "t.toml"
     turned.write_text(scene(fineness=8).source.replace("[mesh]", "[mesh]\nrotation = 0.25"))
     assert main(["plan", str(turned)]) == 0
-    assert "lattice and [mesh] rotation" not in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert "lattice and [mesh] rotation" not in out
+    # a lattice gets its symmetry cell offered, with the measured accuracy and cost
+    assert "its column cell ('mpfem pack cell PACKING -o cell.json')" in out
+    assert "within 2.3e-5 of the compact's pressure" in out
     bad = tmp_path / "bad.toml"
     bad.write_text(scene().source.replace("[mesh]", "[mesh]\nresolution = 3"))
     for argv in (["plan", str(bad)], ["plan", str(tmp_path / "none.toml")],
@@ -240,3 +244,27 @@ def test_command_prints_and_refuses_bad_scenes(tmp_path, capsys):
         assert main(argv) == 2
         err = capsys.readouterr().err
         assert err.startswith("mpfem: error:") and err.count("\n") == 1
+
+
+def test_plan_of_a_mirror_walled_packing(tmp_path, capsys):
+    """Half discs are counted by meshing them: sizes, meshed area and smallest element equal
+    the solver's model (exact counts, 1e-12), the HCP's mirror cell is offered, and the lattice
+    note says half discs cannot be turned (no rotation suggested for them); an odd core
+    division count is a one-line error naming the even choices."""
+    packing = packings.hcp_mirror(2, 2, 2.0, material="Cu")
+    the_scene = parse_scene(scene(fineness=12).source.replace("[mesh]", "[mesh]\nrotation = 0.0"))
+    sizes, model = plan.mesh_sizes(the_scene, packing), build_model(the_scene, packing)
+    assert (sizes.n_elements, sizes.n_nodes) == (model.mesh.n_elements, model.mesh.n_nodes)
+    assert sizes.solid_area == pytest.approx(model.solid_area, rel=1e-12)
+    packings.save(packing, tmp_path / "p.json")
+    (tmp_path / "s.toml").write_text(the_scene.source.replace("0.85", "0.95"))
+    assert main(["plan", str(tmp_path / "s.toml")]) == 0
+    out = capsys.readouterr().out
+    assert "half discs on mirror walls cannot be turned" in out
+    assert "is a hcp lattice (mirror walls); its column cell" in out
+    assert "rotation 0.25:" not in out
+    (tmp_path / "odd.toml").write_text(
+        the_scene.source.replace("0.85", "0.95").replace("fineness = 12", "fineness = 10")
+    )
+    assert main(["plan", str(tmp_path / "odd.toml")]) == 2
+    assert "even m (e.g. 8, 12, 16, 20, 24)" in capsys.readouterr().err
