@@ -21,7 +21,8 @@ Per increment ~ elements^1.07, per Newton iteration ~ elements^1.00 (0.016 s at 
 0.71 s at 33,792). 1024 discs at fineness 12 (110,592 elements, 221,184 DOFs) did not converge
 in the first increment: the relative residual stayed at 1.0 through 20 iterations and every
 cutback (about 10 min), so the sparse direct solve of the stabilised system gives no descent at
-that size; not investigated further.
+that size; it still fails so after the first increment started from a uniform compression
+(which cured the same stall of the 20-disc HCP); not investigated further.
 """
 
 from __future__ import annotations
@@ -130,9 +131,14 @@ def main() -> None:
             )
     for fineness in finenesses:
         mine = [r for r in rows if r["fineness"] == fineness]
+        if len(mine) < 2:
+            print(f"fineness {fineness:g}: fewer than two cases ran, no exponent")
+            continue
         n = np.array([r["n"] for r in mine])
         b = fit_exponent(n, np.array([r["per_step_s"] for r in mine]))
         print(f"fineness {fineness:g}: time per step ~ N^{b:.3f}")
+    if len(rows) < 2:
+        return
     b = fit_exponent(
         np.array([r["elements"] for r in rows]), np.array([r["per_step_s"] for r in rows])
     )
