@@ -152,20 +152,19 @@ def _press(packing: Packing, kind: str, speed: float, solver: str):
 
 @pytest.mark.parametrize(
     ("settings", "densities", "tolerance"),
-    [(IMPLICIT, (0.80, 0.85, 0.90, 0.95), 1e-3), (EXPLICIT, (0.80, 0.85, 0.90), 1e-2)],
+    [(IMPLICIT, (0.80, 0.85, 0.90, 0.95), 1e-3), (EXPLICIT, (0.80, 0.85, 0.90, 0.95), 1e-2)],
     ids=["implicit", "explicit"],
 )
 def test_half_disc_on_a_mirror_wall_is_half_the_whole_disc(settings, densities, tolerance):
     """One Cu disc pressed in a d x d die (frictionless) and its half in a d/2-wide die with the
     cut face on a mirror wall are the same problem by mirror symmetry: same punch pressure at
-    rho = 0.80-0.95, and the cut face stays on the wall (x = d/2 exactly).
+    rho = 0.80, 0.85, 0.90, 0.95, and the cut face stays on the wall (x = d/2 exactly).
 
-    Implicit (increments of 0.005 mm in both): within 1e-3, measured 3.5e-4 at rho 0.95; the
-    difference is the cut face's corner node on the punch, which presses with the penalty of a
-    whole node where its mirror share would be half. Explicit (2000 mm/s, each run at its own
-    stable step: the half's cut-face nodes, half-mass slaves, lower it by 24%): within 1e-2,
-    measured 1.8e-3; up to rho 0.90, as the last step of the loading stops the punch within one
-    step and its recorded pressure is a transient (10% lower in both runs).
+    Implicit (increments of 0.005 mm in both): within 1e-3, measured 3.6e-4 (at rho 0.90); the
+    one difference of the two discretisations is the cut face's corner node on the punch, which
+    presses with the penalty of a whole node where its mirror share would be half. Explicit
+    (2000 mm/s, each run at its own stable step: the half's cut-face nodes, half-mass slaves,
+    lower it by 24%): within 1e-2, measured 1.8e-3 (at rho 0.90).
     """
     kind, speed, solver = settings
     whole = packings.tetragonal(1, DIAMETER, material="Cu")

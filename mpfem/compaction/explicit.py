@@ -179,6 +179,20 @@ def _step(model, setup, options, program, state: SolverState, dt: float):
     return contacts
 
 
+def _last_load_step(state: SolverState, program, dt: float) -> float:
+    """The step (s) that ends the loading exactly at the target travel: shortened so that the
+    punch and the nodes move together. Clamping the punch travel instead stops the punch within
+    a full step while the nodes move on, relieving the penalty springs under it: that last
+    step's recorded pressure fell by 10% (one Cu disc, 2000 mm/s)."""
+    if state.stage != LOAD:
+        return dt
+    target = program.target_displacement
+    ahead = program.punch_displacement(LOAD, state.time + dt, state.stage_start, state.peak_travel)
+    if ahead > target > state.travel:
+        return dt * (target - state.travel) / (ahead - state.travel)
+    return dt
+
+
 def _balance_floor(model: CompactionModel, setup: ExplicitSetup, speed: float) -> float:
     """Energy scale (N mm / mm) below which the energy balance is not judged: the larger of the
     elastic energy of the solid at a strain of BALANCE_FLOOR_STRAIN and the kinetic energy of
@@ -268,7 +282,8 @@ def run_explicit(
                 raise CompactionError(f"explicit step {state.step}: {error}") from error
         before = state.shallow_copy()
         try:
-            contacts = _step(model, setup, options, program, state, state.time_step)
+            dt = _last_load_step(state, program, state.time_step)
+            contacts = _step(model, setup, options, program, state, dt)
             _check_energy(state, options, floor)
         except ElementInversionError as error:
             log.checkpoint(before.to_checkpoint())
