@@ -58,7 +58,10 @@ Measured 2026-12-13 (2 cores shared by two benchmarks; largest |P error| at rho 
   2000 mm/s: 9.63 / 9.37 / 6.77% in 70,048 / 84,067 / 115,091 steps (the stable step follows
   the penalty springs, so a stiffer penalty costs steps). No explicit setting
   is within 2% of the implicit run on this compact, so none is written into the defaults; the
-  explicit solver keeps no mass scaling by default, and x1000 is out of bounds.
+  explicit solver keeps no mass scaling by default, and x1000 is out of bounds. The difference
+  comes with a collective turn of the discs that the explicit runs take and the implicit one
+  does not (mean +1.6 degrees at rho 0.85, its sense set by the mesh's turn), see
+  bench_disc_rotation.py.
 """
 
 from __future__ import annotations

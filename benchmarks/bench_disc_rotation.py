@@ -1,0 +1,167 @@
+"""Disc rotation in explicit and implicit runs of the turned tetragonal compact.
+
+Run: ``python -u benchmarks/bench_disc_rotation.py [speed] [--tangent]`` (default 2000 mm/s;
+``--tangent`` also prints, every 6th implicit increment from the 24th, the four lowest
+eigenvalues of the symmetric part of the converged increment's tangent without stabilisation,
+over the median of its diagonal). Three runs
+press the 16-disc 4 x 4 Cu compact of examples/cu_tetragonal16.toml (cu-packings-2d material,
+mu = 0.2 particle-particle and particle-punch, smooth wall) at fineness 12 to rho = 0.95:
+
+- implicit, increments of h0/400, meshes turned by ``rotation = 0.25`` (counter-clockwise);
+- explicit (F-bar, no mass scaling) at ``speed``, the same meshes;
+- explicit, meshes turned by 0.75 of a node spacing: the mirror image of the 0.25 turn about the
+  disc's vertical diameter (the O-grid is mirror symmetric, so a turn by 0.75 spacings equals a
+  turn by -0.25 up to renumbering).
+
+A turned mesh is chiral: its facets sit a quarter of a node spacing off the lattice axes, all
+the same way round. Printed for each run: P (MPa) at rho = 0.80-0.95 in steps of 0.01, and at
+snapshots every ``SNAPSHOT_TRAVEL`` of punch travel the mean and largest rotation of the discs
+(degrees, counter-clockwise positive), each the angle of the least-squares rotation of the
+disc's nodes about their centroid (polar part of the cross-covariance of initial and current
+positions).
+
+Measured 2026-12-13 (2 shared cores; 2000 mm/s): the explicit run turns the discs
+collectively, the implicit one does not. Implicit: mean rotation within +-0.3 degrees from
+rho 0.80 on, largest 0.61 (up to 1.7 in the first rearrangement, rho 0.78-0.80). Explicit,
+rotation 0.25: mean +0.78 / +1.16 / +1.58 / +1.88 / +2.05 degrees at rho 0.835 / 0.841 /
+0.848 / 0.854 / 0.867, largest single disc 6.1 degrees at 0.90; explicit, rotation 0.75:
+mean -0.76 / -1.09 / -1.49 / -1.81 / -2.06 at the same densities, largest 7.0 at 0.895: the
+sense follows the mesh's turn. The explicit punch pressure rises above the implicit one where
+the rotation sets in (226.0 / 267.3 MPa against 219.7 / 247.6 at rho 0.84 / 0.85), and the
+two explicit runs agree to 0.9% at rho 0.80-0.94 (these runs ended their loading with the
+punch stopped within a full step, which lowered the last row's pressure; P at 0.95 is left
+out here). The implicit tangent at these states (symmetric part, no stabilisation, ``--tangent``)
+has positive lowest eigenvalues, 4.4e-5 to 1.2e-4 of its median diagonal from rho 0.81 to
+0.94 (-3.7e-5 at 0.80, in the first rearrangement): the discs' rotation is a soft mode, which
+the explicit run drifts along and the quasi-static path does not take; which of the two a
+real compact follows is not settled here. This is the explicit-implicit difference of 9.4% at
+2000 mm/s that bench_knobs.py charts.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+from cu_scene import cu_scene
+
+import packings
+from mpfem.assembly import assemble_matrix
+from mpfem.compaction import build_model, implicit, run_compaction
+from mpfem.compaction.model import evaluate_contacts
+from mpfem.element import fbar_quad_forces
+from mpfem.results import MemoryRecorder
+
+GRID = np.round(np.arange(0.80, 0.951, 0.01), 2)
+SNAPSHOT_TRAVEL = 0.04  # mm of punch travel between rotation snapshots
+LOADING = "target_density = 0.95\npunch_speed = {speed}\nunload = false"
+
+
+def disc_rotations(mesh, nodes: np.ndarray) -> np.ndarray:
+    """Least-squares rotation of every disc's nodes from the initial mesh, degrees (n_bodies,)."""
+    angles = np.empty(mesh.n_bodies)
+    for body in range(mesh.n_bodies):
+        ids = mesh.body_nodes(body)
+        before = mesh.nodes[ids] - mesh.nodes[ids].mean(axis=0)
+        after = nodes[ids] - nodes[ids].mean(axis=0)
+        h = before.T @ after
+        angles[body] = np.degrees(np.arctan2(h[0, 1] - h[1, 0], h[0, 0] + h[1, 1]))
+    return angles
+
+
+def lowest_eigenvalues(model, inc, nodes_n, quad_state, states, height, dt, pattern, options):
+    """Four lowest eigenvalues of sym(K) / median |diag K| at a converged increment, K the
+    tangent of the increment without stabilisation (elements and contacts)."""
+    n = model.mesh.n_nodes
+    quad = fbar_quad_forces(
+        inc.nodes, nodes_n, model.mesh.elements, model.params, quad_state, dt, True, options.fbar
+    )
+    contacts = evaluate_contacts(model, inc.nodes, nodes_n, height, states, dt, True)
+    k = assemble_matrix(pattern, quad.stiffness) + sp.csr_matrix(
+        (contacts.values, (contacts.rows, contacts.cols)), shape=(2 * n, 2 * n)
+    )
+    symmetric = (0.5 * (k + k.T)).tocsc()
+    values = spla.eigsh(symmetric, k=4, sigma=-1.0, which="LM", return_eigenvectors=False)
+    return np.sort(values) / np.median(np.abs(symmetric.diagonal()))
+
+
+def instrument_tangent() -> None:
+    """Wrap the implicit increment so that every 6th from the 24th prints its lowest
+    eigenvalues (instrumentation of this benchmark only)."""
+    solve = implicit.solve_increment
+
+    def wrapped(
+        model, nodes_n, quad_state, states, height, dt, start, stab, pattern, options, step
+    ):
+        inc = solve(
+            model, nodes_n, quad_state, states, height, dt, start, stab, pattern, options, step
+        )
+        if step >= 24 and step % 6 == 0:
+            values = lowest_eigenvalues(
+                model, inc, nodes_n, quad_state, states, height, dt, pattern, options
+            )
+            rho = model.solid_area / (model.width * height)
+            print(f"  increment {step}, rho {rho:.3f}: lowest eigenvalues of sym(K) / median "
+                  "diagonal " + " ".join(f"{v:.2e}" for v in values))  # fmt: skip
+        return inc
+
+    implicit.solve_increment = wrapped
+
+
+def run(kind: str, rotation: float, speed: float) -> None:
+    """One run: its pressures on GRID and the disc rotations at its snapshots."""
+    packing = packings.tetragonal(n=16, diameter=2.0, material="Cu")
+    increment = packing.die.height / 400.0
+    if kind == "implicit":
+        solver = f'kind = "implicit"\ninitial_increment = {increment}\nmax_increment = {increment}'
+        every = max(1, round(SNAPSHOT_TRAVEL / increment))
+        output, speed = f"record_every = 1\nfields_every = {every}", 1.0
+    else:
+        solver = 'kind = "explicit"\nelement = "fbar"'
+        output = "record_every = 1\nfields_every = 10"  # explicit rows every 100 steps
+    scene = cu_scene(12, LOADING.format(speed=speed), solver, output, rotation=rotation)
+    recorder = MemoryRecorder()
+    start = time.perf_counter()
+    summary = run_compaction(scene, packing, recorder, progress=None)
+    wall = time.perf_counter() - start
+    rho, pressure = recorder.column("relative_density"), recorder.column("punch_pressure_MPa")
+    steps = recorder.column("step")
+    print(
+        f"{kind}, rotation {rotation:g}, {speed:g} mm/s: {summary['statistics']['steps']} steps, "
+        f"{wall:.1f} s"
+    )
+    print(
+        "  P (MPa): "
+        + " ".join(
+            f"{r:.2f}:{p:.1f}" for r, p in zip(GRID, np.interp(GRID, rho, pressure), strict=True)
+        )
+    )
+    mesh = build_model(scene, packing).mesh
+    travel, last = recorder.column("punch_displacement_mm"), -np.inf
+    for snapshot in recorder.snapshots:
+        k = min(int(np.searchsorted(steps, snapshot.step)), len(rho) - 1)
+        if travel[k] - last < SNAPSHOT_TRAVEL * 0.999 and snapshot is not recorder.snapshots[-1]:
+            continue
+        last = travel[k]
+        angles = disc_rotations(mesh, snapshot.nodes)
+        print(
+            f"  rho {rho[k]:.3f}: disc rotation mean {angles.mean():+.2f}, largest "
+            f"{np.abs(angles).max():.2f} degrees"
+        )
+
+
+def main() -> None:
+    arguments = [a for a in sys.argv[1:] if a != "--tangent"]
+    speed = float(arguments[0]) if arguments else 2000.0
+    if "--tangent" in sys.argv[1:]:
+        instrument_tangent()
+    run("implicit", 0.25, speed)
+    run("explicit", 0.25, speed)
+    run("explicit", 0.75, speed)
+
+
+if __name__ == "__main__":
+    main()
