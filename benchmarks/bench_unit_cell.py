@@ -1,7 +1,9 @@
 """Unit and column cells vs whole compacts (tetragonal 4 x 4, mirror-walled HCP 4 x 5): P and cost.
 
-Run: ``python benchmarks/bench_unit_cell.py [fineness] [increments]`` (defaults ``12 400``; HCP
-needs a fineness whose structured mesh has an even number of core divisions: 8, 12, 16, 20, 24).
+Run: ``python benchmarks/bench_unit_cell.py [fineness] [increments] [--explicit]`` (defaults
+``12 400``; HCP needs a fineness whose structured mesh has an even number of core divisions: 8,
+12, 16, 20, 24; ``--explicit`` runs only (e) and (f), explicit at 2000 mm/s, F-bar, no mass
+scaling).
 Implicit runs press discs of d = 2 mm with the material of cu-packings-2d (E = 120 GPa,
 nu = 0.3, C = 448 MPa, n = 0.126, 8.96 g/cm^3) and a smooth die wall to rho = 0.95, without
 release:
@@ -45,8 +47,14 @@ Measured (2 shared cores, defaults: fineness 12, h0/400): the unit cell (c) is w
 (b) and 3.5e-2 of (a) (at rho 0.95: the punch friction it cannot carry) at 1/15 of (a)'s wall
 time; the column cell (d) is within 2.3e-5 of (a) at 1/5.1 of its wall time (2.28 against
 11.71 s); the HCP column (f) is within 2.0e-4 of its compact (e) at 1/11.1 of its wall time (0.75
-against 8.38 s). At fineness 10 (tetragonal only) the unit cell was within 1.1e-3 of (b) and
-4.8e-3 of (a) at 1/10 to 1/12 of the wall time.
+against 8.38 s). ``--explicit``: the HCP column is within 5.4e-4 of its compact (454.11 against
+454.36 MPa at rho 0.95) at 1/4.9 of its wall time (32.25 against 158.59 s; 1/4.5 in another
+run), in 47,707 and 47,717 steps (printed as increments): the explicit step follows the element
+size, not the particle count, so only the cost per step falls, and by less than the element
+count (216 against 2160), the per-step overhead of the solver's loop weighing more on the small
+cell. At fineness 10 (tetragonal only) the unit cell was within 1.1e-3 of (b) and 4.8e-3 of (a)
+at 1/10 to 1/12 of the wall time. Wall-time ratios vary with the machine's load: a rerun gave
+a / c = 12.1, a / d = 4.2, e / f = 11.4.
 """
 
 from __future__ import annotations
@@ -79,12 +87,10 @@ fineness = {fineness}
 rotation = 0.0
 [loading]
 target_density = 0.95
-punch_speed = 1.0
+punch_speed = {speed}
 unload = false
 [solver]
-kind = "implicit"
-initial_increment = {increment}
-max_increment = {increment}
+{solver}
 [output]
 record_every = 1
 fields_every = 100000
@@ -93,12 +99,26 @@ DENSITIES = {"tetragonal": (0.80, 0.85, 0.90, 0.95), "hcp": (0.88, 0.90, 0.92, 0
 DIAMETER = 2.0
 
 
-def press(packing: packings.Packing, friction: float, fineness: float, increments: int, kind: str):
-    """Punch pressures at DENSITIES[kind] (MPa), wall time (s), increments and elements."""
+IMPLICIT = 'kind = "implicit"\ninitial_increment = {increment}\nmax_increment = {increment}'
+EXPLICIT_SPEED = 2000.0  # mm/s, --explicit (F-bar, no mass scaling)
+
+
+def press(
+    packing: packings.Packing,
+    friction: float,
+    fineness: float,
+    increments: int,
+    kind: str,
+    explicit: bool = False,
+):
+    """Punch pressures at DENSITIES[kind] (MPa), wall time (s), steps and elements of one run
+    (implicit increments of h0 / ``increments``, or explicit at EXPLICIT_SPEED)."""
+    solver = IMPLICIT.format(increment=packing.die.height / increments)
+    if explicit:
+        solver = 'kind = "explicit"\nelement = "fbar"'
+    speed = EXPLICIT_SPEED if explicit else 1.0
     scene = parse_scene(
-        SCENE.format(
-            friction=friction, fineness=fineness, increment=packing.die.height / increments
-        )
+        SCENE.format(friction=friction, fineness=fineness, speed=speed, solver=solver)
     )
     recorder = MemoryRecorder()
     start = time.perf_counter()
@@ -126,8 +146,20 @@ def report(kind: str, runs: dict, pairs: list[tuple[str, str]]) -> None:
 
 
 def main() -> None:
-    fineness = float(sys.argv[1]) if len(sys.argv) > 1 else 12.0
-    increments = int(sys.argv[2]) if len(sys.argv) > 2 else 400
+    arguments = [a for a in sys.argv[1:] if a != "--explicit"]
+    explicit = "--explicit" in sys.argv[1:]
+    fineness = float(arguments[0]) if arguments else 12.0
+    increments = int(arguments[1]) if len(arguments) > 1 else 400
+    hcp = packings.hcp_mirror(4, 5, DIAMETER, material="Cu")
+    if explicit:
+        print(f"Cu, d = {DIAMETER:g} mm, fineness {fineness:g}, explicit, {EXPLICIT_SPEED:g} mm/s")
+        print("HCP between mirror walls: (e) 4 rows of 5, mu = 0.2  (f) column cell, mu = 0.2")
+        runs = {
+            "e": press(hcp, 0.2, fineness, increments, "hcp", explicit=True),
+            "f": press(packings.column_cell(hcp), 0.2, fineness, increments, "hcp", explicit=True),
+        }
+        report("hcp", runs, [("f", "e")])
+        return
     compact = packings.tetragonal(n=16, diameter=DIAMETER, material="Cu")
     cell = packings.unit_cell(compact)
     press(cell, 0.0, fineness, increments, "tetragonal")  # warm-up: numba loading
@@ -142,7 +174,6 @@ def main() -> None:
     }
     report("tetragonal", runs, [("c", "a"), ("c", "b"), ("d", "a")])
     print("HCP between mirror walls: (e) 4 rows of 5, mu = 0.2  (f) column cell, mu = 0.2")
-    hcp = packings.hcp_mirror(4, 5, DIAMETER, material="Cu")
     runs = {
         "e": press(hcp, 0.2, fineness, increments, "hcp"),
         "f": press(packings.column_cell(hcp), 0.2, fineness, increments, "hcp"),
