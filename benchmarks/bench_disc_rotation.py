@@ -1,17 +1,18 @@
 """Disc rotation in explicit and implicit runs of the turned tetragonal compact.
 
-Run: ``python -u benchmarks/bench_disc_rotation.py [speed] [--tangent]`` (default 2000 mm/s;
-``--tangent`` also prints, every 6th implicit increment from the 24th, the four lowest
-eigenvalues of the symmetric part of the converged increment's tangent without stabilisation,
-over the median of its diagonal). Three runs
-press the 16-disc 4 x 4 Cu compact of examples/cu_tetragonal16.toml (cu-packings-2d material,
+Run: ``python -u benchmarks/bench_disc_rotation.py [speed] [--tangent] [--achiral]`` (default
+2000 mm/s; ``--achiral`` instead runs the control below; ``--tangent`` also prints, every 6th
+implicit increment from the 24th, the four lowest eigenvalues of the symmetric part of the
+converged increment's tangent without stabilisation, over the median of its diagonal). Three
+runs press the 16-disc 4 x 4 Cu compact of examples/cu_tetragonal16.toml (cu-packings-2d material,
 mu = 0.2 particle-particle and particle-punch, smooth wall) at fineness 12 to rho = 0.95:
 
 - implicit, increments of h0/400, meshes turned by ``rotation = 0.25`` (counter-clockwise);
 - explicit (F-bar, no mass scaling) at ``speed``, the same meshes;
-- explicit, meshes turned by 0.75 of a node spacing: the mirror image of the 0.25 turn about the
-  disc's vertical diameter (the O-grid is mirror symmetric, so a turn by 0.75 spacings equals a
-  turn by -0.25 up to renumbering).
+- explicit, meshes turned by 0.75 of a node spacing: on the circle the same nodes as a turn by
+  -0.25, the mirror image of the 0.25 turn about the disc's vertical diameter (the unturned
+  O-grid is mirror symmetric); inside, the core differs, being invariant under quarter turns
+  only ([mesh] rotation lies in [0, 1)).
 
 A turned mesh is chiral: its facets sit a quarter of a node spacing off the lattice axes, all
 the same way round. Printed for each run: P (MPa) at rho = 0.80-0.95 in steps of 0.01, and at
@@ -36,6 +37,15 @@ has positive lowest eigenvalues, 4.4e-5 to 1.2e-4 of its median diagonal from rh
 the explicit run drifts along and the quasi-static path does not take; which of the two a
 real compact follows is not settled here. This is the explicit-implicit difference of 9.4% at
 2000 mm/s that bench_knobs.py charts.
+
+Control (``--achiral``): the compact's column cell (packings.column_cell: 4 discs between
+smooth walls, exact for unturned meshes by mirror symmetry) at fineness 10, unturned: a mesh
+with the square's mirror symmetry, which cannot turn the discs one way rather than the other.
+Explicit (F-bar) at 4000 / 2000 / 1000 mm/s against the implicit run (h0/400), P at rho 0.80 /
+0.85 / 0.90 / 0.95: -1.1 / -0.5 / +0.0 / +1.0%, -0.3 / +0.0 / -0.3 / +0.7%, -0.0 / -0.0 /
+-0.4 / +0.6%: the explicit solver reaches the quasi-static limit, within 1.1% and closer as the
+punch slows, where the turned compact stays 9.4% off at 2000 mm/s (32.2 / 71.8 / 131.5 s
+against 1.8 s implicit).
 """
 
 from __future__ import annotations
@@ -153,8 +163,47 @@ def run(kind: str, rotation: float, speed: float) -> None:
         )
 
 
+def achiral_control() -> None:
+    """Explicit at 4000, 2000, 1000 mm/s against implicit on the unturned column cell."""
+    column = packings.column_cell(packings.tetragonal(n=16, diameter=2.0, material="Cu"))
+    increment = column.die.height / 400.0
+    densities = (0.80, 0.85, 0.90, 0.95)
+    reference = None
+    for speed in (None, 4000.0, 2000.0, 1000.0):
+        if speed is None:
+            solver = (
+                f'kind = "implicit"\ninitial_increment = {increment}\nmax_increment = {increment}'
+            )
+        else:
+            solver = 'kind = "explicit"\nelement = "fbar"'
+        loading = LOADING.format(speed=1.0 if speed is None else speed)
+        scene = cu_scene(10, loading, solver, "record_every = 1\nfields_every = 1000000")
+        recorder = MemoryRecorder()
+        start = time.perf_counter()
+        run_compaction(scene, column, recorder, progress=None)
+        rho, pressure = recorder.column("relative_density"), recorder.column("punch_pressure_MPa")
+        values = np.interp(densities, rho, pressure)
+        name = "implicit h0/400" if speed is None else f"explicit {speed:g} mm/s"
+        line = f"{name:>20}: P " + " / ".join(f"{v:.1f}" for v in values) + " MPa"
+        if reference is None:
+            reference = values
+        else:
+            line += (
+                ", against implicit "
+                + " / ".join(
+                    f"{100 * (v / r - 1):+.1f}" for v, r in zip(values, reference, strict=True)
+                )
+                + "%"
+            )
+        print(line + f" ({time.perf_counter() - start:.1f} s)")
+
+
 def main() -> None:
-    arguments = [a for a in sys.argv[1:] if a != "--tangent"]
+    if "--achiral" in sys.argv[1:]:
+        print("column cell of the 4 x 4 tetragonal Cu compact, fineness 10, unturned, mu = 0.2")
+        achiral_control()
+        return
+    arguments = [a for a in sys.argv[1:] if a not in ("--tangent", "--achiral")]
     speed = float(arguments[0]) if arguments else 2000.0
     if "--tangent" in sys.argv[1:]:
         instrument_tangent()

@@ -60,8 +60,9 @@ Measured 2026-12-13 (2 cores shared by two benchmarks; largest |P error| at rho 
   is within 2% of the implicit run on this compact, so none is written into the defaults; the
   explicit solver keeps no mass scaling by default, and x1000 is out of bounds. The difference
   comes with a collective turn of the discs that the explicit runs take and the implicit one
-  does not (mean +1.6 degrees at rho 0.85, its sense set by the mesh's turn), see
-  bench_disc_rotation.py.
+  does not (mean +1.6 degrees at rho 0.85, its sense set by the mesh's turn); on an unturned,
+  mirror-symmetric mesh (the compact's column cell, fineness 10) explicit runs at 4000 / 2000 /
+  1000 mm/s are within 1.1 / 0.7 / 0.6% of the implicit one, see bench_disc_rotation.py.
 """
 
 from __future__ import annotations
