@@ -54,7 +54,12 @@ def run_plan(args: argparse.Namespace) -> None:
         except MeshParameterError:  # e.g. an odd core division count for half discs
             suggested = None
     print(format_plan(result, args.accuracy, suggested))
-    for note in (lattice_warning(packing, scene.mesh.rotation), cell_note(packing)):
+    notes = (
+        lattice_warning(packing, scene.mesh.rotation),
+        chirality_note(packing, scene.mesh.rotation, scene.solver.kind),
+        cell_note(packing),
+    )
+    for note in notes:
         if note:
             print(note)
 
@@ -82,6 +87,24 @@ def cell_note(packing: packings.Packing) -> str | None:
         "('mpfem pack cell PACKING -o cell.json')\n  keeps the friction and ran "
         f"{measured},\n  measured at fineness 12, [mesh] rotation = 0, wall_friction = 0 "
         "(benchmarks/bench_unit_cell.py)"
+    )
+
+
+def chirality_note(packing: packings.Packing, rotation: float, kind: str) -> str | None:
+    """A note for an explicit run of a lattice on turned meshes: the turned meshes are chiral
+    and the explicit run turns the discs collectively (benchmarks/bench_disc_rotation.py);
+    None otherwise."""
+    if kind != "explicit" or rotation == 0.0:
+        return None
+    info = packings.detect_lattice(packing)
+    if info is None:
+        return None
+    return (
+        f"note: explicit run of a {info.kind} lattice on turned meshes: the turn makes every "
+        "disc mesh chiral and explicit runs\n  turn the discs collectively, which the implicit "
+        "solver does not (16-disc tetragonal, fineness 12: 9.4% off the\n  implicit P at "
+        "2000 mm/s; unturned, mirror-symmetric meshes: within 1.1% at 1000-4000 mm/s; "
+        "benchmarks/bench_disc_rotation.py)"
     )
 
 

@@ -237,6 +237,14 @@ def test_command_prints_and_refuses_bad_scenes(tmp_path, capsys):
     # a lattice gets its symmetry cell offered, with the measured accuracy and cost
     assert "its column cell ('mpfem pack cell PACKING -o cell.json')" in out
     assert "within 2.3e-5 of the compact's pressure" in out
+    # turned lattice meshes are chiral: said for an explicit run only
+    assert "turn the discs collectively" not in out
+    explicit = tmp_path / "e.toml"
+    explicit.write_text(
+        scene(kind="explicit", fineness=8).source.replace("[mesh]", "[mesh]\nrotation = 0.25")
+    )
+    assert main(["plan", str(explicit)]) == 0
+    assert "explicit runs\n  turn the discs collectively" in capsys.readouterr().out
     bad = tmp_path / "bad.toml"
     bad.write_text(scene().source.replace("[mesh]", "[mesh]\nresolution = 3"))
     for argv in (["plan", str(bad)], ["plan", str(tmp_path / "none.toml")],
