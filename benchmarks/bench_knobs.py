@@ -244,6 +244,32 @@ def unscaled_step(scene, packing: packings.Packing) -> float:
     return float(dt)
 
 
+def mass_scaling_rows(scene_at, speed: float, packing: packings.Packing, by_speed: dict):
+    """(unscaled step s, rows) of the mass-scaling table at punch ``speed`` mm/s: the unscaled
+    run of ``by_speed`` and one run per MASS_FACTORS, each with a target step sqrt(f) x the
+    unscaled one. ``scene_at(speed, solver)`` builds the scene."""
+    dt = unscaled_step(scene_at(speed), packing)
+    rows = [(f"{speed:g} mm/s x1", by_speed.get(f"{speed:g} mm/s"))]
+    for factor in MASS_FACTORS:
+        result = run(scene_at(speed, f"target_time_step = {math.sqrt(factor) * dt!r}"), packing)
+        if "failed" not in result:
+            label = f"mass x{1.0 + result['added_mass']:.0f}"
+        else:
+            label = f"target x{math.sqrt(factor):.3g}"
+        rows.append((label, result))
+    return dt, rows
+
+
+def penalty_rows(scene_at, packing: packings.Packing, by_speed: dict) -> list[tuple]:
+    """Rows of the explicit penalty table at KNOB_SPEED: the default factor 10 (the run of
+    ``by_speed``) and one run per EXPLICIT_PENALTIES; ``scene_at(speed, contact=)``."""
+    rows = [("factor 10", by_speed[f"{KNOB_SPEED:g} mm/s"])]
+    for factor in EXPLICIT_PENALTIES:
+        scene = scene_at(KNOB_SPEED, contact=f"penalty_factor = {factor!r}")
+        rows.append((f"factor {factor:g}", run(scene, packing)))
+    return rows
+
+
 def explicit_knobs() -> list[tuple[str, list[tuple]]]:
     """Speed, mass scaling, v_c and penalty tables; returns the chart panels' points."""
     packing = random24()
@@ -259,16 +285,7 @@ def explicit_knobs() -> list[tuple[str, list[tuple]]]:
         rows,
         reference,
     )
-    dt = unscaled_step(explicit_scene(MASS_SPEED), packing)
-    rows = [(f"{MASS_SPEED:g} mm/s x1", by_speed.get(f"{MASS_SPEED:g} mm/s"))]
-    for factor in MASS_FACTORS:
-        solver = f"target_time_step = {math.sqrt(factor) * dt!r}"
-        result = run(explicit_scene(MASS_SPEED, solver), packing)
-        if "failed" not in result:
-            label = f"mass x{1.0 + result['added_mass']:.0f}"
-        else:
-            label = f"target x{math.sqrt(factor):.3g}"
-        rows.append((label, result))
+    dt, rows = mass_scaling_rows(explicit_scene, MASS_SPEED, packing, by_speed)
     mass = table(
         f"explicit, random 24: mass scaling at {MASS_SPEED:g} mm/s (unscaled step {dt:.3e} s; "
         f"against {REFERENCE_SPEED:g} mm/s unscaled)",
@@ -291,12 +308,7 @@ def explicit_knobs() -> list[tuple[str, list[tuple]]]:
         rows,
         reference,
     )
-    rows = [("factor 10", by_speed[f"{KNOB_SPEED:g} mm/s"])]
-    for factor in EXPLICIT_PENALTIES:
-        contact = f"penalty_factor = {factor!r}"
-        rows.append(
-            (f"factor {factor:g}", run(explicit_scene(KNOB_SPEED, contact=contact), packing))
-        )
+    rows = penalty_rows(explicit_scene, packing, by_speed)
     penalty = table(
         f"explicit, random 24: penalty factor at {KNOB_SPEED:g} mm/s (against "
         f"{REFERENCE_SPEED:g} mm/s, factor 10)",
@@ -336,25 +348,14 @@ def lattice_knobs() -> list[tuple[str, list[tuple]]]:
         rows,
         reference,
     )
-    dt = unscaled_step(lattice_scene(LATTICE_MASS_SPEED), packing)
-    rows = [(f"{LATTICE_MASS_SPEED:g} mm/s x1", by_speed[f"{LATTICE_MASS_SPEED:g} mm/s"])]
-    for factor in MASS_FACTORS:
-        result = run(
-            lattice_scene(LATTICE_MASS_SPEED, f"target_time_step = {math.sqrt(factor) * dt!r}"),
-            packing,
-        )
-        label = f"mass x{1.0 + result.get('added_mass', factor - 1.0):.0f}"
-        rows.append((label, result))
+    dt, rows = mass_scaling_rows(lattice_scene, LATTICE_MASS_SPEED, packing, by_speed)
     mass = table(
         f"explicit, tetragonal 16: mass scaling at {LATTICE_MASS_SPEED:g} mm/s (unscaled step "
         f"{dt:.3e} s; against the implicit run)",
         rows,
         reference,
     )
-    rows = [("factor 10", by_speed[f"{KNOB_SPEED:g} mm/s"])]
-    for factor in EXPLICIT_PENALTIES:
-        scene = lattice_scene(KNOB_SPEED, contact=f"penalty_factor = {factor!r}")
-        rows.append((f"factor {factor:g}", run(scene, packing)))
+    rows = penalty_rows(explicit_scene, packing, by_speed)
     penalty = table(
         f"explicit, tetragonal 16: penalty factor at {KNOB_SPEED:g} mm/s (against the implicit "
         "run)",
