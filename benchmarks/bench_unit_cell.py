@@ -63,38 +63,13 @@ import sys
 import time
 
 import numpy as np
+from cu_scene import cu_scene
 
 import packings
 from mpfem.compaction import run_compaction
 from mpfem.results import MemoryRecorder
-from mpfem.scene import parse_scene
 
-SCENE = """
-[packing]
-file = "unused.json"
-[materials.Cu]
-law = "power"
-E = 120000.0
-nu = 0.3
-C = 448.0
-n = 0.126
-density = 8.96
-[contact]
-friction = {friction}
-wall_friction = 0.0
-[mesh]
-fineness = {fineness}
-rotation = 0.0
-[loading]
-target_density = 0.95
-punch_speed = {speed}
-unload = false
-[solver]
-{solver}
-[output]
-record_every = 1
-fields_every = 100000
-"""
+LOADING = "target_density = 0.95\npunch_speed = {speed}\nunload = false"
 DENSITIES = {"tetragonal": (0.80, 0.85, 0.90, 0.95), "hcp": (0.88, 0.90, 0.92, 0.95)}
 DIAMETER = 2.0
 
@@ -117,9 +92,7 @@ def press(
     if explicit:
         solver = 'kind = "explicit"\nelement = "fbar"'
     speed = EXPLICIT_SPEED if explicit else 1.0
-    scene = parse_scene(
-        SCENE.format(friction=friction, fineness=fineness, speed=speed, solver=solver)
-    )
+    scene = cu_scene(fineness, LOADING.format(speed=speed), solver, friction=friction)
     recorder = MemoryRecorder()
     start = time.perf_counter()
     summary = run_compaction(scene, packing, recorder, progress=None)
