@@ -9,6 +9,7 @@ import math
 
 import numpy as np
 import pytest
+from cu_material import CU_MATERIAL
 
 import packings
 from mpfem.compaction import CompactionError, run_compaction
@@ -16,17 +17,13 @@ from mpfem.compaction.measures import element_fields
 from mpfem.results import MemoryRecorder
 from mpfem.scene import parse_scene
 
-SCENE = """
+SCENE = (
+    """
 [packing]
 file = "unused.json"
-[materials.Cu]
-law = "power"
-E = 120000.0
-nu = 0.3
-C = 448.0
-n = 0.126
-density = 8.96
-[contact]
+"""
+    + CU_MATERIAL
+    + """[contact]
 friction = 0.2
 wall_friction = 0.0
 penalty_factor = {penalty}
@@ -42,6 +39,7 @@ record_every = 1
 fields_every = {fields_every}
 checkpoint_every = {checkpoint_every}
 """
+)
 # initial yield stress C eps0^n, eps0 = (C / E)^(1 / (1 - n)), MPa
 YIELD = 448.0 * (448.0 / 120000.0) ** (0.126 / (1.0 - 0.126))
 # implicit increments small enough to resolve P(rho) for the comparison (h0 / 400)

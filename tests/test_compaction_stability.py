@@ -16,6 +16,7 @@ import warnings
 import numpy as np
 import pytest
 import scipy.sparse.linalg as spla
+from cu_material import CU_MATERIAL
 
 import packings
 from mpfem.compaction import CompactionError, LoadingProgram, build_model, run_compaction
@@ -28,17 +29,13 @@ from mpfem.results.files import FileRecorder, open_for_resume, read_history
 from mpfem.scene import SceneError, parse_scene
 from packings.model import Die, Packing
 
-SCENE = """
+SCENE = (
+    """
 [packing]
 file = "unused.json"
-[materials.Cu]
-law = "power"
-E = 120000.0
-nu = 0.3
-C = 448.0
-n = 0.126
-density = 8.96
-[contact]
+"""
+    + CU_MATERIAL
+    + """[contact]
 friction = 0.2
 wall_friction = 0.0
 penalty_factor = {penalty}
@@ -54,6 +51,7 @@ record_every = 1
 fields_every = 10
 checkpoint_every = 60.0
 """
+)
 YOUNG, POISSON, DENSITY = 120000.0, 0.3, 8.96e-9  # MPa, -, tonne/mm^3
 BULK_LINEAR = 0.06  # the default linear bulk viscosity b1
 SAFETY = 0.8  # the default safety factor of the explicit step

@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from cu_material import CU_MATERIAL
 
 import packings
 from mpfem.compaction import LoadingProgram, build_model, parse_options
@@ -17,21 +18,18 @@ from mpfem.scene import SceneError, parse_scene
 
 CU = PowerLaw(120000.0, 0.3, 448.0, 0.126)
 
-SCENE = """
+SCENE = (
+    """
 [packing]
 file = "p.json"
-[materials.Cu]
-law = "power"
-E = 120000.0
-nu = 0.3
-C = 448.0
-n = 0.126
-density = 8.96
-[loading]
+"""
+    + CU_MATERIAL
+    + """[loading]
 {loading}
 [solver]
 kind = "implicit"
 """
+)
 
 
 def test_unknown_solver_option_is_refused_by_name():

@@ -14,23 +14,20 @@ with increments of h0 / 400 = 0.01 mm, pressed to rho = 0.95 (about 5 s per run)
 
 import numpy as np
 import pytest
+from cu_material import CU_MATERIAL
 
 import packings
 from mpfem.compaction import run_compaction
 from mpfem.results import MemoryRecorder
 from mpfem.scene import parse_scene
 
-SCENE = """
+SCENE = (
+    """
 [packing]
 file = "unused.json"
-[materials.Cu]
-law = "power"
-E = 120000.0
-nu = 0.3
-C = 448.0
-n = 0.126
-density = 8.96
-[contact]
+"""
+    + CU_MATERIAL
+    + """[contact]
 friction = 0.2
 wall_friction = 0.0
 [mesh]
@@ -47,6 +44,7 @@ max_increment = 0.01
 record_every = 1
 fields_every = 100000
 """
+)
 
 
 def _slope_ratio(rotation: float) -> float:

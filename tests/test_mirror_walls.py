@@ -4,6 +4,7 @@ import json
 
 import numpy as np
 import pytest
+from cu_material import CU_MATERIAL
 
 import packings
 from mpfem.compaction import run_compaction
@@ -112,17 +113,13 @@ def test_mesh_of_a_mirror_packing():
             mesh_packing(p, **kwargs)
 
 
-SCENE = """
+SCENE = (
+    """
 [packing]
 file = "unused.json"
-[materials.Cu]
-law = "power"
-E = 120000.0
-nu = 0.3
-C = 448.0
-n = 0.126
-density = 8.96
-[contact]
+"""
+    + CU_MATERIAL
+    + """[contact]
 friction = 0.0
 wall_friction = {wall_friction}
 [mesh]
@@ -139,6 +136,7 @@ kind = "{kind}"
 record_every = 1
 fields_every = 100000
 """
+)
 IMPLICIT = ("implicit", 1.0, "initial_increment = 0.005\nmax_increment = 0.005")
 EXPLICIT = ("explicit", 2000.0, "")
 

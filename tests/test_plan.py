@@ -4,6 +4,7 @@ import math
 
 import numpy as np
 import pytest
+from cu_material import CU_MATERIAL
 
 import packings
 from mpfem import plan
@@ -13,17 +14,13 @@ from mpfem.compaction.dynamics import element_time_steps
 from mpfem.results import MemoryRecorder
 from mpfem.scene import parse_scene
 
-SCENE = """
+SCENE = (
+    """
 [packing]
 file = "p.json"
-[materials.Cu]
-law = "power"
-E = 120000.0
-nu = 0.3
-C = 448.0
-n = 0.126
-density = 8.96
-[contact]
+"""
+    + CU_MATERIAL
+    + """[contact]
 friction = 0.2
 [mesh]
 fineness = {fineness}
@@ -37,6 +34,7 @@ unload = false
 kind = "{kind}"
 {options}
 """
+)
 
 
 def scene(

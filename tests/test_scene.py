@@ -1,21 +1,18 @@
 """Scene files: the documented keys parse into typed objects; bad scenes are refused by name."""
 
 import pytest
+from cu_material import CU_MATERIAL
 
 from mpfem.material import JohnsonCook, PowerLaw
 from mpfem.scene import SceneError, load_scene, parse_scene
 
-BASE = """
+BASE = (
+    """
 [packing]
 file = "t.json"
-[materials.Cu]
-law = "power"
-E = 120000.0
-nu = 0.3
-C = 448.0
-n = 0.126
-density = 8.96
-[contact]
+"""
+    + CU_MATERIAL
+    + """[contact]
 friction = 0.2
 wall_friction = 0.0
 [mesh]
@@ -26,6 +23,7 @@ unload = true
 [solver]
 kind = "implicit"
 """
+)
 
 
 def test_issue_example_parses(tmp_path):

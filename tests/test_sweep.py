@@ -12,6 +12,7 @@ import shutil
 import sys
 
 import pytest
+from cu_material import CU_MATERIAL
 
 import packings
 from mpfem.cli import main
@@ -36,17 +37,13 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover - Python 3.10
     import tomli as tomllib
 
-SCENE = """
+SCENE = (
+    """
 [packing]
 file = "p.json"
-[materials.Cu]
-law = "power"
-E = 120000.0
-nu = 0.3
-C = 448.0
-n = 0.126
-density = 8.96
-[contact]
+"""
+    + CU_MATERIAL
+    + """[contact]
 friction = 0.2
 wall_friction = 0.0
 [mesh]
@@ -59,6 +56,7 @@ unload = false
 kind = "implicit"
 max_increment = 0.2
 """
+)
 
 SWEEP = """
 [sweep]
