@@ -54,20 +54,21 @@ def run_plan(args: argparse.Namespace) -> None:
         except MeshParameterError:  # e.g. an odd core division count for half discs
             suggested = None
     print(format_plan(result, args.accuracy, suggested))
+    info = packings.detect_lattice(packing)
     notes = (
-        lattice_warning(packing, scene.mesh.rotation),
-        chirality_note(packing, scene.mesh.rotation, scene.solver.kind),
-        cell_note(packing),
+        lattice_warning(info, packing, scene.mesh.rotation),
+        chirality_note(info, scene.mesh.rotation, scene.solver.kind),
+        cell_note(info, packing),
     )
     for note in notes:
         if note:
             print(note)
 
 
-def cell_note(packing: packings.Packing) -> str | None:
-    """The symmetry cell a lattice packing reduces to, with its measured accuracy and cost
-    (benchmarks/bench_unit_cell.py, fineness 12); None for anything else, and for a cell."""
-    info = packings.detect_lattice(packing)
+def cell_note(info: packings.LatticeInfo | None, packing: packings.Packing) -> str | None:
+    """The symmetry cell a lattice packing (``info``: its detect_lattice result) reduces to,
+    with its measured accuracy and cost (benchmarks/bench_unit_cell.py, fineness 12); None for
+    anything else, and for a cell."""
     if info is None or "unit_cell_of" in packing.meta:
         return None
     if info.kind == "hcp" and info.variant != "mirror walls":
@@ -90,14 +91,11 @@ def cell_note(packing: packings.Packing) -> str | None:
     )
 
 
-def chirality_note(packing: packings.Packing, rotation: float, kind: str) -> str | None:
-    """A note for an explicit run of a lattice on turned meshes: the turned meshes are chiral
-    and the explicit run turns the discs collectively (benchmarks/bench_disc_rotation.py);
-    None otherwise."""
-    if kind != "explicit" or rotation == 0.0:
-        return None
-    info = packings.detect_lattice(packing)
-    if info is None:
+def chirality_note(info: packings.LatticeInfo | None, rotation: float, kind: str) -> str | None:
+    """A note for an explicit run of a lattice (``info``: its detect_lattice result) on turned
+    meshes: the turned meshes are chiral and the explicit run turns the discs collectively
+    (benchmarks/bench_disc_rotation.py); None otherwise."""
+    if info is None or kind != "explicit" or rotation == 0.0:
         return None
     return (
         f"note: explicit run of a {info.kind} lattice on turned meshes: the turn makes every "
@@ -108,13 +106,12 @@ def chirality_note(packing: packings.Packing, rotation: float, kind: str) -> str
     )
 
 
-def lattice_warning(packing: packings.Packing, rotation: float) -> str | None:
-    """A note for a lattice packing meshed unturned (its contacts start vertex against vertex,
-    so P(rho) rises in steps); None otherwise."""
-    if rotation != 0.0:
-        return None
-    info = packings.detect_lattice(packing)
-    if info is None:
+def lattice_warning(
+    info: packings.LatticeInfo | None, packing: packings.Packing, rotation: float
+) -> str | None:
+    """A note for a lattice packing (``info``: its detect_lattice result) meshed unturned (its
+    contacts start vertex against vertex, so P(rho) rises in steps); None otherwise."""
+    if info is None or rotation != 0.0:
         return None
     remedy = (
         "half discs on mirror walls cannot be turned,\n  so this packing keeps them"
