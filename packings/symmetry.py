@@ -51,6 +51,7 @@ d wide, for a compact with punch friction, where the one-disc cell needs frictio
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -288,9 +289,7 @@ def unit_cell(packing: Packing, tolerance: float = DEFAULT_TOLERANCE) -> Packing
         )
     cell = tetragonal(rows=1, columns=1, diameter=info.diameter, material=info.material)
     meta = dict(cell.meta) | {"unit_cell_of": info.to_meta() | {"n": packing.n_particles}}
-    return Packing(
-        die=cell.die, centres=cell.centres, radii=cell.radii, material=cell.material, meta=meta
-    ).validate()
+    return dataclasses.replace(cell, meta=meta).validate()
 
 
 def column_cell(packing: Packing, tolerance: float = DEFAULT_TOLERANCE) -> Packing:
@@ -340,10 +339,7 @@ def column_cell(packing: Packing, tolerance: float = DEFAULT_TOLERANCE) -> Packi
         column = tetragonal(
             rows=info.rows, columns=1, diameter=info.diameter, material=info.material
         )
-        return Packing(
-            die=column.die, centres=column.centres, radii=column.radii, material=column.material,
-            meta=meta,
-        ).validate()  # fmt: skip
+        return dataclasses.replace(column, meta=meta).validate()
     d = info.diameter
     rows = np.arange(info.rows)
     centres = np.column_stack([np.where(rows % 2 == 0, 0.5 * d, 0.0), (0.5 + rows * SQRT3 / 2) * d])
