@@ -1,51 +1,5 @@
-"""The scene file (TOML): packing, materials, contact, mesh, loading, solver, output.
-
-Parsed once into frozen dataclasses; unknown tables or keys and bad values raise
-:class:`SceneError` naming them. Units as everywhere at the boundary: mm, MPa, s, g/cm^3.
-
-    [packing]
-    file = "t.json"                 # packing file, relative to the scene file (mm)
-
-    [materials.Cu]                  # one table per material label of the packing
-    law = "power"                   # "power": E, nu, C, n (optional D, k)
-    E = 120000.0                    # "johnson_cook": E, nu, A, B, C, n, epdot0
-    nu = 0.3                        # "perfect": E, nu, sigma_y
-    C = 448.0                       # "linear": E, nu, sigma_y, H
-    n = 0.126                       # MPa for E, C, A, B, sigma_y, H, D; epdot0 in 1/s
-    density = 8.96                  # g/cm^3 (needed by the explicit solver and E_m)
-
-    [contact]
-    friction = 0.2                  # particle-particle (and particle-punch) Coulomb coefficient
-    wall_friction = 0.0             # particle-die wall coefficient
-    friction_law = "arctan"         # or "stick_slip"
-    slip_velocity = 0.0             # v_c of the arctan law, mm/s (0: 1% of the punch speed)
-    penalty_factor = 10.0           # normal penalty = factor x E*/h
-    augmented_lagrangian = false    # Uzawa iterations to bound penetration
-
-    [mesh]
-    fineness = 20                   # diameter / element size (per particle)
-    kind = "structured"             # or "gmsh"
-    rotation = 0.25                 # turn of each particle mesh, fraction of its node spacing
-                                    # (default 0.25 from fineness 12 on, 0 below)
-    # accuracy = 0.02               # instead of fineness: the cheapest charted fineness within
-                                    # this relative pressure error (mpfem.mesh.accuracy)
-
-    [loading]
-    target_density = 0.95           # stop when reached; or target_pressure (MPa),
-                                    # punch_displacement (mm)
-    punch_speed = 10.0              # mm/s, top punch moving down
-    displacement_curve = []         # optional [[t_s, d_mm], ...] instead of a constant speed
-    hold_time = 0.0                 # s at the final punch position
-    unload = true                   # retract until the punch force vanishes
-
-    [solver]
-    kind = "implicit"               # or "explicit"
-
-    [output]
-    record_every = 1                # history row every n steps (implicit) / n x 100 (explicit)
-    fields_every = 10               # VTU snapshot every n recorded rows
-    checkpoint_every = 60.0         # wall-clock seconds between checkpoints
-"""
+"""Scene TOML text to a validated :class:`mpfem.scene.specs.Scene`, table by table; every
+unknown key or bad value raises SceneError naming it."""
 
 from __future__ import annotations
 
@@ -53,160 +7,33 @@ import itertools
 import math
 import os
 import sys
-from dataclasses import MISSING, dataclass, field, fields
+from dataclasses import MISSING, fields
 from pathlib import Path
 from typing import Any
 
-from mpfem.material import JohnsonCook, LinearHardening, PerfectlyPlastic, PowerLaw
 from mpfem.material.laws import MaterialParameterError
 from mpfem.mesh.accuracy import (
     DEFAULT_FINENESS,
-    DEFAULT_ROTATION,
     best_charted,
     cheapest_fineness,
     default_rotation,
+)
+from mpfem.scene.specs import (
+    LAWS,
+    ContactSpec,
+    LoadingSpec,
+    MaterialSpec,
+    MeshSpec,
+    OutputSpec,
+    Scene,
+    SceneError,
+    SolverSpec,
 )
 
 if sys.version_info >= (3, 11):
     import tomllib
 else:  # pragma: no cover - Python 3.10
     import tomli as tomllib
-
-
-class SceneError(ValueError):
-    """A scene file that cannot be run: unknown keys, missing keys, bad values."""
-
-
-# law name -> (class, scene key -> constructor argument)
-LAWS: dict[str, tuple[type, dict[str, str]]] = {
-    "power": (
-        PowerLaw,
-        {
-            "E": "youngs_modulus",
-            "nu": "poisson_ratio",
-            "C": "strength_coefficient",
-            "n": "hardening_exponent",
-            "D": "rate_coefficient",
-            "k": "rate_exponent",
-        },
-    ),
-    "johnson_cook": (
-        JohnsonCook,
-        {
-            "E": "youngs_modulus",
-            "nu": "poisson_ratio",
-            "A": "yield_stress",
-            "B": "hardening_coefficient",
-            "n": "hardening_exponent",
-            "C": "rate_sensitivity",
-            "epdot0": "reference_strain_rate",
-        },
-    ),
-    "perfect": (
-        PerfectlyPlastic,
-        {"E": "youngs_modulus", "nu": "poisson_ratio", "sigma_y": "yield_stress"},
-    ),
-    "linear": (
-        LinearHardening,
-        {
-            "E": "youngs_modulus",
-            "nu": "poisson_ratio",
-            "sigma_y": "yield_stress",
-            "H": "hardening_modulus",
-        },
-    ),
-}
-
-
-@dataclass(frozen=True)
-class MaterialSpec:
-    """A material of the scene: its flow-stress law and mass density (g/cm^3, or None)."""
-
-    label: str
-    law: Any
-    density: float | None = None
-
-
-@dataclass(frozen=True)
-class ContactSpec:
-    """Contact settings (coefficients dimensionless, slip velocity mm/s)."""
-
-    friction: float = 0.2
-    wall_friction: float = 0.0
-    friction_law: str = "arctan"
-    slip_velocity: float = 0.0
-    penalty_factor: float = 10.0
-    augmented_lagrangian: bool = False
-
-
-@dataclass(frozen=True)
-class MeshSpec:
-    """Meshing settings: fineness = diameter / element size; rotation: the turn of every
-    particle mesh counter-clockwise, as a fraction of its boundary node spacing, in [0, 1).
-
-    Rotation 0 puts a node of every structured disc mesh at 0, 90, 180 and 270 degrees: in a
-    tetragonal lattice the contacts then start vertex against vertex, and node-to-segment
-    contact engages there in jumps that the rho-P curve shows as steps of up to 50% at the
-    same densities on every mesh (benchmarks/bench_speed_accuracy.py). A turn of a quarter
-    spacing moves the contacts between nodes.
-
-    ``accuracy`` (relative, instead of ``fineness``): the fineness is the cheapest one charted
-    within it at this rotation, or at any charted rotation when none is given
-    (:mod:`mpfem.mesh.accuracy`); None when the fineness was given.
-
-    Defaults, from the charts of :mod:`mpfem.mesh.accuracy`: fineness 20 and rotation 0.25, the
-    cheapest charted setting within 2%; a scene that names a fineness below 12 and no rotation
-    gets rotation 0, because the implicit solver stalls on turned meshes that coarse.
-    """
-
-    fineness: float = DEFAULT_FINENESS
-    kind: str = "structured"
-    rotation: float = DEFAULT_ROTATION
-    accuracy: float | None = None
-
-
-@dataclass(frozen=True)
-class LoadingSpec:
-    """The loading program: stop criterion (one of three), punch motion, hold, release."""
-
-    target_density: float | None = None
-    target_pressure: float | None = None
-    punch_displacement: float | None = None
-    punch_speed: float = 10.0
-    displacement_curve: tuple[tuple[float, float], ...] = ()
-    hold_time: float = 0.0
-    unload: bool = True
-
-
-@dataclass(frozen=True)
-class SolverSpec:
-    """Solver choice and its controls (see the solver modules for each key's meaning)."""
-
-    kind: str = "implicit"
-    options: dict[str, Any] = field(default_factory=dict)
-
-
-@dataclass(frozen=True)
-class OutputSpec:
-    """Recording and checkpoint intervals."""
-
-    record_every: int = 1
-    fields_every: int = 10
-    checkpoint_every: float = 60.0
-
-
-@dataclass(frozen=True)
-class Scene:
-    """A parsed, validated scene. ``source`` is the TOML text as read (echoed in summaries)."""
-
-    packing_file: Path
-    materials: dict[str, MaterialSpec]
-    contact: ContactSpec
-    mesh: MeshSpec
-    loading: LoadingSpec
-    solver: SolverSpec
-    output: OutputSpec
-    source: str = ""
 
 
 def load_scene(path: str | os.PathLike) -> Scene:
