@@ -44,6 +44,29 @@ def test_unknown_solver_option_is_refused_by_name():
     assert options.mass_scaling == 4.0 and options.force_time_step is True
 
 
+@pytest.mark.parametrize(
+    "kind, key",
+    [
+        ("explicit", "stable_step_every"),
+        ("implicit", "max_iterations"),
+        ("implicit", "easy_iterations"),
+        ("implicit", "hold_increments"),
+    ],
+)
+def test_counts_that_cannot_be_zero_are_refused(kind, key):
+    """A count of 0 where the solver divides by it or loops over it (stable_step_every 0 was a
+    ZeroDivisionError at the first step; max_iterations 0 runs no Newton iteration; with
+    easy_iterations 0 no increment grows; hold_increments 0 holds in no increment) is a
+    SceneError saying ">= 1"; 1 is accepted, and counts where 0 means something (max_steps 0:
+    no limit, max_cutbacks 0: stop at the first failure) still take 0."""
+    with pytest.raises(SceneError, match=f"\\[solver\\] {key} must be an integer >= 1, got 0"):
+        parse_options(kind, {key: 0})
+    assert getattr(parse_options(kind, {key: 1}), key) == 1
+    assert parse_options(kind, {"max_steps": 0}).max_steps == 0
+    if kind == "implicit":
+        assert parse_options(kind, {"max_cutbacks": 0}).max_cutbacks == 0
+
+
 def test_explicit_element_choice_is_checked():
     """[solver] element takes "fbar" or "onepoint"; anything else is a SceneError naming the
     key and the allowed words (no silent fallback to the default element)."""

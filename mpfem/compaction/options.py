@@ -129,6 +129,16 @@ _RANGES: dict[str, tuple[float, float, bool]] = {
     "mass_scaling": (1.0, math.inf, False),
     "stabilisation": (0.0, 1.0, False),
 }
+# integer keys with a lower bound above 0: a count of 0 has no meaning there (every step would
+# divide by it, no Newton iteration would run, no increment would count as easy, the hold would
+# take no increment); the other integer keys accept 0 (max_steps 0: no limit; max_cutbacks 0:
+# stop at the first failed increment)
+_SMALLEST_COUNT: dict[str, int] = {
+    "stable_step_every": 1,
+    "max_iterations": 1,
+    "easy_iterations": 1,
+    "hold_increments": 1,
+}
 # keys whose value is one of a few words
 _CHOICES: dict[str, tuple[str, ...]] = {
     "linear_solver": ("direct", "krylov"),
@@ -168,8 +178,9 @@ def _typed(key: str, value: Any, default: Any) -> Any:
             raise SceneError(f"{where} must be {words}, got {value!r}")
         return value
     if isinstance(default, int):
-        if isinstance(value, bool) or not isinstance(value, int) or value < 0:
-            raise SceneError(f"{where} must be an integer >= 0, got {value!r}")
+        smallest = _SMALLEST_COUNT.get(key, 0)
+        if isinstance(value, bool) or not isinstance(value, int) or value < smallest:
+            raise SceneError(f"{where} must be an integer >= {smallest}, got {value!r}")
         return value
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
         raise SceneError(f"{where} must be a finite number, got {value!r}")
