@@ -152,3 +152,42 @@ def test_bad_parameters_raise(call):
     """Invalid divisions, counts or fineness raise MeshParameterError (a ValueError)."""
     with pytest.raises(MeshParameterError):
         call()
+
+
+@pytest.mark.parametrize("fineness", [2.0, 2.9, 3.0, 4.0, 5.0, 8.0, 20.0])
+def test_area_loss_is_the_inscribed_polygon_loss(fineness):
+    """structured_area_loss is the meshed unit disc's loss 1 - area / pi to round-off (1e-12):
+    the mesh of fineness f is exactly the inscribed 4 m-gon, m = divisions_for_fineness(f)."""
+    from mpfem.mesh.disc import structured_area_loss
+
+    m, k = divisions_for_fineness(fineness)
+    unit = structured_unit_disc(m, k)
+    meshed = quad_signed_areas(unit.nodes, unit.elements).sum()
+    assert structured_area_loss(fineness) == pytest.approx(1.0 - meshed / np.pi, abs=1e-12)
+    assert meshed == pytest.approx(inscribed_polygon_area(4 * m), rel=1e-12)
+
+
+def test_meshes_that_lose_too_much_disc_area_are_refused():
+    """Fineness 2 meshes a disc as the square (m = 1): it loses 36.3% of the disc area, above
+    MAX_AREA_LOSS (12%), and mesh_packing refuses it naming the fineness, the loss and the
+    smallest allowed fineness, 2.94 (m = 2 from fineness 1.5 / sqrt(pi / 12) = 2.932 on);
+    fineness 2.94 meshes (the octagon, 9.97%), as does the tests' fineness 4."""
+    import packings
+    from mpfem.mesh import mesh_packing
+    from mpfem.mesh.disc import MAX_AREA_LOSS, smallest_structured_fineness
+
+    assert MAX_AREA_LOSS == 0.12
+    assert smallest_structured_fineness() == pytest.approx(1.5 / np.sqrt(np.pi / 12.0))
+    packing = packings.tetragonal(n=4, diameter=2.0, material="Cu")
+    with pytest.raises(
+        MeshParameterError,
+        match=r"fineness 2 \(structured\) meshes each disc as a 4-sided polygon that loses "
+        r"36\.3% of the disc area \(at most 12%\); the smallest allowed structured fineness is "
+        r"2\.94",
+    ):
+        mesh_packing(packing, fineness=2.0)
+    with pytest.raises(MeshParameterError, match=r"\(m, k\) = \(1, 1\) .* 36\.3%"):
+        mesh_packing(packing, divisions=(1, 1))
+    for fineness in (2.94, 4.0):
+        mesh = mesh_packing(packing, fineness=fineness)
+        assert 1.0 - mesh.body_areas() / np.pi == pytest.approx(0.0997, abs=1e-4)

@@ -65,6 +65,13 @@ def test_johnson_cook_keys():
         ('kind = "implicit"', 'kind = "magic"', r"\[solver\] kind must be one of"),
         ("unload = true", "unload = 1", "unload must be true or false"),
         ("fineness = 12", "fineness = 1", r"\[mesh\] fineness must be >= 2"),
+        (
+            "fineness = 12",
+            "fineness = 2",
+            r"\[mesh\] fineness 2 \(structured\) meshes each disc as a 4-sided polygon that "
+            r"loses 36\.3% of the disc area \(at most 12%\); the smallest allowed structured "
+            r"fineness is 2\.94",
+        ),
         ("fineness = 12", "fineness = 12\nrotation = 1.0", r"\[mesh\] rotation .* \[0, 1\)"),
         ("fineness = 12", "fineness = 12\nrotation = -0.25", r"\[mesh\] rotation must be >= 0"),
         ('file = "t.json"', "file = 3", "needs file"),

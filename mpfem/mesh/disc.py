@@ -33,6 +33,15 @@ CORE_BULGE_ANGLE = np.pi / 12.0
 LAYER_RATIO_RANGE = (0.35, 0.8)
 # Preferred ratio k / m (the cu-packings-2d mesh, m = 10, k = 5); ties in element count go to it.
 PREFERRED_LAYER_RATIO = 0.5
+# Largest share of the disc area a particle mesh may lose to its polygon (1 - meshed area / pi R^2,
+# refused above it by mesh_packing and the scene parser). Measured losses (structured: exact for
+# the 4 m-gon, polygon_area_loss; gmsh: the meshed unit disc): structured fineness < 2.93 is the
+# square (m = 1, 36.3%: rho 0.90 by the meshed area is 1.41 by the disc areas), 2.93-4.89 the
+# octagon (9.97%), 4.9-6 12 sides (4.5%), 8: 2.6%, 10: 1.6%, 20: 0.41%; gmsh fineness 2-2.5 an
+# octagon (9.97%), 3: 6.5%, 4: 3.3%, 8: 0.97%. The bound keeps the coarsest mesh the tests use
+# (structured fineness 4, tests/test_compaction_stability.py, tests/test_sweep.py: the octagon)
+# with some margin and refuses the square; the papers' meshes (fineness 10-22) lose < 1.7%.
+MAX_AREA_LOSS = 0.12
 
 
 class MeshParameterError(ValueError):
@@ -127,6 +136,40 @@ def divisions_for_fineness(fineness: float) -> tuple[int, int]:
     candidates = sorted({max(1, divisions // 2), max(1, (divisions + 1) // 2)})
     layers = min(candidates, key=lambda k: abs(element_count(divisions, k) - target))
     return divisions, layers
+
+
+def polygon_area_loss(sides: int) -> float:
+    """Share of a circle's area outside its inscribed regular polygon of ``sides`` vertices,
+    ``1 - sides / (2 pi) sin(2 pi / sides)`` (the structured mesh's loss: its 4 m boundary
+    nodes lie evenly on the circle and its edges are straight)."""
+    return 1.0 - sides / (2.0 * np.pi) * np.sin(2.0 * np.pi / sides)
+
+
+def structured_area_loss(fineness: float) -> float:
+    """Share of the disc area the structured mesh of ``fineness`` loses (its 4 m-gon)."""
+    divisions, _ = divisions_for_fineness(fineness)
+    return polygon_area_loss(4 * divisions)
+
+
+def smallest_structured_fineness(max_loss: float = MAX_AREA_LOSS) -> float:
+    """The smallest fineness whose structured mesh loses at most ``max_loss`` of the disc area:
+    the fineness at which the core divisions m = round(fineness sqrt(pi / 12)) reach the
+    smallest m whose 4 m-gon is within the bound (2.93 for MAX_AREA_LOSS: m = 2)."""
+    divisions = 1
+    while polygon_area_loss(4 * divisions) > max_loss:
+        divisions += 1
+    return (divisions - 0.5) / np.sqrt(np.pi / 12.0)
+
+
+def check_area_loss(loss: float, sides: int, what: str) -> None:
+    """Refuse a particle mesh whose polygon (``sides`` boundary segments) loses ``loss`` (a share)
+    of the disc area above MAX_AREA_LOSS; ``what`` names the mesh setting in the message."""
+    if loss > MAX_AREA_LOSS:
+        raise MeshParameterError(
+            f"{what} meshes each disc as a {sides}-sided polygon that loses {loss:.1%} of the "
+            f"disc area (at most {MAX_AREA_LOSS:.0%}); the smallest allowed structured fineness "
+            f"is {np.ceil(100.0 * smallest_structured_fineness()) / 100.0:g}"
+        )
 
 
 def _core_half_width(divisions: int, layers: int) -> float:

@@ -18,6 +18,7 @@ import numpy as np
 from mpfem.mesh.disc import (
     DiscMesh,
     MeshParameterError,
+    check_area_loss,
     divisions_for_element_count,
     divisions_for_fineness,
     half_unit_disc,
@@ -296,8 +297,21 @@ def mesh_packing(
         _rotated(build(*key), rotation) if side == 0 else _half(key, side)
         for key, side in unique_keys
     ]
+    for (key, side), unit in zip(unique_keys, units, strict=True):
+        whole = np.pi * (0.5 if side else 1.0)
+        loss = 1.0 - float(quad_signed_areas(unit.nodes, unit.elements).sum()) / whole
+        check_area_loss(loss, len(unit.boundary), _setting_name(kind, key, fineness))
     which = np.array([lookup[key] for key in keys], dtype=np.int64)
     return _assemble(centres, radii, labels, units, which, sides)
+
+
+def _setting_name(kind: str, key: tuple, fineness: float | None) -> str:
+    """The mesh setting of a unit mesh ``key`` for the area-loss message."""
+    if fineness is not None:
+        return f"fineness {fineness:g} ({kind})"
+    if kind == "gmsh":
+        return f"fineness {key[0]:.4g} (gmsh)"
+    return f"the structured mesh (m, k) = {tuple(key)}"
 
 
 def _half(divisions: tuple[int, int], side: int) -> DiscMesh:

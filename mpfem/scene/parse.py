@@ -18,6 +18,12 @@ from mpfem.mesh.accuracy import (
     cheapest_fineness,
     default_rotation,
 )
+from mpfem.mesh.disc import (
+    MeshParameterError,
+    check_area_loss,
+    divisions_for_fineness,
+    structured_area_loss,
+)
 from mpfem.scene.specs import (
     LAWS,
     ContactSpec,
@@ -186,7 +192,23 @@ def _mesh(table: dict) -> MeshSpec:
         )
     elif "rotation" not in kwargs:
         kwargs["rotation"] = default_rotation(kwargs.get("fineness", DEFAULT_FINENESS))
+    if kwargs.get("kind", "structured") == "structured" and "fineness" in kwargs:
+        _check_structured_area(kwargs["fineness"])
     return MeshSpec(**kwargs)
+
+
+def _check_structured_area(fineness: float) -> None:
+    """Refuse a structured fineness whose polygon loses too much of the disc area (arithmetic:
+    the 4 m-gon of mpfem.mesh.disc; gmsh meshes are checked where they are built, gmsh
+    fineness 2 already gives an octagon)."""
+    try:
+        check_area_loss(
+            structured_area_loss(fineness),
+            4 * divisions_for_fineness(fineness)[0],
+            f"[mesh] fineness {fineness:g} (structured)",
+        )
+    except MeshParameterError as error:
+        raise SceneError(str(error)) from None
 
 
 def _setting_for(table: dict, accuracy: float, rotation: float | None) -> tuple[float, float]:
