@@ -115,6 +115,26 @@ def test_target_density_is_an_exact_punch_travel():
     assert program.load_end_time() == pytest.approx(program.target_displacement / 2.0, rel=1e-12)
 
 
+def test_punch_speed_default_depends_on_the_solver():
+    """A scene without punch_speed presses at the solver's default: explicit 2000 mm/s (a
+    quasi-static speed of the charts, mpfem.compaction.model.EXPLICIT_PUNCH_SPEED; 10 mm/s made
+    a 2 x 2 Cu run need 584,000 steps), implicit the long-standing 10 mm/s (its results stay
+    the same); a given speed is kept by both, and the parsed spec says whether one was given
+    (None where not)."""
+    from mpfem.compaction.model import nominal_speed
+
+    def scene(kind, loading):
+        text = SCENE.format(loading=loading).replace('kind = "implicit"', f'kind = "{kind}"')
+        return parse_scene(text)
+
+    assert scene("explicit", "target_density = 0.9").loading.punch_speed is None
+    assert nominal_speed(scene("explicit", "target_density = 0.9")) == 2000.0
+    assert nominal_speed(scene("implicit", "target_density = 0.9")) == 10.0
+    given = "target_density = 0.9\npunch_speed = 10.0"
+    assert nominal_speed(scene("explicit", given)) == 10.0
+    assert nominal_speed(scene("implicit", given)) == 10.0
+
+
 def test_pressure_target_alone_caps_the_travel_at_full_density():
     """With only target_pressure the punch may travel until the solid fills the die:
     h = A_s / W (rho = 1), here 12 / 4 = 3 mm of a 4 mm cavity, so 1 mm of travel (exact)."""

@@ -37,6 +37,16 @@ from mpfem.scene import ContactSpec, Scene, SceneError
 # on flattened, non-convex particle faces the smoothed-normal projection of a slave about one
 # edge away can have no real root, and the narrow phase then accepts a NaN projection.
 SEARCH_DEPTH_LIMIT = 0.25
+# Punch speeds (mm/s) of scenes that give none. Implicit: the speed sets only the arctan slip
+# velocity (1% of it) and the strain rate of rate-dependent laws, so the long-standing 10 mm/s
+# stays (results unchanged). Explicit: the speed sets the number of steps (travel / (speed x
+# step)); 10 mm/s made a 2 x 2 Cu run take 584,000 steps in 24 minutes and reach rho 0.787 of
+# 0.97. 2000 mm/s is quasi-static by the charts: the achiral 4-disc column cell (fineness 10,
+# no mass scaling) pressed at 1000 / 2000 / 4000 mm/s stays within 0.6 / 0.7 / 1.1% of the
+# implicit P at rho 0.80-0.95 (benchmarks/bench_disc_rotation.py --achiral), and the 2 x 2 Cu
+# scene of tests/test_compaction_stability.py keeps kinetic / internal energy at 0.0016 there.
+IMPLICIT_PUNCH_SPEED = 10.0
+EXPLICIT_PUNCH_SPEED = 2000.0
 
 
 @dataclass(frozen=True, eq=False)
@@ -116,14 +126,18 @@ class CompactionModel:
 
 
 def nominal_speed(scene: Scene) -> float:
-    """Punch speed of the scene (mm/s): punch_speed, or the mean speed of its curve."""
+    """Punch speed of the scene (mm/s): punch_speed, the mean speed of its curve, or, where the
+    scene gives neither, the default of its solver (IMPLICIT_PUNCH_SPEED or
+    EXPLICIT_PUNCH_SPEED)."""
     curve = scene.loading.displacement_curve
     if curve:
         duration, travel = curve[-1][0], max(d for _, d in curve)
         if not (duration > 0.0 and travel > 0.0):
             raise SceneError("[loading] displacement_curve must move the punch down (d > 0)")
         return travel / duration
-    return scene.loading.punch_speed
+    if scene.loading.punch_speed is not None:
+        return scene.loading.punch_speed
+    return EXPLICIT_PUNCH_SPEED if scene.solver.kind == "explicit" else IMPLICIT_PUNCH_SPEED
 
 
 def contact_settings(spec: ContactSpec, speed: float) -> tuple[ContactSettings, np.ndarray]:

@@ -33,7 +33,8 @@ Parsed once into frozen dataclasses; unknown tables or keys and bad values raise
     [loading]
     target_density = 0.95           # stop when reached; or target_pressure (MPa),
                                     # punch_displacement (mm)
-    punch_speed = 10.0              # mm/s, top punch moving down
+    punch_speed = 10.0              # mm/s, top punch moving down (default: 10 implicit,
+                                    # 2000 explicit, a quasi-static speed of the charts)
     displacement_curve = []         # optional [[t_s, d_mm], ...] instead of a constant speed
     hold_time = 0.0                 # s at the final punch position
     unload = true                   # retract until the punch force vanishes

@@ -105,12 +105,18 @@ class MeshSpec:
 
 @dataclass(frozen=True)
 class LoadingSpec:
-    """The loading program: stop criterion (one of three), punch motion, hold, release."""
+    """The loading program: stop criterion (one of three), punch motion, hold, release.
+
+    ``punch_speed`` (mm/s) is None where the scene gives none: the run then takes the default
+    of its solver (:func:`mpfem.compaction.model.nominal_speed`: 10 mm/s implicit, where the
+    speed sets only the arctan slip velocity and rate effects; a quasi-static speed of the
+    charts explicit, where it sets the number of steps).
+    """
 
     target_density: float | None = None
     target_pressure: float | None = None
     punch_displacement: float | None = None
-    punch_speed: float = 10.0
+    punch_speed: float | None = None
     displacement_curve: tuple[tuple[float, float], ...] = ()
     hold_time: float = 0.0
     unload: bool = True
