@@ -46,14 +46,24 @@ def run_plan(args: argparse.Namespace) -> None:
         setting = None if same else (0.0, cheapest)
     else:
         setting = suggested_setting(scene.mesh.fineness, scene.mesh.rotation, args.accuracy)
-    suggested = None
+    suggested, why_not = None, None
     if setting is not None:
         rotation, fineness = setting
         try:
             suggested = plan.plan_scene(plan.with_fineness(scene, fineness, rotation), packing)
         except MeshParameterError:  # e.g. an odd core division count for half discs
             suggested = None
+        except SceneError as error:
+            # the suggested mesh holds more solid area, so it starts denser: a target density
+            # just above the scene's start can lie below the suggestion's. The scene itself
+            # (planned above, on its own mesh) is what runs.
+            why_not = (
+                f"  the suggested fineness {fineness:g}, rotation {rotation:g} is not costed: "
+                f"{error}"
+            )
     print(format_plan(result, args.accuracy, suggested))
+    if why_not:
+        print(why_not)
     info = packings.detect_lattice(packing)
     notes = (
         lattice_warning(info, packing, scene.mesh.rotation),

@@ -9,7 +9,7 @@ from cu_material import CU_MATERIAL
 import packings
 from mpfem import plan
 from mpfem.cli import main
-from mpfem.compaction import build_model, parse_options, run_compaction
+from mpfem.compaction import LoadingProgram, build_model, parse_options, run_compaction
 from mpfem.compaction.dynamics import element_time_steps
 from mpfem.results import MemoryRecorder
 from mpfem.scene import parse_scene
@@ -274,3 +274,24 @@ def test_plan_of_a_mirror_walled_packing(tmp_path, capsys):
     )
     assert main(["plan", str(tmp_path / "odd.toml")]) == 2
     assert "even m (e.g. 8, 12, 16, 20, 24)" in capsys.readouterr().err
+
+
+def test_target_just_above_the_start_of_the_scenes_mesh_is_planned(tmp_path, capsys):
+    """A target density between the start of the scene's mesh and that of the suggested one
+    (4 tetragonal discs: fineness 8 starts at pi/4 x (1 - 2.55%) = 0.7654, the suggested
+    fineness 20 at 0.7822) is a scene ``mpfem run`` accepts; the plan measured the start on
+    its suggested mesh and refused it. Now it plans the scene (exit 0, its own travel to
+    0.77 exactly: h0 - A_s / (W 0.77), 1e-9 relative) and says why no suggestion is costed."""
+    packing = packings.tetragonal(n=4, diameter=2.0, material="Cu")
+    packings.save(packing, tmp_path / "p.json")
+    the_scene = scene(fineness=8, target="target_density = 0.77")
+    model = build_model(the_scene, packing)
+    start = model.solid_area / (model.width * model.initial_height)
+    assert 0.765 < start < 0.77
+    LoadingProgram.from_scene(the_scene, model.initial_height, model.solid_area, model.width, 1.0)
+    (tmp_path / "s.toml").write_text(the_scene.source)
+    assert main(["plan", str(tmp_path / "s.toml")]) == 0
+    out = capsys.readouterr().out
+    travel = model.initial_height - model.solid_area / (model.width * 0.77)
+    assert f"punch travel {travel:.6g} mm (exact: target density 0.77)" in out
+    assert "not costed: [loading] target_density 0.77 is below the initial" in out
