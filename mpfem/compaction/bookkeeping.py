@@ -1,8 +1,9 @@
 """What both solvers share around their steps: history rows, snapshots, checkpoints, statistics.
 
 A :class:`RunLog` holds the counters and peak values of one run (restored exactly on resume),
-builds the history row of a step, decides when a snapshot or checkpoint is due and prints the
-progress line.
+builds the history row of a step, decides when a snapshot or checkpoint is due and reports each
+recorded row to the run's progress sink (:mod:`mpfem.progress`: a status bar or a status line
+every few seconds with the stage's percentage and the time left, not a line per step).
 """
 
 from __future__ import annotations
@@ -14,8 +15,10 @@ from dataclasses import asdict, dataclass, field, fields
 
 import numpy as np
 
+from mpfem.compaction.loading import LoadingProgram
 from mpfem.compaction.measures import EnergyLedger, mesh_area, relative_density
 from mpfem.compaction.model import CompactionModel, Contacts
+from mpfem.progress import ProgressSink, as_sink, stage_fraction
 from mpfem.results.recorder import FieldSnapshot, Recorder
 
 
@@ -43,11 +46,16 @@ class Statistics:
 
 @dataclass
 class RunLog:
-    """History, snapshot and checkpoint logic of one run."""
+    """History, snapshot and checkpoint logic of one run.
+
+    ``progress`` is a progress sink, a callable taking one line (wrapped in
+    :class:`mpfem.progress.LineProgress`) or None; ``program`` gives the stage fractions it
+    shows (none without it).
+    """
 
     model: CompactionModel
     recorder: Recorder
-    progress: Callable[[str], None] | None
+    progress: ProgressSink | Callable[[str], None] | None
     record_every: int
     fields_every: int
     checkpoint_every: float
@@ -55,6 +63,10 @@ class RunLog:
     warnings: list[str] = field(default_factory=list)
     started: float = field(default_factory=time.perf_counter)
     last_checkpoint: float = field(default_factory=time.perf_counter)
+    program: LoadingProgram | None = None
+
+    def __post_init__(self) -> None:
+        self.sink = as_sink(self.progress)
 
     @property
     def wall_time(self) -> float:
@@ -67,8 +79,7 @@ class RunLog:
         if any(w == message or (key and w.startswith(key)) for w in self.warnings):
             return
         self.warnings.append(key + message)
-        if self.progress is not None:
-            self.progress(f"warning: {key}{message}")
+        self.sink.message(f"warning: {key}{message}")
 
     def row(
         self,
@@ -128,14 +139,8 @@ class RunLog:
         stats.peak_density = max(stats.peak_density, row["relative_density"])
         self.recorder.record(row)
         stats.records += 1
-        if self.progress is not None:
-            self.progress(
-                f"{row['stage']:>7} step {row['step']:6d}  t {row['time_s']:.4e} s  "
-                f"rho {row['relative_density']:.4f}  P {row['punch_pressure_MPa']:9.3f} MPa  "
-                f"it/dt {row['iterations'] if row['iterations'] else row['time_step_s']:.4g}  "
-                f"IE {row['internal_energy']:.4e}  KE {row['kinetic_energy']:.3e}  "
-                f"Wext {row['external_work']:.4e}"
-            )
+        fraction = stage_fraction(self.program, row) if self.program is not None else None
+        self.sink.update(row, fraction)
         return stats.records % self.fields_every == 0
 
     def snapshot(
@@ -169,8 +174,6 @@ class RunLog:
                 cell_data=cell_data,
             )
         )
-        if self.progress is not None:
-            self.progress(f"snapshot ({label}) at step {step}")
 
     def checkpoint_due(self) -> bool:
         """True when checkpoint_every wall-clock seconds have passed since the last one."""

@@ -23,6 +23,7 @@ from mpfem.compaction.measures import element_fields, von_mises
 from mpfem.compaction.model import CompactionModel, build_model, evaluate_contacts
 from mpfem.compaction.options import ExplicitOptions, parse_options
 from mpfem.compaction.state import SolverState
+from mpfem.progress import ProgressSink
 from mpfem.results.recorder import Recorder
 from mpfem.scene import Scene
 
@@ -34,7 +35,7 @@ def run_scene(
     scene: Scene,
     recorder: Recorder,
     resume: dict | None = None,
-    progress: Callable[[str], None] | None = print,
+    progress: ProgressSink | Callable[[str], None] | None = print,
 ) -> dict:
     """Run the compaction a scene describes.
 
@@ -47,8 +48,9 @@ def run_scene(
     resume : dict, optional
         A state previously given to ``recorder.checkpoint``: the run continues from it and
         records the same rows a run left alone would have recorded after it.
-    progress : callable or None
-        Receives one line per recorded step (and warnings); None for silence.
+    progress : ProgressSink, callable or None
+        Receives the recorded rows and warnings (:mod:`mpfem.progress`); a callable taking one
+        line gets a status line every few seconds; None for silence.
 
     Returns
     -------
@@ -63,7 +65,7 @@ def run_compaction(
     packing: packings.Packing,
     recorder: Recorder,
     resume: dict | None = None,
-    progress: Callable[[str], None] | None = print,
+    progress: ProgressSink | Callable[[str], None] | None = print,
 ) -> dict:
     """Run the compaction of ``packing`` under ``scene`` (its packing file is not read).
 
@@ -79,7 +81,13 @@ def run_compaction(
     )
     output = scene.output
     log = RunLog(
-        model, recorder, progress, output.record_every, output.fields_every, output.checkpoint_every
+        model,
+        recorder,
+        progress,
+        output.record_every,
+        output.fields_every,
+        output.checkpoint_every,
+        program=program,
     )
     explicit = isinstance(options, ExplicitOptions)
     setup = ExplicitSetup(model, options) if explicit else None
