@@ -83,3 +83,109 @@ def test_checkpoint_refuses_objects(tmp_path):
     """Checkpoints hold plain arrays only (loaded without pickle)."""
     with pytest.raises(TypeError, match="not a plain array"):
         FileRecorder(tmp_path).checkpoint({"bad": np.array([{}], dtype=object)})
+
+
+def _checkpointed(folder):
+    rec = FileRecorder(folder)
+    for step in range(3):
+        rec.record(_row(step))
+    rec.checkpoint({"x": np.linspace(0, 1, 50), "step": 2, "stage": "load"})
+    return folder / "checkpoint.npz"
+
+
+def _truncated(data):
+    return data[: len(data) // 2]
+
+
+def _corrupted(data):
+    middle = len(data) // 2
+    return data[:middle] + bytes(b ^ 0xFF for b in data[middle : middle + 64]) + data[middle + 64 :]
+
+
+def _empty(data):
+    return b""
+
+
+def _text(data):
+    return b"not a checkpoint\n"
+
+
+def _foreign_npz(data):
+    import io
+
+    buffer = io.BytesIO()
+    np.savez(buffer, weights=np.ones(3))
+    return buffer.getvalue()
+
+
+def _npy(data):
+    import io
+
+    buffer = io.BytesIO()
+    np.save(buffer, np.ones(3))
+    return buffer.getvalue()
+
+
+def _pickled(data):
+    import io
+
+    buffer = io.BytesIO()
+    np.savez(buffer, _history_rows=np.array([{}], dtype=object), _snapshots=np.array(0))
+    return buffer.getvalue()
+
+
+@pytest.mark.parametrize(
+    "damage",
+    [_truncated, _corrupted, _empty, _text, _foreign_npz, _npy, _pickled],
+    ids=["truncated", "corrupted", "empty", "text", "foreign npz", "npy", "pickled"],
+)
+def test_resume_of_a_damaged_checkpoint_is_one_line(tmp_path, damage):
+    """A truncated, corrupted, empty, text, foreign (no mpfem keys), .npy or pickled
+    checkpoint.npz raises ResumeError (a ValueError), one line naming the file."""
+    path = _checkpointed(tmp_path)
+    path.write_bytes(damage(path.read_bytes()))
+    with pytest.raises(ResumeError) as caught:
+        open_for_resume(tmp_path)
+    message = str(caught.value)
+    assert "\n" not in message and str(path) in message
+
+
+def _history_text():
+    from mpfem.results.files import history_csv
+
+    return history_csv([_row(step) for step in range(3)])
+
+
+@pytest.mark.parametrize(
+    ("damage", "line"),
+    [
+        (lambda text: text[: text.rindex("\n", 0, -1) + 25], 4),  # cut mid-line
+        (lambda text: text[:-1], 4),  # last line without its end: cut inside its last cell
+        (lambda text: text.replace("load", "load,1.0", 1), 2),  # one cell too many
+        (lambda text: text.replace("0.0", "\0", 1), 2),  # a NUL byte
+        (lambda text: "", 1),  # empty
+        (lambda text: text.replace("time_s", "step", 1), 1),  # a duplicate column
+    ],
+    ids=["cut mid-line", "no line end", "extra cell", "nul", "empty", "duplicate column"],
+)
+def test_malformed_history_names_the_line(tmp_path, damage, line):
+    """read_history on a history.csv cut mid-line or otherwise malformed raises a ValueError
+    subclass (HistoryError) naming the file and the line, instead of returning None cells."""
+    from mpfem.results.files import HistoryError
+
+    path = tmp_path / "history.csv"
+    path.write_text(damage(_history_text()))
+    with pytest.raises(HistoryError, match=f"{path} line {line}:") as caught:
+        read_history(path)
+    assert isinstance(caught.value, ValueError) and "\n" not in str(caught.value)
+
+
+def test_history_that_is_not_utf8_is_a_history_error(tmp_path):
+    """Bytes that are not UTF-8 raise HistoryError naming the file (not a bare
+    UnicodeDecodeError)."""
+    from mpfem.results.files import HistoryError
+
+    path = tmp_path / "history.csv"
+    path.write_bytes(_history_text().encode() + b"\xff\xfe,\n")
+    with pytest.raises(HistoryError, match=str(path)):
+        read_history(path)

@@ -22,6 +22,8 @@ import json
 import os
 import re
 import time
+import zipfile
+import zlib
 from pathlib import Path
 
 import numpy as np
@@ -36,6 +38,10 @@ HISTORY = "history.csv"
 
 class ResumeError(ValueError):
     """An output folder that cannot be resumed."""
+
+
+class HistoryError(ValueError):
+    """A history.csv that is not a complete table (cut mid-line or otherwise malformed)."""
 
 
 class FileRecorder:
@@ -149,9 +155,54 @@ def _csv_value(value):
 
 
 def read_history(path: str | os.PathLike) -> list[dict]:
-    """Read history.csv back: numbers as int or float, other cells as str."""
-    with open(path, newline="") as f:
-        return [{k: _parse(v) for k, v in row.items()} for row in csv.DictReader(f)]
+    """Read history.csv back: numbers as int or float, other cells as str.
+
+    Raises
+    ------
+    HistoryError
+        A file that is not a complete table as :class:`FileRecorder` writes it, naming the
+        line: empty, not UTF-8, cut before its last line end, a line with more or fewer cells
+        than the header, an empty or duplicate column name, a contract column
+        (:data:`HISTORY_COLUMNS` but ``stage``) holding a cell that is not a number.
+    """
+    try:
+        with open(path, newline="", encoding="utf-8") as f:
+            text = f.read()
+    except UnicodeDecodeError as e:
+        raise HistoryError(f"{path} is not UTF-8 text (byte {e.start}): not a history") from None
+    if not text:
+        raise HistoryError(f"{path} line 1: the file is empty (no header)")
+    if not text.endswith("\n"):
+        raise HistoryError(
+            f"{path} line {text.count(chr(10)) + 1}: cut before its end (the file was "
+            "truncated): resume the run or run it again"
+        )
+    reader = csv.reader(io.StringIO(text))
+    try:
+        header = next(reader)
+        if len(set(header)) != len(header) or "" in header:
+            raise HistoryError(f"{path} line 1: empty or duplicate column names in the header")
+        numeric = [k for k, name in enumerate(header) if name in _NUMERIC_COLUMNS]
+        rows = [_history_row(path, reader.line_num, header, cells, numeric) for cells in reader]
+    except csv.Error as e:
+        raise HistoryError(f"{path} line {reader.line_num}: {e}") from None
+    return rows
+
+
+_NUMERIC_COLUMNS = frozenset(HISTORY_COLUMNS) - {"stage"}
+
+
+def _history_row(path, line: int, header: list[str], cells: list[str], numeric: list[int]) -> dict:
+    if len(cells) != len(header):
+        raise HistoryError(
+            f"{path} line {line}: {len(cells)} cells where the header has {len(header)} "
+            "(cut mid-line or edited)"
+        )
+    values = [_parse(cell) for cell in cells]
+    for k in numeric:
+        if isinstance(values[k], str) and values[k]:
+            raise HistoryError(f"{path} line {line}: {header[k]} is {cells[k]!r}, not a number")
+    return dict(zip(header, values, strict=True))
 
 
 def _parse(text: str):
@@ -168,12 +219,19 @@ def open_for_resume(folder: str | os.PathLike) -> tuple[FileRecorder, dict]:
 
     Rows and snapshots written after the checkpoint are dropped: the resumed run records them
     again.
+
+    Raises
+    ------
+    ResumeError
+        No checkpoint, or one that is truncated, corrupted, empty or not mpfem's (one line
+        naming the file); a history.csv shorter than the checkpoint expects.
+    HistoryError
+        A malformed history.csv.
     """
     folder = Path(folder)
     if not (folder / CHECKPOINT).exists():
         raise ResumeError(f"{folder} holds no {CHECKPOINT}: nothing to resume")
-    with np.load(folder / CHECKPOINT, allow_pickle=False) as data:
-        state = {k: data[k] for k in data.files}
+    state = read_checkpoint(folder / CHECKPOINT)
     n_rows = int(state.pop("_history_rows"))
     n_snapshots = int(state.pop("_snapshots"))
     rows = read_history(folder / HISTORY)[:n_rows] if (folder / HISTORY).exists() else []
@@ -181,6 +239,38 @@ def open_for_resume(folder: str | os.PathLike) -> tuple[FileRecorder, dict]:
         raise ResumeError(f"{folder / HISTORY} holds fewer rows than the checkpoint expects")
     snapshots = _read_pvd(folder / "fields" / "series.pvd")[:n_snapshots]
     return FileRecorder(folder, rows=rows, snapshots=snapshots), state
+
+
+def read_checkpoint(path: str | os.PathLike) -> dict[str, np.ndarray]:
+    """The arrays of a checkpoint.npz that :meth:`FileRecorder.checkpoint` wrote.
+
+    Raises
+    ------
+    ResumeError
+        One line naming the file: unreadable as NPZ (truncated, corrupted, empty, pickled
+        objects) or without the recorder's row and snapshot counts (not mpfem's).
+    """
+    try:
+        data = np.load(path, allow_pickle=False)
+        if not isinstance(data, np.lib.npyio.NpzFile):
+            raise ResumeError(f"{path} holds a single array, not an mpfem checkpoint (NPZ)")
+        with data:
+            state = {k: data[k] for k in data.files}
+    except (ValueError, EOFError, KeyError, zipfile.BadZipFile, zlib.error) as e:
+        if isinstance(e, ResumeError):
+            raise
+        reason = " ".join(str(e).split())[:120] or type(e).__name__
+        raise ResumeError(
+            f"{path} is damaged or not a checkpoint ({reason}): start the run again "
+            "(mpfem run SCENE -o FOLDER --overwrite)"
+        ) from None
+    for key in ("_history_rows", "_snapshots"):
+        value = state.get(key)
+        if value is None or value.shape != () or value.dtype.kind not in "iu" or value < 0:
+            raise ResumeError(
+                f"{path} has no row and snapshot counts: it is not an mpfem checkpoint"
+            )
+    return state
 
 
 def _read_pvd(path: Path) -> list[tuple[float, str]]:
