@@ -4,15 +4,17 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import shutil
 import sys
 from pathlib import Path
 
 import numpy as np
 
 import packings
+import packings.io
+from mpfem.preflight import preflight
+from mpfem.results import folder as run_folder
 from mpfem.results.files import FileRecorder, open_for_resume
-from mpfem.scene import SceneError, load_scene
+from mpfem.scene import Scene, SceneError, load_scene
 
 DENSITY_LEVELS = (0.80, 0.85, 0.90, 0.95, 0.97, 0.99)
 
@@ -35,50 +37,86 @@ def add_run_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--overwrite",
         action="store_true",
-        help="replace the output folder if it holds an earlier run (its scene.toml)",
+        help="replace an earlier run in the output folder (only a folder mpfem run made, "
+        "holding only its files; the earlier run stays until the new one's first checkpoint)",
+    )
+    p.add_argument(
+        "--force",
+        action="store_true",
+        help="run even where the estimate of memory or wall time says it will not fit",
     )
     p.add_argument("--quiet", action="store_true", help="no progress lines")
 
 
 def run_command(args: argparse.Namespace) -> None:
-    """Run or resume, then print the rho-P table and save the plot."""
-    from mpfem.compaction import run_scene
+    """Run or resume, then print the rho-P table and save the plot.
 
+    Nothing is written before the scene, its packing and the preflight checks pass; the output
+    folder's rules (marker, lock, atomic replacement, checked resume) are those of
+    :mod:`mpfem.results.folder`.
+    """
     if args.resume:
         if args.scene or args.output:
             raise SceneError("--resume FOLDER takes no scene file or -o")
-        folder = Path(args.resume)
+        _resume(Path(args.resume), args)
+        return
+    if not args.scene or not args.output:
+        raise SceneError("give a scene file and -o OUTPUT_FOLDER (or --resume FOLDER)")
+    scene = load_scene(args.scene)
+    packing = packings.load(scene.packing_file)
+    plan = preflight(scene, packing, force=args.force)
+    protected = {"the scene file": Path(args.scene), "the packing file": scene.packing_file}
+    with run_folder.NewRun(args.output, overwrite=args.overwrite, protected=protected) as run:
+        run.write_inputs(scene.source, packings.io.dumps(packing).encode())
+        _say(plan, args)
+        if run.replaces and not args.quiet:
+            print(f"writing beside {run.target} until the first checkpoint ({run.folder.name})")
+        recorder = run.recorder()
+        try:
+            _run(scene, packing, recorder, None, args)
+        except KeyboardInterrupt:
+            if run.saved:
+                recorder.flush()
+            print(run.interrupted(), file=sys.stderr)
+            raise
+
+
+def _resume(folder: Path, args: argparse.Namespace) -> None:
+    with run_folder.lock_for_resume(folder):
         scene = load_scene(folder / "scene.toml")
         scene = dataclasses.replace(scene, packing_file=folder / "packing.json")
+        packing = packings.load(scene.packing_file)
+        plan = preflight(scene, packing, force=args.force)
         recorder, state = open_for_resume(folder)
+        _say(plan, args)
         print(f"resuming {folder} from step {int(state.get('step', -1))}")
-    else:
-        if not args.scene or not args.output:
-            raise SceneError("give a scene file and -o OUTPUT_FOLDER (or --resume FOLDER)")
-        folder = Path(args.output)
-        if folder.exists() and any(folder.iterdir()):
-            if not (args.overwrite and (folder / "scene.toml").exists()):
-                raise SceneError(
-                    f"output folder {folder} is not empty (--resume continues a run, "
-                    "--overwrite replaces an earlier run)"
-                )
-            shutil.rmtree(folder)
-        scene = load_scene(args.scene)
-        packings.load(scene.packing_file)  # refuse a missing or invalid packing before writing
-        folder.mkdir(parents=True, exist_ok=True)
-        shutil.copyfile(args.scene, folder / "scene.toml")
-        shutil.copyfile(scene.packing_file, folder / "packing.json")
-        recorder, state = FileRecorder(folder), None
+        try:
+            _run(scene, packing, recorder, state, args)
+        except KeyboardInterrupt:
+            recorder.flush()
+            print(f"interrupted; continue with: mpfem run --resume {folder}", file=sys.stderr)
+            raise
+
+
+def _say(lines: list[str], args: argparse.Namespace) -> None:
+    if not args.quiet:
+        for line in lines:
+            print(line)
+
+
+def _run(
+    scene: Scene,
+    packing: packings.Packing,
+    recorder: FileRecorder,
+    state: dict | None,
+    args: argparse.Namespace,
+) -> None:
+    """The compaction, then its table, plot and warnings (written into recorder.folder)."""
+    from mpfem.compaction import run_compaction
+
     progress = None if args.quiet else print
-    try:
-        summary = run_scene(scene, recorder, resume=state, progress=progress)
-    except KeyboardInterrupt:
-        recorder.flush()
-        print(
-            f"interrupted; continue with: mpfem run --resume {folder}",
-            file=sys.stderr,
-        )
-        raise
+    summary = run_compaction(scene, packing, recorder, resume=state, progress=progress)
+    folder = recorder.folder
     print(density_pressure_table(recorder.rows))
     from mpfem import plots
 
