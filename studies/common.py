@@ -11,7 +11,6 @@ from __future__ import annotations
 import json
 import math
 import os
-import shutil
 from collections.abc import Callable
 from dataclasses import replace
 from pathlib import Path
@@ -25,6 +24,7 @@ from mpfem.analysis import RunOutput, Snapshot, read_run
 from mpfem.compaction import run_scene
 from mpfem.fits import fit_double_log, fit_heckel
 from mpfem.fits.history import history_points
+from mpfem.results import folder as run_folder
 from mpfem.results.files import FileRecorder, open_for_resume, read_history
 from mpfem.scene import parse_scene
 from packings.io import atomic_write_bytes
@@ -64,7 +64,8 @@ def run_case(
 
     A folder holding the same ``scene.toml`` and ``packing.json`` and a summary whose status is
     completed is reused as it is; one with the same inputs and a checkpoint but no final summary
-    (an interrupted run) is resumed; anything else is replaced by a fresh run.
+    (an interrupted run) is resumed; anything else is replaced by a fresh run, if mpfem made it
+    (:func:`mpfem.results.folder.remove` refuses other folders, and one another process writes).
 
     Returns
     -------
@@ -85,19 +86,22 @@ def run_case(
             progress(f"{folder.name}: reusing the finished run in {folder}")
         return summary
     scene = parse_scene(scene_text, base=folder)
+    prefixed = None if progress is None else (lambda line: progress(f"{folder.name}: {line}"))
     if same_inputs and (folder / "checkpoint.npz").is_file() and summary is None:
-        recorder, state = open_for_resume(folder)
-        if progress is not None:
-            progress(f"{folder.name}: resuming from step {int(state.get('step', -1))}")
-    else:
-        if folder.exists():
-            shutil.rmtree(folder)
-        folder.mkdir(parents=True)
+        if run_folder.read_marker(folder) is None:
+            run_folder.adopt(folder)  # a run of an mpfem before markers, with these inputs
+        with run_folder.lock_for_resume(folder):
+            recorder, state = open_for_resume(folder)
+            if progress is not None:
+                progress(f"{folder.name}: resuming from step {int(state.get('step', -1))}")
+            return run_scene(scene, recorder, resume=state, progress=prefixed)
+    if folder.exists():
+        run_folder.remove(folder)
+    with run_folder.create(folder):
         atomic_write_bytes(folder / "packing.json", packing_bytes)
         atomic_write_bytes(folder / "scene.toml", scene_text.encode())
-        recorder, state = FileRecorder(folder), None
-    prefixed = None if progress is None else (lambda line: progress(f"{folder.name}: {line}"))
-    return run_scene(scene, recorder, resume=state, progress=prefixed)
+        run_folder.seal(folder)
+        return run_scene(scene, FileRecorder(folder), resume=None, progress=prefixed)
 
 
 def _read_summary(folder: Path) -> dict | None:

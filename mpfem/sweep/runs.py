@@ -8,13 +8,17 @@ A run folder ``OUT/runs/<id>/`` is in one of these states (:func:`folder_state`)
 - ``checkpoint.npz`` without ``summary.json`` (a crashed or interrupted run): resumed from
   the checkpoint (:func:`mpfem.results.files.open_for_resume`);
 - anything else (absent, or stopped before its first checkpoint): run from scratch.
+
+A run folder is made, locked while a run writes into it, removed and resumed by
+:mod:`mpfem.results.folder`: only a folder carrying its marker is removed, a folder another
+process is writing is refused (and gets no error.txt), a resumed folder's inputs must be
+those it started with.
 """
 
 from __future__ import annotations
 
 import json
 import os
-import shutil
 import sys
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -23,6 +27,7 @@ from typing import Any
 
 import tomli_w
 
+from mpfem.results import folder as run_folder
 from mpfem.results.files import CHECKPOINT, FileRecorder, open_for_resume
 from mpfem.scene import load_scene
 from mpfem.sweep.errors import SweepError
@@ -106,7 +111,9 @@ def execute_run(
     """Run one planned run into ``folder`` (a Dask task): never raises on the run's failure.
 
     Every Exception of the run becomes a failed result whose message is also written to
-    ``folder/error.txt`` (atomically), so one failure never stops the sweep.
+    ``folder/error.txt`` (atomically), so one failure never stops the sweep; a folder refused
+    by :mod:`mpfem.results.folder` (not made by mpfem, or being written by another process) is
+    left untouched and the run is tried again by the next sweep.
     """
     folder_path = Path(folder)
     say = _prefixed(progress, run.id)
@@ -114,7 +121,8 @@ def execute_run(
         summary = _run(run, folder_path, resume, say)
     except Exception as error:
         message = f"{type(error).__name__}: {error}"
-        atomic_write_bytes(folder_path / ERROR_FILE, (message + "\n").encode())
+        if not isinstance(error, run_folder.FolderError):
+            atomic_write_bytes(folder_path / ERROR_FILE, (message + "\n").encode())
         say(f"failed: {message}")
         return SweepResult(
             run.id, run.parameters, folder_path, "failed", False, message, read_summary(folder_path)
@@ -136,21 +144,36 @@ def _run(run: PlannedRun, folder: Path, resume: bool, say: Callable[[str], None]
     from mpfem.compaction import run_scene
 
     if resume:
-        scene = load_scene(folder / "scene.toml")
-        recorder, state = open_for_resume(folder)
-        say(f"resuming from step {int(state.get('step', -1))}")
-    else:
-        if folder.exists():
-            shutil.rmtree(folder)
-        folder.mkdir(parents=True)
+        if run_folder.read_marker(folder) is None and _holds_planned_inputs(run, folder):
+            run_folder.adopt(folder)  # a folder of an mpfem before markers: inputs as planned
+        with run_folder.lock_for_resume(folder):
+            scene = load_scene(folder / "scene.toml")
+            recorder, state = open_for_resume(folder)
+            say(f"resuming from step {int(state.get('step', -1))}")
+            return run_scene(scene, recorder, resume=state, progress=say)
+    if folder.exists():
+        run_folder.remove(folder)
+    with run_folder.create(folder):
         atomic_write_bytes(folder / "scene.toml", tomli_w.dumps(run.scene).encode())
         scene = load_scene(folder / "scene.toml")
         if run.packing is not None:
             atomic_write_bytes(folder / PACKING_FILE, run.packing)
         else:
             generate_packing(run.generate, folder / PACKING_FILE, say)
-        recorder, state = FileRecorder(folder), None
-    return run_scene(scene, recorder, resume=state, progress=say)
+        run_folder.seal(folder)
+        return run_scene(scene, FileRecorder(folder), resume=None, progress=say)
+
+
+def _holds_planned_inputs(run: PlannedRun, folder: Path) -> bool:
+    """True if the folder's scene.toml and packing.json are byte for byte the run's inputs (a
+    generated packing is not compared: its bytes follow from the generate options, in the id)."""
+    try:
+        scene = (folder / "scene.toml").read_bytes()
+        packing = (folder / PACKING_FILE).read_bytes()
+    except OSError:
+        return False
+    same_packing = run.packing is None or packing == run.packing
+    return same_packing and scene == tomli_w.dumps(run.scene).encode()
 
 
 def compute(
