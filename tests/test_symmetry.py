@@ -193,6 +193,8 @@ unload = false
 kind = "implicit"
 initial_increment = {increment}
 max_increment = {increment}
+growth = 1.0
+max_iterations = 50
 [output]
 fields_every = 100000
 """
@@ -201,36 +203,62 @@ fields_every = 100000
 def _history(
     packing: Packing, friction: float, fineness: float = 6.0
 ) -> tuple[np.ndarray, np.ndarray]:
-    """(relative density, punch pressure MPa) per increment of h0 / 200, cu-packings-2d Cu."""
+    """(relative density, punch pressure MPa) per increment of h0 / 250, cu-packings-2d Cu.
+
+    Increments of h0 / 250 converge in at most 7 Newton iterations in every run of this file
+    (at most 21 with the packing's coordinates perturbed by 1e-13, a stand-in for another
+    machine's round-off; max_iterations = 50 leaves room), so no increment is cut back and
+    every run takes the same increments on any machine. At h0 / 200 the first contacts of
+    the HCP compact cut back an increment on one machine and not on another (29 against 30
+    rows). Increments never grow (growth = 1): should one be cut back anyway, every later one
+    is half as long, and the run still has a row at each density of a run that was not."""
     scene = parse_scene(
-        SCENE.format(friction=friction, increment=packing.die.height / 200, fineness=fineness)
+        SCENE.format(friction=friction, increment=packing.die.height / 250, fineness=fineness)
     )
     recorder = MemoryRecorder()
     run_compaction(scene, packing, recorder, progress=None)
     return recorder.column("relative_density"), recorder.column("punch_pressure_MPa")
 
 
+def _pressure_deviation(
+    compact: tuple[np.ndarray, np.ndarray], cell: tuple[np.ndarray, np.ndarray], start: float
+) -> float:
+    """Largest |P_compact / P_cell - 1| over the densities >= ``start`` where both runs have a
+    row (to 1e-12; P by np.interp there, so exactly each run's own value).
+
+    Not compared between rows: on these unturned meshes P(rho) rises in steps where contacts
+    start vertex against vertex, and linear interpolation across a step errs by up to 17%
+    (a run at h0 / 400 sampled at its even against its odd rows). Asserted besides: both runs
+    start at the same density (1e-12), and the common densities are more than 10 and no
+    further apart than the largest increment of either run (every increment of the coarser
+    run is compared)."""
+    (rho, p), (rho_cell, p_cell) = compact, cell
+    assert rho[0] == pytest.approx(rho_cell[0], abs=1e-12)
+    nearest = np.abs(rho[:, None] - rho_cell[None, :]).min(axis=1)
+    grid = rho[(nearest <= 1e-12) & (rho >= start)]
+    assert grid.size > 10
+    gaps = [np.diff(r[r >= start]).max() for r in (rho, rho_cell)]
+    assert np.diff(grid).max() <= max(gaps) * (1.0 + 1e-9)
+    return float(np.abs(np.interp(grid, rho, p) / np.interp(grid, rho_cell, p_cell) - 1.0).max())
+
+
 def test_unit_cell_reproduces_frictionless_compact():
     """The 2 x 2 Cu compact between smooth walls and frictionless punches and its unit cell give
     the same punch pressure at every increment from rho = 0.80 to 0.95 within 1e-3.
 
-    Both take increments of h0 / 200, so their densities agree to round-off (1e-12). By mirror
-    symmetry every disc deforms identically; the pressures differ only by solver tolerances
-    (measured 1.4e-4: the Newton tolerance of 1e-5 moves it by a few 1e-4, and the pseudo-viscous
-    stabilisation acts on the discs' rigid-body motion, which the stacked compact has and the
-    cell has not). Control: with the paper's particle-punch friction mu = 0.2 the compact is
-    not a mirror repetition, and its pressure differs from the cell's by more than 1e-2 (33%
-    measured at rho = 0.95).
+    Both take increments of h0 / 250 (see _history) and are compared at every density where
+    both have a row (_pressure_deviation). By mirror symmetry every disc deforms identically;
+    the pressures differ only by solver tolerances (measured 5.0e-4 at the pressure step at rho
+    0.822, 4e-5 at 0.95: the Newton tolerance of 1e-5 moves it by a few 1e-4, and the
+    pseudo-viscous stabilisation acts on the discs' rigid-body motion, which the stacked compact
+    has and the cell has not). Control: with the paper's particle-punch friction mu = 0.2 the
+    compact is not a mirror repetition, and its pressure differs from the cell's by more than
+    1e-2 (41% measured at rho = 0.95).
     """
     compact = packings.tetragonal(n=4, diameter=DIAMETER, material="Cu")
-    rho_cell, p_cell = _history(unit_cell(compact), 0.0)
-    rho, p = _history(compact, 0.0)
-    assert rho == pytest.approx(rho_cell, abs=1e-12)
-    dense = rho_cell >= 0.80
-    assert np.abs(p[dense] / p_cell[dense] - 1.0).max() < 1e-3
-    rho_friction, p_friction = _history(compact, 0.2)
-    p_friction_dense = np.interp(rho_cell[dense], rho_friction, p_friction)
-    assert np.abs(p_friction_dense / p_cell[dense] - 1.0).max() > 1e-2
+    cell = _history(unit_cell(compact), 0.0)
+    assert _pressure_deviation(_history(compact, 0.0), cell, 0.80) < 1e-3
+    assert _pressure_deviation(_history(compact, 0.2), cell, 0.80) > 1e-2
 
 
 @pytest.mark.parametrize(
@@ -245,18 +273,15 @@ def test_column_cell_reproduces_frictional_compact(compact, fineness, start, tol
     """With the paper's particle and punch friction (mu = 0.2, smooth walls) a compact and its
     column cell give the same punch pressure at every increment from rho = 0.80 (tetragonal) or
     0.86 (HCP, rho0 0.83) up to 0.95: the column keeps the punches, and the vertical mirror
-    planes are mirror planes of the frictional problem too.
+    planes are mirror planes of the frictional problem too. Increments of h0 / 250 (see
+    _history), compared at every density where both runs have a row (_pressure_deviation).
 
     Tetragonal (2 x 2, whole discs): within 1e-3 (solver tolerances, as for the unit cell;
-    measured 1.5e-4). HCP (2 x 2 mirror-walled, halves of the same O-grid meshes): within 2e-3,
-    measured 6.7e-4, the contact discretisation differing a little: in-row contacts are disc
-    against disc in the compact and disc against a wall in the column, and a cut face's corner
-    node presses on a punch with a whole node's penalty.
+    measured 2.4e-4). HCP (2 x 2 mirror-walled, halves of the same O-grid meshes): within 2e-3,
+    measured 1.1e-3 at the pressure step at rho 0.862 and 2.9e-4 at 0.95, the contact
+    discretisation differing a little: in-row contacts are disc against disc in the compact
+    and disc against a wall in the column, and a cut face's corner node presses on a punch with
+    a whole node's penalty.
     """
-    column = column_cell(compact)
-    rho_cell, p_cell = _history(column, 0.2, fineness)
-    rho, p = _history(compact, 0.2, fineness)
-    assert rho == pytest.approx(rho_cell, abs=1e-12)
-    dense = rho_cell >= start
-    assert dense.sum() > 10
-    assert np.abs(p[dense] / p_cell[dense] - 1.0).max() < tolerance
+    column = _history(column_cell(compact), 0.2, fineness)
+    assert _pressure_deviation(_history(compact, 0.2, fineness), column, start) < tolerance
