@@ -279,15 +279,22 @@ def test_snapshots_carry_the_fields(implicit_run):
 def test_krylov_linear_solver_matches_direct():
     """The pyamg-preconditioned GMRES option (tolerance 1e-10) reproduces the direct solver's
     history: Newton converges to the same tolerance from either, so the pressures agree to the
-    residual tolerance (1e-5 relative; 1e-4 allows the differing last iterates). Increments do
-    not grow (growth = 1), so a Newton iteration more or less in one solver cannot change the
-    increment sequence."""
+    residual tolerance (1e-5 relative; 1e-4 allows the differing last iterates) at every punch
+    travel both runs reach (to 1e-12 mm). Increments do not grow (growth = 1), so a Newton
+    iteration more or less in one solver cannot change the increment sequence, and an increment
+    cut back in one solver only (Newton failing in it on some machine) halves the later ones,
+    whose travels still include every travel of the other run: asserted, the common travels
+    are no further apart than the largest increment of either run, at least 10 of them."""
     loading = "punch_displacement = 0.1\npunch_speed = 1.0\nunload = false"
     direct, _ = _run("implicit", loading, "growth = 1.0")
     krylov, _ = _run("implicit", loading, 'growth = 1.0\nlinear_solver = "krylov"')
-    p_direct = direct.column("punch_pressure_MPa")
-    p_krylov = krylov.column("punch_pressure_MPa")
-    assert p_direct.shape == p_krylov.shape
+    travel = direct.column("punch_displacement_mm")
+    travel_krylov = krylov.column("punch_displacement_mm")
+    common = travel[np.abs(travel[:, None] - travel_krylov[None, :]).min(axis=1) <= 1e-12]
+    largest = max(np.diff(travel).max(), np.diff(travel_krylov).max())
+    assert common.size >= 10 and np.diff(common).max() <= largest * (1.0 + 1e-9)
+    p_direct = np.interp(common, travel, direct.column("punch_pressure_MPa"))
+    p_krylov = np.interp(common, travel_krylov, krylov.column("punch_pressure_MPa"))
     np.testing.assert_allclose(p_krylov, p_direct, rtol=1e-4, atol=1e-4 * p_direct.max())
 
 
