@@ -1,6 +1,7 @@
 """Output folder: CSV history, VTU snapshots with a .pvd index, NPZ checkpoints, resume."""
 
 import json
+import re
 
 import meshio
 import numpy as np
@@ -189,3 +190,25 @@ def test_history_that_is_not_utf8_is_a_history_error(tmp_path):
     path.write_bytes(_history_text().encode() + b"\xff\xfe,\n")
     with pytest.raises(HistoryError, match=str(path)):
         read_history(path)
+
+
+@pytest.mark.parametrize(
+    "damage",
+    [
+        lambda text: text[: text.index("<DataSet")],
+        lambda text: re.sub('timestep="[^"]+"', 'timestep="x"', text),
+    ],
+    ids=["cut short", "time not a number"],
+)
+def test_resume_with_a_damaged_series_pvd_is_a_resume_error(tmp_path, damage):
+    """A fields/series.pvd listing fewer snapshots than the checkpoint counts, or a time that
+    is not a number, raises ResumeError naming the file (not a ValueError from float() or a
+    resumed run that renumbers and overwrites snapshots)."""
+    rec = FileRecorder(tmp_path)
+    rec.record(_row(0))
+    rec.snapshot(_snapshot(3))
+    rec.checkpoint({"x": np.zeros(2), "step": 3, "stage": "load"})
+    pvd = tmp_path / "fields" / "series.pvd"
+    pvd.write_text(damage(pvd.read_text()))
+    with pytest.raises(ResumeError, match="series.pvd"):
+        open_for_resume(tmp_path)

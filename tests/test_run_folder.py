@@ -18,6 +18,7 @@ try:
 except ModuleNotFoundError:  # Python 3.10
     import tomli as tomllib
 from mpfem.cli import main
+from mpfem.results.files import read_history
 
 SCENE = """
 [packing]
@@ -133,14 +134,20 @@ def test_a_bad_scene_never_touches_the_earlier_run(old_run, tmp_path, capsys, pr
 
 
 def test_overwrite_replaces_an_earlier_run(old_run, capsys):
-    """--overwrite of an mpfem run folder leaves the new run in its place (its scene, marker
-    hashes of the new inputs, a completed summary) and nothing beside it."""
+    """--overwrite of an mpfem run folder, holding the temporary files interrupted writes
+    leave, leaves the new run in its place (its scene, marker hashes of the new inputs, a
+    completed summary, none of the temporary files) and nothing beside it."""
     old, scene = old_run
+    leftovers = [".history.csv.k2j3.tmp", ".density_pressure.png.tmp.png"]
+    leftovers += ["fields/.snapshot_00009.vtu.tmp", "..mpfem-run.x1.tmp"]
+    for name in leftovers:
+        (old / name).write_text("partial")
     assert main(["run", str(scene), "-o", str(old), "--overwrite", "--quiet"]) == 0
     assert (old / "scene.toml").read_text() == scene.read_text()
     marker = json.loads((old / ".mpfem-run").read_text())
     assert marker["inputs"]["scene.toml"] == hashlib.sha256(scene.read_bytes()).hexdigest()
     assert json.loads((old / "summary.json").read_text())["status"] == "completed"
+    assert not any((old / name).exists() for name in leftovers)
     assert sorted(p.name for p in old.parent.iterdir()) == ["old"]
 
 
@@ -294,3 +301,21 @@ def test_sweeps_and_studies_remove_only_run_folders(tmp_path):
     with pytest.raises(FolderError, match="no .mpfem-run marker"):
         run_case(user, SCENE.replace('"p.json"', '"packing.json"'), packing, progress=None)
     assert _tree(user) == before
+
+
+def test_two_runs_started_at_once_into_one_folder(tmp_path):
+    """Two ``mpfem run --overwrite`` processes started together into one new folder: one runs
+    (exit 0), the other is refused on one line (exit 2: the folder is in use, or not empty
+    when it looked in between the other's mkdir and lock) instead of deleting or joining the
+    first; the folder holds one run whose history has each step once."""
+    scene = _write_inputs(tmp_path / "inputs")
+    out = tmp_path / "out"
+    command = [sys.executable, "-m", "mpfem.cli", "run", str(scene), "-o", str(out), "--quiet"]
+    command.append("--overwrite")
+    runs = [subprocess.Popen(command, stderr=subprocess.PIPE, text=True) for _ in range(2)]
+    errors = [run.communicate()[1] for run in runs]
+    assert sorted(run.returncode for run in runs) == [0, 2], errors
+    refusal = errors[[run.returncode for run in runs].index(2)]
+    assert refusal.count("\n") == 1 and ("in use by process" in refusal or "not empty" in refusal)
+    steps = [row["step"] for row in read_history(out / "history.csv")]
+    assert steps == sorted(set(steps))

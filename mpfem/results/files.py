@@ -238,6 +238,11 @@ def open_for_resume(folder: str | os.PathLike) -> tuple[FileRecorder, dict]:
     if len(rows) != n_rows:
         raise ResumeError(f"{folder / HISTORY} holds fewer rows than the checkpoint expects")
     snapshots = _read_pvd(folder / "fields" / "series.pvd")[:n_snapshots]
+    if len(snapshots) != n_snapshots:
+        raise ResumeError(
+            f"{folder / 'fields' / 'series.pvd'} lists fewer snapshots than the checkpoint "
+            f"expects ({n_snapshots}): the folder was edited; start the run again"
+        )
     return FileRecorder(folder, rows=rows, snapshots=snapshots), state
 
 
@@ -276,8 +281,12 @@ def read_checkpoint(path: str | os.PathLike) -> dict[str, np.ndarray]:
 def _read_pvd(path: Path) -> list[tuple[float, str]]:
     if not path.exists():
         return []
-    text = path.read_text()
-    return [(float(t), n) for t, n in re.findall(r'timestep="([^"]+)" file="([^"]+)"', text)]
+    try:
+        text = path.read_text(encoding="utf-8")
+        found = re.findall(r'timestep="([^"]+)" file="([^"]+)"', text)
+        return [(float(t), n) for t, n in found]
+    except ValueError as e:  # not UTF-8, or a time that is not a number
+        raise ResumeError(f"{path} is damaged ({type(e).__name__}): start the run again") from None
 
 
 def _json_default(value):

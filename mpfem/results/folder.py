@@ -243,14 +243,15 @@ def check_removable(folder: str | os.PathLike, protected: dict[str, Path] | None
             )
     if read_marker(folder) is None:
         raise FolderError(
-            f"{folder} has no {MARKER} marker: mpfem did not make it, so --overwrite does not "
-            "remove it; remove it yourself or choose another -o"
+            f"{folder} has no {MARKER} marker: mpfem did not make it and does not remove it "
+            "(--overwrite included); remove it yourself or choose another output folder"
         )
     for path in sorted(folder.rglob("*")):
         if not _is_run_file(path.relative_to(folder)):
             raise FolderError(
-                f"{folder} holds {path.relative_to(folder)}, which mpfem did not write: "
-                "--overwrite removes only mpfem's own files; move it out or choose another -o"
+                f"{folder} holds {path.relative_to(folder)}, which mpfem did not write: mpfem "
+                "removes only its own files (--overwrite included); move it out or choose "
+                "another output folder"
             )
 
 
@@ -264,13 +265,14 @@ def _is_run_file(relative: Path) -> bool:
 
 
 def _known_or_temporary(name: str, known) -> bool:
-    """A known name, or the temporary file of one (``.NAME.*tmp``, an interrupted write)."""
+    """A known name, or the temporary file of one (``.NAME.*tmp*``, left by an interrupted
+    atomic write of mpfem's files, plots or snapshots)."""
     if known(name):
         return True
-    if not (name.startswith(".") and name.endswith(".tmp")):
+    if not name.startswith(".") or ".tmp" not in name:
         return False
-    stem = name[1:-4]
-    return any(known(stem[:k]) for k, char in enumerate(stem) if char == ".") or known(stem)
+    stem = name[1:]
+    return any(known(stem[:k]) for k, char in enumerate(stem) if char == "." and k > 0)
 
 
 def remove(folder: str | os.PathLike, protected: dict[str, Path] | None = None) -> None:
@@ -346,9 +348,12 @@ class NewRun:
     def __enter__(self) -> NewRun:
         target = self.target
         if target.is_dir() and any(target.iterdir()) and self.overwrite:
-            check_removable(target, self.protected)
-            self._locks.append(lock(target))
+            if (target / LOCK).is_file():  # name a live writer before anything else
+                self._locks.append(lock(target))
             try:
+                check_removable(target, self.protected)
+                if not self._locks:
+                    self._locks.append(lock(target))
                 check_removable(target, self.protected)  # under the lock: as it stays
                 _remove_stale_siblings(target)
                 staging = Path(
