@@ -176,9 +176,9 @@ def seal(folder: str | os.PathLike) -> None:
 def adopt(folder: str | os.PathLike) -> None:
     """Mark a folder that a caller knows to hold a run with its right inputs (made by an mpfem
     before markers), recording the sha256 of its inputs as they are now."""
+    folder = Path(folder)
     with lock(folder):
-        _write_marker(Path(folder), {})
-        seal(folder)
+        _write_marker(folder, {name: _sha256(folder / name) for name in INPUTS})
 
 
 def lock_for_resume(folder: str | os.PathLike) -> FolderLock:
@@ -286,8 +286,10 @@ def remove(folder: str | os.PathLike, protected: dict[str, Path] | None = None) 
 def _remove_run_files(folder: Path, created: bool) -> None:
     """Delete what a run wrote into ``folder`` (and the folder if this process created it)."""
     for path in sorted(folder.iterdir()):
-        if _is_run_file(Path(path.name)):
-            shutil.rmtree(path) if path.is_dir() else path.unlink()
+        if _is_run_file(Path(path.name)) and path.is_dir():
+            shutil.rmtree(path)
+        elif _is_run_file(Path(path.name)):
+            path.unlink()
     if created and not any(folder.iterdir()):
         folder.rmdir()
 
