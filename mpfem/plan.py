@@ -33,7 +33,6 @@ from mpfem.compaction.dynamics import quad_areas
 from mpfem.compaction.loading import LoadingProgram
 from mpfem.compaction.model import build_model, nominal_speed
 from mpfem.compaction.options import ExplicitOptions, ImplicitOptions, parse_options
-from mpfem.mesh import mesh_packing
 from mpfem.mesh.accuracy import (  # noqa: F401 (the accuracy figures are part of a plan)
     ACCURACY_TABLES,
     REFERENCE_FINENESS,
@@ -43,11 +42,12 @@ from mpfem.mesh.accuracy import (  # noqa: F401 (the accuracy figures are part o
     expected_error,
 )
 from mpfem.mesh.disc import (
+    DiscMesh,
+    MeshParameterError,
     divisions_for_fineness,
-    element_count,
-    node_count,
     structured_unit_disc,
 )
+from mpfem.mesh.multibody import half_disc
 from mpfem.scene import Scene, SceneError
 
 # All constants measured with `python -u benchmarks/bench_speed_accuracy.py` (2026-12-13, the
@@ -84,6 +84,19 @@ EXPLICIT_ELEMENT_STEP_COST = 5.08e-7
 # measured explicit steps / (loading time / first step): 166233 / 163860 at fineness 12,
 # 1000 mm/s (the stable step shrinks as the particles flatten)
 EXPLICIT_STEP_GROWTH = 1.0145
+# Peak memory of a run, bytes: MEMORY_BASE_BYTES + bytes per element x elements. Measured
+# (2026-12-16) as the peak resident set (resource.getrusage ru_maxrss) of one process per size
+# that imports mpfem, builds the tetragonal Cu packing of n discs at fineness 12 (108 elements,
+# 121 nodes per disc, rotation 0), and runs run_compaction with a recorder that keeps nothing
+# (3 implicit increments / 200 explicit steps to rho 0.95 at 2000 mm/s), n = 1, 64, 256, 1024:
+# explicit 177.2 / 184.9 / 205.6 / 285.2 MB at 108 / 6912 / 27648 / 110592 elements: 0.98-1.13
+# kB per element above the 1-disc run; implicit 180.1 / 258.7 / ... MB: ... kB per element
+# (the sparse LU factors; 11.5 kB at 6912 elements). The base is the 1-disc run (Python, numpy,
+# scipy, numba and the cached kernels). Nodes and DOFs are fixed multiples of the elements for
+# a given mesh (121 / 108 nodes per element here), so one constant per solver carries them.
+MEMORY_BASE_BYTES = 180e6
+EXPLICIT_ELEMENT_BYTES = 1.15e3
+IMPLICIT_ELEMENT_BYTES = 12.0e3
 
 
 @dataclass(frozen=True)
@@ -145,6 +158,10 @@ class Plan:
         time x LARGE_INCREMENT_WALL_RATIO (the largest ratio measured), s; else None.
     expected_error : interpolated largest relative pressure error of the fineness, or None
         outside the measured range.
+    stable_step : explicit: the stable step at the start, s; implicit: None.
+    kinetic_estimate : explicit: mpfem.compaction.explicit.kinetic_estimate (the kinetic energy
+        of the scaled mass at the punch speed over the work of compaction); implicit: None.
+    memory : estimated peak memory, bytes (memory_bytes).
     """
 
     scene: Scene
@@ -158,39 +175,52 @@ class Plan:
     wall_time: float
     wall_time_upper: float | None
     expected_error: float | None
+    stable_step: float | None = None
+    kinetic_estimate: float | None = None
+    memory: float = 0.0
 
 
 def mesh_sizes(scene: Scene, packing: packings.Packing) -> MeshSizes:
-    """Mesh sizes of a scene's packing: by arithmetic for structured meshes of whole discs, else
-    by meshing (gmsh meshes, half discs on mirror walls)."""
+    """Mesh sizes of a scene's packing by arithmetic on its particles' unit meshes (one per
+    mesh kind, fineness and cut side, each built once and scaled as mesh_packing scales it),
+    without meshing the packing: the counts and the smallest element length of every particle
+    are its unit mesh's, its area the unit area times R^2."""
     radii = np.asarray(packing.radii, dtype=float)
-    if scene.mesh.kind != "structured" or packing.cut_sides().any():
-        mesh = mesh_packing(
-            packing,
-            fineness=scene.mesh.fineness,
-            kind=scene.mesh.kind,
-            rotation=scene.mesh.rotation,
-        )
-        xe = mesh.nodes[mesh.elements]
-        return MeshSizes(
-            elements=np.diff(mesh.body_element_start),
-            nodes=np.diff(mesh.body_node_start),
-            segments=np.diff(mesh.body_segment_start),
-            solid_area=float(mesh.element_areas().sum()),
-            smallest_element_size=float(_element_lengths(xe).min()),
-        )
-    m, k = divisions_for_fineness(scene.mesh.fineness)
-    unit = structured_unit_disc(m, k)
-    n = len(radii)
+    sides, which = np.unique(np.asarray(packing.cut_sides(), dtype=np.int64), return_inverse=True)
+    units = [_unit_mesh(scene, int(side)) for side in sides]
+    per_unit = np.array(
+        [
+            (
+                len(u.elements),
+                len(u.nodes),
+                len(u.boundary),
+                quad_areas(u.nodes, u.elements).sum(),
+                _element_lengths(u.nodes[u.elements]).min(),
+            )
+            for u in units
+        ]
+    )[which.ravel()]
     return MeshSizes(
-        elements=np.full(n, element_count(m, k)),
-        nodes=np.full(n, node_count(m, k)),
-        segments=np.full(n, 4 * m),
-        solid_area=float(np.sum(radii**2) * quad_areas(unit.nodes, unit.elements).sum()),
-        smallest_element_size=float(
-            _element_lengths(unit.nodes[unit.elements]).min() * radii.min()
-        ),
+        elements=per_unit[:, 0].astype(np.int64),
+        nodes=per_unit[:, 1].astype(np.int64),
+        segments=per_unit[:, 2].astype(np.int64),
+        solid_area=float(np.sum(radii**2 * per_unit[:, 3])),
+        smallest_element_size=float(np.min(per_unit[:, 4] * radii)),
     )
+
+
+def _unit_mesh(scene: Scene, side: int) -> DiscMesh:
+    """The unit-radius mesh mesh_packing scales onto a particle of cut ``side`` (0 whole)."""
+    if scene.mesh.kind == "gmsh":
+        if side:
+            raise MeshParameterError("half discs on mirror walls need structured meshes")
+        from mpfem.mesh.gmsh_disc import gmsh_unit_disc
+
+        return gmsh_unit_disc(float(scene.mesh.fineness), False)
+    divisions = divisions_for_fineness(scene.mesh.fineness)
+    if side:
+        return half_disc(divisions, side)
+    return structured_unit_disc(*divisions)
 
 
 def _element_lengths(xe: np.ndarray) -> np.ndarray:
@@ -230,20 +260,34 @@ def implicit_increments(options: ImplicitOptions, initial_height: float, travel:
     """
     initial, largest, _ = options.increments(initial_height)
     covered, increment, count = 0.0, initial, 0
-    while travel - covered > 0.01 * increment:
+    while travel - covered > 0.01 * increment and increment < largest and options.growth > 1.0:
         covered += increment
         count += 1
         increment = min(increment * options.growth, largest)
-    return max(count, 1)
+    # then constant increments: counted, not looped (1e-300 mm increments would never end)
+    rest = math.ceil(min((travel - covered) / increment - 0.01, 1e300))
+    return max(count + max(rest, 0), 1)
 
 
-def explicit_time_step(scene: Scene, packing: packings.Packing, options: ExplicitOptions) -> float:
-    """The explicit solver's first time step (s) for the scene: built model, mass scaling."""
-    from mpfem.compaction.explicit import ExplicitSetup
+def explicit_time_steps(
+    scene: Scene, packing: packings.Packing, options: ExplicitOptions, travel: float, speed: float
+) -> tuple[float, float, float]:
+    """The explicit solver's first time step and stable step (s) for the scene (built model,
+    mass scaling included), and its kinetic_estimate for ``travel`` mm at ``speed`` mm/s.
+
+    Raises TimeStepError (a ValueError) for a fixed time_step above the stable one, unforced."""
+    from mpfem.compaction.explicit import ExplicitSetup, kinetic_estimate
 
     model = build_model(scene, packing)
-    dt, _ = ExplicitSetup(model, options).time_step(model, model.mesh.nodes, options)
-    return float(dt)
+    setup = ExplicitSetup(model, options)
+    dt, stable = setup.time_step(model, model.mesh.nodes, options)
+    return float(dt), float(stable), kinetic_estimate(model, setup, speed, travel)
+
+
+def memory_bytes(kind: str, elements: int) -> float:
+    """Estimated peak memory (bytes) of a run of solver ``kind`` on ``elements`` quads."""
+    per_element = EXPLICIT_ELEMENT_BYTES if kind == "explicit" else IMPLICIT_ELEMENT_BYTES
+    return MEMORY_BASE_BYTES + per_element * elements
 
 
 def explicit_step_seconds(elements: int) -> float:
@@ -265,10 +309,13 @@ def plan_scene(scene: Scene, packing: packings.Packing) -> Plan:
     travel, time, basis = loading_travel(scene, packing, sizes.solid_area)
     hold = scene.loading.hold_time
     upper = None
+    stable = kinetic = None
     if isinstance(options, ExplicitOptions):
-        dt = explicit_time_step(scene, packing, options)
-        steps = math.ceil((time + hold) / dt)
-        expected = math.ceil(steps * EXPLICIT_STEP_GROWTH)
+        dt, stable, kinetic = explicit_time_steps(
+            scene, packing, options, travel, nominal_speed(scene)
+        )
+        steps = _count((time + hold) / dt)
+        expected = _count(steps * EXPLICIT_STEP_GROWTH)
         wall = expected * explicit_step_seconds(sizes.n_elements)
     else:
         dt = None
@@ -284,8 +331,14 @@ def plan_scene(scene: Scene, packing: packings.Packing) -> Plan:
             upper = wall * LARGE_INCREMENT_WALL_RATIO
     return Plan(
         scene, sizes, travel, basis, time, dt, steps, expected, wall, upper,
-        expected_error(scene.mesh.fineness, scene.mesh.rotation),
+        expected_error(scene.mesh.fineness, scene.mesh.rotation), stable, kinetic,
+        memory_bytes(scene.solver.kind, sizes.n_elements),
     )  # fmt: skip
+
+
+def _count(value: float) -> int:
+    """``ceil(value)`` as an int, capped at 1e300 (a step of 1e-320 s gives an infinite count)."""
+    return math.ceil(min(value, 1e300))
 
 
 def with_fineness(scene: Scene, fineness: float, rotation: float | None = None) -> Scene:

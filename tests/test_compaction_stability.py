@@ -224,6 +224,68 @@ def test_heavy_mass_scaling_is_warned_not_quasi_static():
     assert statistics["max_kinetic_to_internal"] > 0.05 and statistics["quasi_static"] is False
 
 
+def test_absurd_mass_scaling_is_refused_before_the_first_step():
+    """Mass scaling 1e30 "completed" in one step with P = 1.9e6 MPa: the stable step grew past
+    the loading time, the punch crossed the compact within the step, and the kinetic ratio of
+    its rows stayed 0. It is refused before the first step: the compact's scaled mass moving at
+    the punch speed carries 2.8e26 of the estimated work of compaction (1/2 M v^2 / (sigma_0
+    A_s ln(h0 / h)), computed here independently: 2.83e-4 unscaled, times the scaling, to 1%),
+    above QUASI_STATIC_ESTIMATE_LIMIT 0.1 (message: 3 digits, 2e-3); the message names the
+    speed that would pass (2000 mm/s x sqrt(0.1 / 2.8e26), its 3 digits: 1%) and the summary is
+    failed at step 0."""
+    scene = _scene("explicit", MASS_SCALED, "mass_scaling = 1e30")
+    model = build_model(scene, _tetragonal())
+    flow = 448.0 * ((448.0 / YOUNG) ** (1.0 / (1.0 - 0.126))) ** 0.126  # sigma_y(0) of Cu
+    height = model.solid_area / (model.width * 0.97)
+    work = flow * model.solid_area * math.log(model.initial_height / height)
+    unscaled = 0.5 * model.node_mass.sum() * 2000.0**2 / work
+    assert unscaled == pytest.approx(2.83e-4, rel=0.01)
+    _, summary, error = _run(scene)
+    assert error is not None
+    match = re.match(
+        r"not quasi-static: the compact's mass \(1e\+30 x its own by mass_scaling / "
+        r"target_time_step\) moving at the punch speed 2000 mm/s would carry (\S+) of the work "
+        r"of compaction \(estimate; at most 0\.1\); lower the mass scaling or the punch speed to "
+        r"at most (\S+) mm/s",
+        str(error),
+    )
+    assert match, error
+    assert float(match.group(1)) == pytest.approx(unscaled * 1e30, rel=2e-3)  # 3 digits
+    assert float(match.group(2)) == pytest.approx(
+        2000.0 * math.sqrt(0.1 / float(match.group(1))), rel=1e-2
+    )
+    assert summary["status"] == "failed" and summary["final"]["step"] == 0
+
+
+def test_kinetic_energy_at_the_end_of_the_loading_decides():
+    """Kinetic energy at the end of the loading above kinetic_ratio_stop times the stored
+    (internal + penalty) energy fails the run (status failed, a CompactionError naming the
+    ratio, the step and what to change) after the loading rows are recorded. The x100 scene
+    ends its loading at a ratio of 0.0100 (measured; with the default stop 0.25 it completes,
+    test_heavy_mass_scaling_is_warned_not_quasi_static), so a stop of 0.005 fails it at the
+    last loading row (its step, its ratio to the 3 printed digits) at rho 0.97 (1e-9); with
+    quasi_static = false the same run is a dynamic one and completes."""
+    options = "mass_scaling = 100\nkinetic_ratio_stop = 0.005"
+    recorder, summary, error = _run(_scene("explicit", MASS_SCALED, options))
+    assert error is not None
+    match = re.match(
+        r"not quasi-static: kinetic / stored \(internal \+ penalty\) energy is (\S+) at the end "
+        r"of the loading \(step (\d+), limit kinetic_ratio_stop = 0\.005\): .*lower the punch "
+        r"speed or the mass scaling",
+        str(error),
+    )
+    assert match, error
+    last = recorder.rows[-1]
+    ratio = last["kinetic_energy"] / (last["internal_energy"] + last["penalty_energy"])
+    assert int(match.group(2)) == last["step"] == summary["final"]["step"]
+    assert float(match.group(1)) == pytest.approx(ratio, rel=2e-3)
+    assert 0.005 < ratio < 0.25
+    assert last["relative_density"] == pytest.approx(0.97, abs=1e-9)
+    assert summary["status"] == "failed"
+    _, summary, error = _run(_scene("explicit", MASS_SCALED, options + "\nquasi_static = false"))
+    assert error is None and summary["status"] == "completed"
+
+
 @pytest.mark.slow
 def test_unscaled_run_of_the_same_scene_is_quasi_static():
     """Without mass scaling the scene of the test above keeps kinetic / internal energy below

@@ -37,6 +37,10 @@ Explicit (``kind = "explicit"``)::
     hourglass_coefficient = 0.01 # Flanagan–Belytschko stiffness, "onepoint" only
     stable_step_every = 100      # steps between stable-step updates
     kinetic_ratio_limit = 0.05   # warn when kinetic / internal energy exceeds this
+    kinetic_ratio_stop = 0.25    # quasi-static runs fail when kinetic / stored (internal +
+                                 # penalty) energy exceeds this at the end of the loading
+    quasi_static = true          # refuse (before the first step) and fail runs that are not
+                                 # quasi-static; false: a dynamic run, only warned
     energy_balance_limit = 0.05  # stop when |balance error| / max energy exceeds this
     max_steps = 0
     penetration_warning = 0.1
@@ -116,6 +120,8 @@ class ExplicitOptions:
     hourglass_coefficient: float = 0.01
     stable_step_every: int = 100
     kinetic_ratio_limit: float = 0.05
+    kinetic_ratio_stop: float = 0.25
+    quasi_static: bool = True
     energy_balance_limit: float = 0.05
     max_steps: int = 0
     penetration_warning: float = 0.1
@@ -127,6 +133,7 @@ _RANGES: dict[str, tuple[float, float, bool]] = {
     "cutback": (0.0, 0.9, True),
     "safety_factor": (0.0, 1.0, True),
     "mass_scaling": (1.0, math.inf, False),
+    "kinetic_ratio_stop": (0.0, math.inf, True),
     "stabilisation": (0.0, 1.0, False),
 }
 # integer keys with a lower bound above 0: a count of 0 has no meaning there (every step would

@@ -294,7 +294,7 @@ def mesh_packing(
     unique_keys = sorted(set(keys))
     lookup = {key: index for index, key in enumerate(unique_keys)}
     units = [
-        _rotated(build(*key), rotation) if side == 0 else _half(key, side)
+        _rotated(build(*key), rotation) if side == 0 else half_disc(key, side)
         for key, side in unique_keys
     ]
     for (key, side), unit in zip(unique_keys, units, strict=True):
@@ -314,8 +314,8 @@ def _setting_name(kind: str, key: tuple, fineness: float | None) -> str:
     return f"the structured mesh (m, k) = {tuple(key)}"
 
 
-def _half(divisions: tuple[int, int], side: int) -> DiscMesh:
-    """The half-disc mesh keeping x >= 0 (side +1) or x <= 0 (side -1, the first turned by 180
+def half_disc(divisions: tuple[int, int], side: int) -> DiscMesh:
+    """The unit half-disc mesh keeping x >= 0 (side +1) or x <= 0 (side -1, the first turned by 180
     degrees, which the O-grid maps onto its own left half)."""
     m, k = divisions
     if m % 2:
