@@ -161,6 +161,7 @@ def format_plan(result: Plan, accuracy: float, suggested: Plan | None = None) ->
     """The plan as text: sizes, the labelled estimate and its basis, accuracy, suggestion
     (``suggested``: the plan of the same scene at the suggested fineness, if another)."""
     from mpfem import plan
+    from mpfem.compaction.explicit import QUASI_STATIC_ESTIMATE_LIMIT
 
     mesh, scene = result.mesh, result.scene
     lines = [
@@ -209,6 +210,19 @@ def format_plan(result: Plan, accuracy: float, suggested: Plan | None = None) ->
                 f"{_duration(result.wall_time_upper)}"
             )
     lines.append("  release not included (its travel is the springback)")
+    per_element = (
+        plan.EXPLICIT_ELEMENT_BYTES if result.time_step is not None else plan.IMPLICIT_ELEMENT_BYTES
+    )
+    lines.append(
+        f"memory: about {result.memory / 1e6:.0f} MB (estimate: {plan.MEMORY_BASE_BYTES / 1e6:.0f}"
+        f" MB + {per_element / 1e3:.3g} kB x elements, measured peaks)"
+    )
+    if result.kinetic_estimate is not None:
+        lines.append(
+            f"quasi-static: the scaled mass at the punch speed carries about "
+            f"{result.kinetic_estimate:.2g} of the work of compaction (estimate; refused above "
+            f"{QUASI_STATIC_ESTIMATE_LIMIT:g})"
+        )
     lines += _accuracy_lines(result, accuracy)
     if suggested is not None:
         lines.append(

@@ -224,6 +224,8 @@ def test_command_prints_and_refuses_bad_scenes(tmp_path, capsys):
     assert main(["plan", str(good)]) == 0
     out = capsys.readouterr().out
     assert "4 particles" in out and "ESTIMATE (implicit)" in out and "basis:" in out
+    memory = plan.plan_scene(scene(fineness=8), packings.load(tmp_path / "p.json")).memory
+    assert f"memory: about {memory / 1e6:.0f} MB (estimate: 180 MB + 12 kB x elements" in out
     assert "expected accuracy" in out
     # fineness 8 gets rotation 0: the lattice note is printed; a turned mesh gets none
     assert "is a tetragonal lattice and [mesh] rotation is 0" in out
