@@ -26,6 +26,7 @@ from __future__ import annotations
 
 from collections.abc import Iterator
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -33,6 +34,13 @@ from packings.model import Die, Packing
 
 SQRT3 = float(np.sqrt(3.0))
 DEFAULT_MATERIAL = "powder"
+# Peak memory of `mpfem pack tetragonal` per disc (measured: 10^6 discs, 1.39 GB: arrays,
+# neighbour search, the JSON text), used to name what a refused size would need.
+LATTICE_BYTES_PER_DISC = 1400
+# The largest lattice built: a compaction run meshes each disc with 10^2..10^3 elements, so 10^7
+# discs are far beyond any run (the issue's 10^6-particle run took 17.7 GB in 60 s) and would
+# take about 10 GB and minutes to generate.
+MAX_LATTICE_DISCS = 10_000_000
 
 
 @dataclass(frozen=True)
@@ -42,7 +50,7 @@ class _Candidate:
     variant: str
     centres: np.ndarray  # in units of the diameter, lowest/leftmost surfaces at 0
 
-    @property
+    @cached_property
     def extent(self) -> np.ndarray:
         return self.centres.max(axis=0) + 0.5
 
@@ -160,14 +168,9 @@ def honeycomb(
 
 def _build(kind, candidates, n, diameter, rows, columns, material) -> Packing:
     _check_arguments(n, diameter, rows, columns, material)
-    if n is not None:
-        found = [c for c in candidates(n) if len(c.centres) == n]
-        if not found:
-            raise ValueError(f"no {kind} arrangement has exactly {n} discs")
-        die_like = [c for c in found if c.squareness <= np.log(2.0) + 1e-12] or found
-    else:
-        die_like = list(candidates(None, rows, columns))
-    best = max(die_like, key=lambda c: (round(c.density, 12), -c.squareness))
+    best = _best(candidates(n) if n is not None else candidates(None, rows, columns), n)
+    if best is None:
+        raise ValueError(f"no {kind} arrangement has exactly {n} discs")
     centres = best.centres * diameter
     width, height = (best.extent * diameter).tolist()
     settings = {"n": len(centres), "diameter_mm": diameter, "rows": best.rows}
@@ -181,56 +184,132 @@ def _build(kind, candidates, n, diameter, rows, columns, material) -> Packing:
     )
 
 
+def _best(candidates: Iterator[_Candidate], n: int | None) -> _Candidate | None:
+    """The densest die-like candidate of ``n`` discs (any number when None), ties to the most
+    square and then to the first; the densest of all when none is die-like (module docstring).
+
+    Streams the candidates, keeping two: the first of equal keys wins, as with ``max``.
+    """
+    best_die_like, best_any = None, None
+    for candidate in candidates:
+        if n is not None and len(candidate.centres) != n:
+            continue
+        key = (round(candidate.density, 12), -candidate.squareness)
+        if best_any is None or key > best_any[0]:
+            best_any = (key, candidate)
+        die_like = n is None or candidate.squareness <= np.log(2.0) + 1e-12
+        if die_like and (best_die_like is None or key > best_die_like[0]):
+            best_die_like = (key, candidate)
+    chosen = best_die_like or best_any
+    return None if chosen is None else chosen[1]
+
+
 def _check_arguments(n, diameter, rows, columns, material) -> None:
     if (n is None) == (rows is None or columns is None):
         raise ValueError("give either n or both rows and columns")
     for name, value in (("n", n), ("rows", rows), ("columns", columns)):
-        if value is not None and (not isinstance(value, (int, np.integer)) or value < 1):
+        if value is not None and (
+            isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1
+        ):
             raise ValueError(f"{name} must be a positive integer, got {value!r}")
+    if isinstance(diameter, bool) or not isinstance(diameter, (int, float, np.number)):
+        raise ValueError(f"diameter must be a positive length in mm, got {diameter!r}")
     if not np.isfinite(diameter) or diameter <= 0.0:
         raise ValueError(f"diameter must be a positive length in mm, got {diameter!r}")
     if not isinstance(material, str) or not material:
         raise ValueError("material must be a non-empty label")
+    size = int(n) if n is not None else int(rows) * int(columns)
+    check_lattice_size(size)
 
 
-def _shapes(n, rows, columns, sites_per_disc) -> Iterator[tuple[int, int]]:
-    """(rows, columns) to try: the given one, or all that can hold about ``n`` discs."""
+def check_lattice_size(n_discs: int) -> None:
+    """Refuse (ValueError) a lattice of more than :data:`MAX_LATTICE_DISCS` discs, naming the
+    memory it would need (:data:`LATTICE_BYTES_PER_DISC` bytes per disc)."""
+    if n_discs > MAX_LATTICE_DISCS:
+        need = _bytes_text(n_discs * LATTICE_BYTES_PER_DISC)
+        limit = _bytes_text(MAX_LATTICE_DISCS * LATTICE_BYTES_PER_DISC)
+        raise ValueError(
+            f"a lattice of {n_discs:.3g} discs would need about {need} of memory to build and "
+            f"write (about {LATTICE_BYTES_PER_DISC} bytes per disc); the limit is "
+            f"{MAX_LATTICE_DISCS:.0e} discs ({limit}), far more than any compaction run can "
+            "mesh: give fewer discs"
+        )
+
+
+def _bytes_text(n_bytes: float) -> str:
+    for unit, size in (("TB", 1e12), ("GB", 1e9), ("MB", 1e6)):
+        if n_bytes >= size:
+            return f"{n_bytes / size:.3g} {unit}"
+    return f"{n_bytes / 1e3:.3g} kB"
+
+
+def _shapes(n, rows, columns, sites_per_disc) -> tuple[np.ndarray, np.ndarray]:
+    """(rows, columns) to try, as two int arrays in the order tried: the given one, or all that
+    can hold about ``n`` discs (r = 1..n, c within 2 of n sites_per_disc / r, c >= 1)."""
     if n is None:
-        yield rows, columns
-        return
-    for r in range(1, n + 1):
-        estimate = n * sites_per_disc / r
-        for c in range(max(1, int(estimate) - 2), int(estimate) + 3):
-            yield r, c
+        return np.array([rows]), np.array([columns])
+    r = np.arange(1, n + 1)
+    estimate = np.floor(n * sites_per_disc / r).astype(np.int64)
+    c = estimate[:, None] + np.arange(-2, 3)[None, :]
+    r = np.broadcast_to(r[:, None], c.shape)
+    keep = c >= 1
+    return r[keep], c[keep]
+
+
+def _matching(n, counts: np.ndarray) -> np.ndarray:
+    """Indices of the shapes worth building: all (rows/columns given) or those of ``n`` discs."""
+    return np.arange(counts.size) if n is None else np.flatnonzero(counts == n)
 
 
 def _tetragonal_candidates(n, rows=None, columns=None) -> Iterator[_Candidate]:
-    for r, c in _shapes(n, rows, columns, 1.0):
+    shape_rows, shape_columns = _shapes(n, rows, columns, 1.0)
+    for k in _matching(n, shape_rows * shape_columns):
+        r, c = int(shape_rows[k]), int(shape_columns[k])
         i, j = np.meshgrid(np.arange(c), np.arange(r))
         yield _Candidate(r, c, "square", np.column_stack([i.ravel() + 0.5, j.ravel() + 0.5]))
 
 
 def _hcp_candidates(n, rows=None, columns=None) -> Iterator[_Candidate]:
-    for r, c in _shapes(n, rows, columns, 1.0):
-        for variant in ("equal rows", "alternating rows"):
+    shape_rows, shape_columns = _shapes(n, rows, columns, 1.0)
+    equal = shape_rows * shape_columns
+    alternating = np.where(
+        (shape_columns < 2) | (shape_rows < 2), 0, equal - shape_rows // 2
+    )  # 0: not built (no alternation in one row or of one-disc rows)
+    wanted = np.union1d(_matching(n, equal), _matching(n, alternating))
+    for k in wanted:
+        r, c = int(shape_rows[k]), int(shape_columns[k])
+        for variant, count in (("equal rows", equal[k]), ("alternating rows", alternating[k])):
             if variant == "alternating rows" and (c < 2 or r < 2):
                 continue
-            centres = []
-            for j in range(r):
-                count = c - 1 if variant == "alternating rows" and j % 2 else c
-                x = np.arange(count) + 0.5 + 0.5 * (j % 2)
-                centres.append(np.column_stack([x, np.full(count, 0.5 + j * SQRT3 / 2)]))
-            yield _Candidate(r, c, variant, np.vstack(centres))
+            if n is not None and count != n:
+                continue
+            j = np.repeat(np.arange(r), c)
+            i = np.tile(np.arange(c), r)
+            if variant == "alternating rows":
+                keep = ~((j % 2 == 1) & (i == c - 1))
+                i, j = i[keep], j[keep]
+            x = i + 0.5 + 0.5 * (j % 2)
+            yield _Candidate(r, c, variant, np.column_stack([x, 0.5 + j * SQRT3 / 2]))
 
 
 def _honeycomb_candidates(n, rows=None, columns=None) -> Iterator[_Candidate]:
-    for r, c in _shapes(n, rows, columns, 1.5):
+    shape_rows, shape_columns = _shapes(n, rows, columns, 1.5)
+    counts = {
+        (parity, phase): _honeycomb_counts(shape_rows, shape_columns, parity, phase)
+        for parity in (0, 1)
+        for phase in range(3)
+    }
+    wanted = np.unique(np.concatenate([_matching(n, k) for k in counts.values()]))
+    for k in wanted:
+        r, c = int(shape_rows[k]), int(shape_columns[k])
         j, i = np.divmod(np.arange(r * c), c)
         for parity in (0, 1):
             x = i + 0.5 * ((j + parity) % 2)
             # Integer coordinates on the triangular lattice basis (1, 0), (1/2, sqrt3/2).
             a = np.rint(x - 0.5 * j).astype(int)
             for phase in range(3):
+                if n is not None and counts[parity, phase][k] != n:
+                    continue
                 keep = (a - j - phase) % 3 != 0
                 if not keep.any():
                     continue
@@ -238,3 +317,29 @@ def _honeycomb_candidates(n, rows=None, columns=None) -> Iterator[_Candidate]:
                 for variant, p in (("horizontal rows", pts), ("vertical rows", pts[:, ::-1])):
                     p = p - p.min(axis=0) + 0.5
                     yield _Candidate(r, c, f"{variant}, empty-site phase {phase}", p)
+
+
+# The kept sites of a honeycomb row repeat every 6 sites along the row and every 12 rows: the
+# site pattern, computed once with the candidates' own expressions, gives the disc counts of all
+# shapes at once without building them (tests/test_lattice.py checks it against built ones).
+_PERIOD_SITES, _PERIOD_ROWS = 6, 12
+
+
+def _honeycomb_row_pattern(parity: int, phase: int) -> np.ndarray:
+    """Kept (1) or empty (0) sites i = 0..5 of rows j = 0..11, shape (12, 6)."""
+    j, i = np.divmod(np.arange(_PERIOD_ROWS * _PERIOD_SITES), _PERIOD_SITES)
+    x = i + 0.5 * ((j + parity) % 2)
+    a = np.rint(x - 0.5 * j).astype(int)
+    return ((a - j - phase) % 3 != 0).astype(np.int64).reshape(_PERIOD_ROWS, _PERIOD_SITES)
+
+
+def _honeycomb_counts(rows: np.ndarray, columns: np.ndarray, parity: int, phase: int) -> np.ndarray:
+    """Discs of the honeycomb candidates of these shapes (int arrays), for one parity and phase."""
+    pattern = _honeycomb_row_pattern(parity, phase)
+    prefix = np.concatenate([np.zeros((_PERIOD_ROWS, 1), np.int64), pattern.cumsum(axis=1)], 1)
+    total = np.zeros(rows.shape, dtype=np.int64)
+    for q in range(_PERIOD_ROWS):
+        rows_of_class = (rows - q + _PERIOD_ROWS - 1) // _PERIOD_ROWS
+        per_row = (columns // _PERIOD_SITES) * prefix[q, -1] + prefix[q, columns % _PERIOD_SITES]
+        total += rows_of_class * per_row
+    return total

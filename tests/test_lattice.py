@@ -1,8 +1,11 @@
 """Ordered packings: densities against the lattice formulas and the paper cu-packings-2d."""
 
+import time
+
 import numpy as np
 import pytest
 
+import packings
 from packings import lattice
 
 SQRT3 = np.sqrt(3.0)
@@ -107,3 +110,135 @@ def test_refused_arguments(kwargs, message):
     """Bad lattice arguments raise ValueError naming the problem."""
     with pytest.raises(ValueError, match=message):
         lattice.tetragonal(**kwargs)
+
+
+# ---- the candidate search against its slow twin ---------------------------------------------
+# The generators count the discs of every (rows, columns) shape without building it and build
+# only the shapes of n discs; the twin below is the search as first written, building every
+# shape. Same candidates in the same order give the same packing, byte for byte.
+
+
+def _twin_shapes(n, sites_per_disc):
+    for r in range(1, n + 1):
+        estimate = n * sites_per_disc / r
+        for c in range(max(1, int(estimate) - 2), int(estimate) + 3):
+            yield r, c
+
+
+def _twin_tetragonal(n):
+    for r, c in _twin_shapes(n, 1.0):
+        i, j = np.meshgrid(np.arange(c), np.arange(r))
+        yield lattice._Candidate(
+            r, c, "square", np.column_stack([i.ravel() + 0.5, j.ravel() + 0.5])
+        )
+
+
+def _twin_hcp(n):
+    for r, c in _twin_shapes(n, 1.0):
+        for variant in ("equal rows", "alternating rows"):
+            if variant == "alternating rows" and (c < 2 or r < 2):
+                continue
+            centres = []
+            for j in range(r):
+                count = c - 1 if variant == "alternating rows" and j % 2 else c
+                x = np.arange(count) + 0.5 + 0.5 * (j % 2)
+                centres.append(np.column_stack([x, np.full(count, 0.5 + j * SQRT3 / 2)]))
+            yield lattice._Candidate(r, c, variant, np.vstack(centres))
+
+
+def _twin_honeycomb(n, rows=None, columns=None):
+    shapes = _twin_shapes(n, 1.5) if n is not None else [(rows, columns)]
+    for r, c in shapes:
+        j, i = np.divmod(np.arange(r * c), c)
+        for parity in (0, 1):
+            x = i + 0.5 * ((j + parity) % 2)
+            a = np.rint(x - 0.5 * j).astype(int)
+            for phase in range(3):
+                keep = (a - j - phase) % 3 != 0
+                if not keep.any():
+                    continue
+                pts = np.column_stack([x[keep], j[keep] * SQRT3 / 2])
+                for variant, p in (("horizontal rows", pts), ("vertical rows", pts[:, ::-1])):
+                    p = p - p.min(axis=0) + 0.5
+                    yield lattice._Candidate(r, c, f"{variant}, empty-site phase {phase}", p)
+
+
+TWINS = {
+    "tetragonal": _twin_tetragonal,
+    "hcp": _twin_hcp,
+    "honeycomb": _twin_honeycomb,
+}
+
+
+@pytest.mark.parametrize("kind", sorted(TWINS))
+def test_candidate_search_matches_its_slow_twin(kind):
+    """For n = 1..30 and three larger n, each generator writes the same bytes as the search that
+    builds every shape (or refuses the same n); so counting before building changes nothing.
+    (Checked once by hand for n = 1..160, 360, 720, 997, 1000 and eight rows x columns.)"""
+    for n in [*range(1, 31), 48, 97, 144]:
+        try:
+            expected = packings.io.dumps(
+                lattice._build(kind, TWINS[kind], n, 2.0, None, None, "Cu")
+            )
+        except ValueError as error:
+            with pytest.raises(ValueError, match=str(error)):
+                getattr(lattice, kind)(n, 2.0, material="Cu")
+            continue
+        assert packings.io.dumps(getattr(lattice, kind)(n, 2.0, material="Cu")) == expected, n
+
+
+def test_honeycomb_counts_match_built_candidates():
+    """The honeycomb disc count of every shape up to 40 x 40, each parity and empty-site phase,
+    equals the number of sites its built candidate keeps (the 6-site, 12-row period holds)."""
+    rows, columns = np.divmod(np.arange(40 * 40), 40)
+    rows, columns = rows + 1, columns + 1
+    for parity in (0, 1):
+        for phase in range(3):
+            counts = lattice._honeycomb_counts(rows, columns, parity, phase)
+            for r, c, count in zip(rows, columns, counts, strict=True):
+                j, i = np.divmod(np.arange(r * c), c)
+                x = i + 0.5 * ((j + parity) % 2)
+                a = np.rint(x - 0.5 * j).astype(int)
+                assert count == np.count_nonzero((a - j - phase) % 3 != 0), (r, c, parity, phase)
+
+
+@pytest.mark.parametrize("kind", sorted(TWINS))
+def test_search_builds_only_shapes_of_n_discs(kind, monkeypatch):
+    """Near-linear search: for n = 10^4 a generator builds only candidates of exactly n discs,
+    at most 400 of them (the first search built all 5 n = 50,000 shapes, each of about n discs:
+    quadratic)."""
+    built = []
+    original = lattice._Candidate.__init__
+
+    def counting(self, *args, **kwargs):
+        original(self, *args, **kwargs)
+        built.append(len(self.centres))
+
+    monkeypatch.setattr(lattice._Candidate, "__init__", counting)
+    getattr(lattice, kind)(10_000, 1.0)
+    assert built and set(built) == {10_000}
+    assert len(built) <= 400
+
+
+def test_large_lattice_is_fast():
+    """10^5 square and HCP discs in 20 s together on a shared core (measured: 1.2 s and 1.6 s;
+    the quadratic search took 8.5 s for 10^4 square discs, over 13 minutes for 10^4 HCP)."""
+    start = time.perf_counter()
+    for generator in (lattice.tetragonal, lattice.hcp):
+        assert generator(100_000, 1.0).n_particles == 100_000
+    assert time.perf_counter() - start < 20.0
+
+
+@pytest.mark.parametrize(
+    "kwargs",
+    [{"n": 10**12}, {"rows": 10**6, "columns": 10**6}, {"n": lattice.MAX_LATTICE_DISCS + 1}],
+)
+def test_absurd_sizes_are_refused_before_allocating(kwargs):
+    """More than MAX_LATTICE_DISCS discs: a ValueError naming the memory estimate (about 1 kB a
+    disc) and the limit, raised before any array is made (no MemoryError, instantly)."""
+    for generator in (lattice.tetragonal, lattice.hcp, lattice.honeycomb):
+        with pytest.raises(ValueError, match=r"would need about .* of memory.*the limit is 1e\+07"):
+            generator(diameter=1.0, **kwargs)
+    if "rows" in kwargs:
+        with pytest.raises(ValueError, match="would need about 1.4e\\+03 TB"):
+            lattice.hcp_mirror(diameter=1.0, **kwargs)
