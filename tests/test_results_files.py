@@ -103,6 +103,10 @@ def _corrupted(data):
     return data[:middle] + bytes(b ^ 0xFF for b in data[middle : middle + 64]) + data[middle + 64 :]
 
 
+def _byte_lost(data):
+    return data[:4] + data[5:]  # zip offsets shifted: zipfile seeks to a negative position
+
+
 def _empty(data):
     return b""
 
@@ -137,12 +141,12 @@ def _pickled(data):
 
 @pytest.mark.parametrize(
     "damage",
-    [_truncated, _corrupted, _empty, _text, _foreign_npz, _npy, _pickled],
-    ids=["truncated", "corrupted", "empty", "text", "foreign npz", "npy", "pickled"],
+    [_truncated, _corrupted, _empty, _text, _foreign_npz, _npy, _pickled, _byte_lost],
+    ids=["truncated", "corrupted", "empty", "text", "foreign npz", "npy", "pickled", "byte lost"],
 )
 def test_resume_of_a_damaged_checkpoint_is_one_line(tmp_path, damage):
-    """A truncated, corrupted, empty, text, foreign (no mpfem keys), .npy or pickled
-    checkpoint.npz raises ResumeError (a ValueError), one line naming the file."""
+    """A truncated, corrupted, empty, text, foreign (no mpfem keys), .npy, pickled or
+    byte-shifted checkpoint.npz raises ResumeError (a ValueError), one line naming the file."""
     path = _checkpointed(tmp_path)
     path.write_bytes(damage(path.read_bytes()))
     with pytest.raises(ResumeError) as caught:

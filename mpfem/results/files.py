@@ -21,6 +21,7 @@ import io
 import json
 import os
 import re
+import struct
 import time
 import zipfile
 import zlib
@@ -246,6 +247,20 @@ def open_for_resume(folder: str | os.PathLike) -> tuple[FileRecorder, dict]:
     return FileRecorder(folder, rows=rows, snapshots=snapshots), state
 
 
+_UNREADABLE = (
+    ValueError,
+    EOFError,
+    KeyError,
+    OSError,
+    NotImplementedError,
+    RuntimeError,
+    OverflowError,
+    struct.error,
+    zipfile.BadZipFile,
+    zlib.error,
+)
+
+
 def read_checkpoint(path: str | os.PathLike) -> dict[str, np.ndarray]:
     """The arrays of a checkpoint.npz that :meth:`FileRecorder.checkpoint` wrote.
 
@@ -261,7 +276,7 @@ def read_checkpoint(path: str | os.PathLike) -> dict[str, np.ndarray]:
             raise ResumeError(f"{path} holds a single array, not an mpfem checkpoint (NPZ)")
         with data:
             state = {k: data[k] for k in data.files}
-    except (ValueError, EOFError, KeyError, zipfile.BadZipFile, zlib.error) as e:
+    except _UNREADABLE as e:  # zipfile and numpy's ways of failing on damaged or foreign bytes
         if isinstance(e, ResumeError):
             raise
         reason = " ".join(str(e).split())[:120] or type(e).__name__
