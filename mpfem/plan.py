@@ -85,15 +85,19 @@ EXPLICIT_ELEMENT_STEP_COST = 5.08e-7
 # 1000 mm/s (the stable step shrinks as the particles flatten)
 EXPLICIT_STEP_GROWTH = 1.0145
 # Peak memory of a run, bytes: MEMORY_BASE_BYTES + bytes per element x elements. Measured
-# (2026-12-16) as the peak resident set (resource.getrusage ru_maxrss) of one process per size
-# that imports mpfem, builds the tetragonal Cu packing of n discs at fineness 12 (108 elements,
-# 121 nodes per disc, rotation 0), and runs run_compaction with a recorder that keeps nothing
-# (3 implicit increments / 200 explicit steps to rho 0.95 at 2000 mm/s), n = 1, 64, 256, 1024:
-# explicit 177.2 / 184.9 / 205.6 / 285.2 MB at 108 / 6912 / 27648 / 110592 elements: 0.98-1.13
-# kB per element above the 1-disc run; implicit 180.1 / 258.7 / ... MB: ... kB per element
-# (the sparse LU factors; 11.5 kB at 6912 elements). The base is the 1-disc run (Python, numpy,
-# scipy, numba and the cached kernels). Nodes and DOFs are fixed multiples of the elements for
-# a given mesh (121 / 108 nodes per element here), so one constant per solver carries them.
+# (2026-12-16, this 2-core machine) as the peak resident set (resource.getrusage ru_maxrss) of
+# one process per size that imports mpfem, builds the tetragonal Cu packing of n discs at
+# fineness 12 (108 elements, 121 nodes per disc, rotation 0) and calls run_compaction with a
+# recorder that keeps nothing, n = 1, 64, 256, 1024 (108 / 6912 / 27648 / 110592 elements):
+# explicit, 200 steps to rho 0.95 at 2000 mm/s: 177.2 / 184.9 / 205.6 / 285.2 MB, 1.13 / 1.03 /
+# 0.98 kB per element above the 1-disc run; implicit, 3 increments (max_iterations 3,
+# max_cutbacks 0: the first factorisations are the peak): 180.7 / 248.9 / 456.9 / 1061.6 MB,
+# 10.0 / 10.0 / 8.0 kB per element (the sparse LU factors and the tangent; a full 3-increment
+# run with cutbacks at 6912 elements peaked at 258.7 MB, 11.5 kB). The constants are the
+# largest per-element figures rounded up, so the estimate errs high (by up to 50% at 1e5
+# elements implicit); the base is the 1-disc run (Python, numpy, scipy, numba and the cached
+# kernels). Nodes and DOFs are a fixed multiple of the elements of a mesh (121 / 108 here, at
+# most 1.5 for the coarsest), so one constant per solver carries them.
 MEMORY_BASE_BYTES = 180e6
 EXPLICIT_ELEMENT_BYTES = 1.15e3
 IMPLICIT_ELEMENT_BYTES = 12.0e3
