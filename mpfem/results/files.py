@@ -231,7 +231,10 @@ def open_for_resume(folder: str | os.PathLike) -> tuple[FileRecorder, dict]:
     """
     folder = Path(folder)
     if not (folder / CHECKPOINT).exists():
-        raise ResumeError(f"{folder} holds no {CHECKPOINT}: nothing to resume")
+        raise ResumeError(
+            f"{folder} holds no {CHECKPOINT}: nothing to resume (a run stopped before its "
+            "first checkpoint leaves none); run it again with --overwrite"
+        )
     state = read_checkpoint(folder / CHECKPOINT)
     n_rows = int(state.pop("_history_rows"))
     n_snapshots = int(state.pop("_snapshots"))
