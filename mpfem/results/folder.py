@@ -352,6 +352,7 @@ class NewRun:
         if target.is_dir() and any(target.iterdir()) and self.overwrite:
             if (target / LOCK).is_file():  # name a live writer before anything else
                 self._locks.append(lock(target))
+            staging = None
             try:
                 check_removable(target, self.protected)
                 if not self._locks:
@@ -365,6 +366,8 @@ class NewRun:
                 self._locks.append(create(staging))
             except BaseException:
                 self._release()
+                if staging is not None:
+                    shutil.rmtree(staging, ignore_errors=True)
                 raise
             self.folder, self.replaces = staging, True
         else:
