@@ -39,6 +39,7 @@ def run_plan(args: argparse.Namespace) -> None:
 
     scene = load_scene(args.scene)
     packing = packings.load(scene.packing_file)
+    _check_model_fits(scene, packing)
     result = plan.plan_scene(scene, packing)
     if packing.cut_sides().any():  # half discs: unturned meshes only
         cheapest = plan.cheapest_fineness(args.accuracy, 0.0)
@@ -73,6 +74,25 @@ def run_plan(args: argparse.Namespace) -> None:
     for note in notes:
         if note:
             print(note)
+
+
+def _check_model_fits(scene, packing: packings.Packing) -> None:
+    """An explicit plan builds the model (for its stable step): refuse where the model alone,
+    at the explicit solver's measured bytes per element, would not fit in the memory
+    available (the sizes come from arithmetic; nothing is built before this check)."""
+    from mpfem import plan
+    from mpfem.preflight import available_memory
+
+    if scene.solver.kind != "explicit" or packing.dim != 2:
+        return
+    sizes = plan.mesh_sizes(scene, packing)
+    memory, available = plan.memory_bytes("explicit", sizes.n_elements), available_memory()
+    if available is not None and memory > available:
+        raise SceneError(
+            f"planning this explicit run builds its model ({sizes.n_elements} elements) for the "
+            f"stable step: about {memory / 1e9:.1f} GB (estimate), and {available / 1e9:.1f} GB "
+            "is available; plan a smaller packing or a coarser mesh"
+        )
 
 
 def cell_note(info: packings.LatticeInfo | None, packing: packings.Packing) -> str | None:

@@ -297,3 +297,25 @@ def test_target_just_above_the_start_of_the_scenes_mesh_is_planned(tmp_path, cap
     travel = model.initial_height - model.solid_area / (model.width * 0.77)
     assert f"punch travel {travel:.6g} mm (exact: target density 0.77)" in out
     assert "not costed: [loading] target_density 0.77 is below the initial" in out
+
+
+def test_explicit_plan_of_a_huge_packing_is_refused_before_building(tmp_path, capsys, monkeypatch):
+    """The explicit plan builds the model for its stable step: with less memory available
+    than the model's estimate (monkeypatched to 100 MB: below the 180 MB base), `mpfem plan`
+    exits 2 with one line naming the element count and both sizes, and builds nothing (a
+    build fails this test); the implicit plan needs no model and is printed."""
+    import mpfem.preflight
+
+    def no_building(*args, **kwargs):
+        raise AssertionError("the plan built a model")
+
+    monkeypatch.setattr(mpfem.preflight, "available_memory", lambda: 1e8)
+    monkeypatch.setattr(plan, "build_model", no_building)
+    packings.save(packings.tetragonal(n=4, diameter=2.0, material="Cu"), tmp_path / "p.json")
+    (tmp_path / "e.toml").write_text(scene(kind="explicit").source)
+    assert main(["plan", str(tmp_path / "e.toml")]) == 2
+    err = capsys.readouterr().err
+    assert "planning this explicit run builds its model (192 elements)" in err
+    assert "and 0.1 GB is available" in err and err.count("\n") == 1
+    (tmp_path / "i.toml").write_text(scene().source)
+    assert main(["plan", str(tmp_path / "i.toml")]) == 0
