@@ -157,7 +157,7 @@ def test_cli_records_a_failed_run_and_goes_on(folder, tmp_path, capfd):
     assert "[contact] friction must be >= 0.0, got -1.0" in rows[1]["error"]
     error = (output / "runs" / rows[1]["id"] / "error.txt").read_text()
     assert error.strip() == rows[1]["error"]
-    assert f"[{rows[0]['id']}]    load step" in out
+    assert f"[{rows[0]['id']}]    load   0.0%  step" in out
     assert "2 runs, 1 failed" in out
 
 
