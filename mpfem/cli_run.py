@@ -12,6 +12,7 @@ import numpy as np
 import packings
 import packings.io
 from mpfem.preflight import preflight
+from mpfem.progress import RunProgress
 from mpfem.results import folder as run_folder
 from mpfem.results.files import FileRecorder, open_for_resume
 from mpfem.scene import Scene, SceneError, load_scene
@@ -45,7 +46,22 @@ def add_run_parser(sub: argparse._SubParsersAction) -> None:
         action="store_true",
         help="run even where the estimate of memory or wall time says it will not fit",
     )
-    p.add_argument("--quiet", action="store_true", help="no progress lines")
+    p.add_argument(
+        "--quiet", action="store_true", help="no plan and no progress (the table still prints)"
+    )
+    p.add_argument(
+        "--progress",
+        choices=("auto", "bar", "lines"),
+        default="auto",
+        help="progress display: a bar refreshed in place (on a terminal, the default there) or a "
+        "status line every 10 s (the default elsewhere: pipes, batch jobs)",
+    )
+    p.add_argument(
+        "--log",
+        metavar="FILE",
+        help="append the plan, timestamped status lines (every 10 s) and warnings to FILE, "
+        "also with --quiet",
+    )
 
 
 def run_command(args: argparse.Namespace) -> None:
@@ -98,10 +114,20 @@ def _resume(folder: Path, args: argparse.Namespace) -> None:
             raise
 
 
+def _progress(args: argparse.Namespace) -> RunProgress:
+    """The progress display and log file the command line asks for."""
+    return RunProgress("quiet" if args.quiet else args.progress, log_file=args.log)
+
+
 def _say(lines: list[str], args: argparse.Namespace) -> None:
-    if not args.quiet:
+    if args.quiet and not args.log:
+        return
+    progress = RunProgress("quiet" if args.quiet else "lines", log_file=args.log)
+    try:
         for line in lines:
-            print(line)
+            progress.message(line)
+    finally:
+        progress.close()
 
 
 def _run(
@@ -114,8 +140,11 @@ def _run(
     """The compaction, then its table, plot and warnings (written into recorder.folder)."""
     from mpfem.compaction import run_compaction
 
-    progress = None if args.quiet else print
-    summary = run_compaction(scene, packing, recorder, resume=state, progress=progress)
+    progress = _progress(args)
+    try:
+        summary = run_compaction(scene, packing, recorder, resume=state, progress=progress)
+    finally:
+        progress.close()
     folder = recorder.folder
     print(density_pressure_table(recorder.rows))
     from mpfem import plots

@@ -142,3 +142,20 @@ def test_unknown_mode_is_refused():
     """A mistyped mode is a clear error, not a silent default."""
     with pytest.raises(ValueError, match="progress mode"):
         RunProgress("verbose")
+
+
+def test_command_line_quiet_with_a_log_file(packing, tmp_path, capsys):
+    """``mpfem run --quiet --log FILE``: nothing but the table on the terminal, while the log
+    file gets the plan and the status lines of every stage."""
+    from mpfem.cli import main
+
+    packings.save(packing, tmp_path / "p.json")
+    (tmp_path / "scene.toml").write_text(SCENE)
+    log = tmp_path / "run.log"
+    argv = ["run", str(tmp_path / "scene.toml"), "-o", str(tmp_path / "out")]
+    assert main([*argv, "--quiet", "--log", str(log)]) == 0
+    out = capsys.readouterr().out
+    assert "relative density" in out and "plan:" not in out and "%" not in out
+    logged = log.read_text()
+    assert "plan:" in logged
+    assert all(f" {stage} " in logged for stage in ("load", "hold", "release"))
