@@ -89,14 +89,14 @@ def _pressure_at(recorder, density):
     )
 
 
-@pytest.mark.parametrize("fixture", ["implicit_run", "explicit_run"])
-def test_pressed_to_density_and_released(fixture, request):
+@pytest.mark.parametrize("kind", ["implicit", "explicit"])
+def test_pressed_to_density_and_released(kind, implicit_run, explicit_run):
     """Loading stops at rho = 0.97 (a box-measure target is met exactly: 1e-12); release ends
     with zero punch force and the bottom punch unloaded; the final snapshot keeps residual von
     Mises stress above half the initial yield stress somewhere (plastic deformation locks in
     stress; an unloaded elastic compact would be stress-free); springback (height recovered) is
     positive; penetration stays below 1% of the element size (penalty factor 10 at ~600 MPa)."""
-    recorder, summary = request.getfixturevalue(fixture)
+    recorder, summary = {"implicit": implicit_run, "explicit": explicit_run}[kind]
     assert summary["status"] == "completed"
     assert summary["peak"]["relative_density"] == pytest.approx(0.97, rel=1e-12)
     assert recorder.rows[-1]["stage"] == "release"

@@ -14,10 +14,10 @@ from studies.cu_packings_2d import compute, figures
 
 
 @pytest.fixture(scope="module")
-def study(tmp_path_factory):
-    """Run the quick study once for this module: (results dict, output folder)."""
-    out = tmp_path_factory.mktemp("cu_packings_2d")
-    return compute.main(["--quick", "-o", str(out), "--quiet"]), out
+def study(quick_studies):
+    """The quick study, its runs done once per session (conftest.py): (results dict, output
+    folder)."""
+    return quick_studies.results("cu_packings_2d"), quick_studies.folder("cu_packings_2d")
 
 
 def case(study, kind: str) -> dict:

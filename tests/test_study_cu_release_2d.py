@@ -8,14 +8,14 @@ are expected failures with the reason found (studies/cu_release_2d/README.md).
 
 import pytest
 
-from studies.cu_release_2d import compute, figures
+from studies.cu_release_2d import figures
 
 
 @pytest.fixture(scope="module")
-def study(tmp_path_factory):
-    """Run the quick study once for this module: (results dict, output folder)."""
-    out = tmp_path_factory.mktemp("cu_release_2d")
-    return compute.main(["--quick", "-o", str(out), "--quiet"]), out
+def study(quick_studies):
+    """The quick study, its runs done once per session (conftest.py): (results dict, output
+    folder)."""
+    return quick_studies.results("cu_release_2d"), quick_studies.folder("cu_release_2d")
 
 
 def test_three_densification_stages(study):

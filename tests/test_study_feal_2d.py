@@ -10,14 +10,14 @@ reason found (studies/feal_2d/README.md).
 
 import pytest
 
-from studies.feal_2d import compute, figures
+from studies.feal_2d import figures
 
 
 @pytest.fixture(scope="module")
-def study(tmp_path_factory):
-    """Run the quick study once for this module: (results dict, output folder)."""
-    out = tmp_path_factory.mktemp("feal_2d")
-    return compute.main(["--quick", "-o", str(out), "--quiet"]), out
+def study(quick_studies):
+    """The quick study, its runs done once per session (conftest.py): (results dict, output
+    folder)."""
+    return quick_studies.results("feal_2d"), quick_studies.folder("feal_2d")
 
 
 def material(study, packing: str, when: str, label: str, field: str) -> dict:

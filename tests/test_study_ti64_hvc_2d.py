@@ -22,10 +22,10 @@ ENERGY_TOLERANCE = 0.30  # on "E_m ~ 56 J/g"
 
 
 @pytest.fixture(scope="module")
-def study(tmp_path_factory):
-    """Run the quick study once for this module: (results dict, output folder)."""
-    out = tmp_path_factory.mktemp("ti64_hvc_2d")
-    return compute.main(["--quick", "-o", str(out), "--quiet"]), out
+def study(quick_studies):
+    """The quick study, its runs done once per session (conftest.py): (results dict, output
+    folder)."""
+    return quick_studies.results("ti64_hvc_2d"), quick_studies.folder("ti64_hvc_2d")
 
 
 def cases(study) -> list[dict]:
