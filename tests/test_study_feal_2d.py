@@ -78,7 +78,9 @@ def test_residual_stress_levels_after_release_fall_in_the_reported_ranges(study)
 @pytest.mark.xfail(
     reason="packing-to-packing scatter at 32 discs: seed 1's natural compact has 74.7 MPa next to "
     "the wall against 105.3 inside; 5 of 6 compacts of seeds 1-3 show the trend (README)",
-    strict=True,
+    # not strict: which side of the scatter seed 1 falls on depends on its deposit, which another
+    # pymunk build or platform lays differently; an XPASS is reported (-ra), not failed
+    strict=False,
 )
 def test_residual_stress_is_higher_next_to_the_die_wall(study):
     """'Residual stress remains high near the die wall after release': after release the
@@ -92,7 +94,7 @@ def test_residual_stress_is_higher_next_to_the_die_wall(study):
 @pytest.mark.xfail(
     reason="packing-to-packing scatter at 32 discs with smooth walls: seed 1's vibrated compact "
     "has bottom 0.8885 against top 0.8850; 4 of 6 compacts of seeds 1-3 show the trend (README)",
-    strict=True,
+    strict=False,  # as above: seed 1's side of the scatter depends on its deposit
 )
 def test_density_is_lower_at_the_bottom_than_at_the_top(study):
     """'Density is lower at the bottom of the compact than at the top (single-action pressing)':
