@@ -1,13 +1,26 @@
 """The ``mpfem`` console command: subcommands ``pack``, ``show``, ``run``, ``plan``, ``sweep``,
 ``fit``, ``plot``.
 
-Errors in the arguments or the inputs end the command with one line ``mpfem: error: ...`` on
-standard error and exit status 2; no traceback.
+No command ends in a Python traceback: :func:`main` catches every exception and prints one line
+on standard error naming the problem and what to change. Exit statuses:
+
+- 0: done;
+- 1: a run failed (``mpfem: run failed: ...``: a numerical failure with its step and cause, or
+  ``mpfem: out of memory: ...``);
+- 2: an error in the arguments or the inputs (``mpfem: error: ...``: a bad option, a missing or
+  malformed file, a refused size);
+- 3: an internal error (``mpfem: internal error: TYPE: MESSAGE``): an exception mpfem does not
+  expect, that is a bug in mpfem or an input it does not yet check;
+- 130: interrupted (Ctrl-C).
+
+``mpfem --debug COMMAND ...`` or the environment variable ``MPFEM_DEBUG=1`` lets the exception
+through instead, with its full traceback (for every status but 0).
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from collections.abc import Sequence
 
@@ -19,6 +32,12 @@ from mpfem.cli_plan import add_plan_parser, run_plan
 from mpfem.cli_plot import add_plot_parser, run_plot
 from mpfem.cli_run import add_run_parser, run_command
 from mpfem.cli_sweep import add_sweep_parser, sweep_command
+
+DEBUG_VARIABLE = "MPFEM_DEBUG"
+EXIT_RUN_FAILED = 1
+EXIT_INPUT_ERROR = 2
+EXIT_INTERNAL_ERROR = 3
+EXIT_INTERRUPTED = 130
 
 
 class CommandError(Exception):
@@ -42,6 +61,12 @@ def build_parser() -> argparse.ArgumentParser:
         ),
     )
     parser.add_argument("--version", action="version", version=f"mpfem {__version__}")
+    parser.add_argument(
+        "--debug",
+        action="store_true",
+        help="show the full Python traceback of an error instead of one line "
+        f"(also: environment variable {DEBUG_VARIABLE}=1)",
+    )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
     add_pack_parser(sub)
@@ -78,33 +103,83 @@ def run_show(args: argparse.Namespace) -> None:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the console command; returns the exit status."""
+    """Entry point of the console command; returns the exit status (module docstring)."""
+    argv = sys.argv[1:] if argv is None else list(argv)
     try:
         args = build_parser().parse_args(argv)
-        if args.command == "pack":
-            run_pack(args)
-        elif args.command == "show":
-            run_show(args)
-        elif args.command == "run":
-            run_command(args)
-        elif args.command == "plan":
-            run_plan(args)
-        elif args.command == "sweep":
-            sweep_command(args)
-        elif args.command == "fit":
-            run_fit(args)
-        elif args.command == "plot":
-            run_plot(args)
-    except (CommandError, ValueError, OSError) as e:
-        print(f"mpfem: error: {e}", file=sys.stderr)
-        return 2
-    except RuntimeError as e:  # a numerical failure, reported with its step and cause
-        print(f"mpfem: run failed: {e}", file=sys.stderr)
-        return 1
+        _dispatch(args)
+    except Exception as e:  # the boundary: every error ends in one line
+        if debug_requested(argv):
+            raise
+        return report_error(e)
     except KeyboardInterrupt:
+        if debug_requested(argv):
+            raise
         print("mpfem: interrupted", file=sys.stderr)
-        return 130
+        return EXIT_INTERRUPTED
     return 0
+
+
+def _dispatch(args: argparse.Namespace) -> None:
+    """Run the subcommand ``args.command``."""
+    if args.command == "pack":
+        run_pack(args)
+    elif args.command == "show":
+        run_show(args)
+    elif args.command == "run":
+        run_command(args)
+    elif args.command == "plan":
+        run_plan(args)
+    elif args.command == "sweep":
+        sweep_command(args)
+    elif args.command == "fit":
+        run_fit(args)
+    elif args.command == "plot":
+        run_plot(args)
+
+
+def debug_requested(argv: Sequence[str]) -> bool:
+    """Whether ``--debug`` comes before the command name or ``MPFEM_DEBUG`` is set (1, true,
+    yes, on)."""
+    if os.environ.get(DEBUG_VARIABLE, "").strip().lower() in ("1", "true", "yes", "on"):
+        return True
+    for arg in argv:
+        if arg == "--debug":
+            return True
+        if not arg.startswith("-"):  # the command name: later arguments are the command's
+            return False
+    return False
+
+
+def report_error(error: Exception) -> int:
+    """Print the one line that reports ``error`` on standard error; return the exit status."""
+    message = _one_line(str(error))
+    if isinstance(error, MemoryError):
+        detail = f" ({message})" if message else ""
+        print(
+            f"mpfem: out of memory{detail}: make the packing, mesh or run smaller "
+            f"(mpfem plan estimates a scene's memory), or use a machine with more memory",
+            file=sys.stderr,
+        )
+        return EXIT_RUN_FAILED
+    if isinstance(error, (CommandError, ValueError, OSError)):
+        print(f"mpfem: error: {message}", file=sys.stderr)
+        return EXIT_INPUT_ERROR
+    if isinstance(error, RuntimeError):  # a numerical failure, reported with its step and cause
+        print(f"mpfem: run failed: {message}", file=sys.stderr)
+        return EXIT_RUN_FAILED
+    print(
+        f"mpfem: internal error: {type(error).__name__}: {message or '(no message)'} - a bug in "
+        "mpfem or an input it does not check yet; rerun with --debug (mpfem --debug COMMAND ...) "
+        f"or {DEBUG_VARIABLE}=1 for the traceback, and report it",
+        file=sys.stderr,
+    )
+    return EXIT_INTERNAL_ERROR
+
+
+def _one_line(text: str) -> str:
+    """``text`` with its line breaks (and the blanks around them) replaced by one space."""
+    return " ".join(line.strip() for line in text.splitlines() if line.strip())
 
 
 if __name__ == "__main__":

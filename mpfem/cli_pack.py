@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 
 import numpy as np
 
@@ -17,14 +18,25 @@ LATTICES = {
 
 
 def positive_int(text: str) -> int:
-    """argparse type: an integer >= 1."""
+    """argparse type: an integer >= 1, also in exponent notation (``1e5``)."""
     try:
         value = int(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"must be a positive integer, got {text!r}") from None
+        value = _integral_float(text)
     if value < 1:
         raise argparse.ArgumentTypeError(f"must be a positive integer, got {value}")
     return value
+
+
+def _integral_float(text: str) -> int:
+    """``1e5`` -> 100000; ArgumentTypeError for text that is not a whole finite number."""
+    try:
+        number = float(text)
+    except ValueError:
+        number = float("nan")
+    if not (math.isfinite(number) and number == int(number)):
+        raise argparse.ArgumentTypeError(f"must be a positive integer, got {text!r}")
+    return int(number)
 
 
 def positive_float(text: str) -> float:

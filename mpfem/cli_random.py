@@ -9,7 +9,7 @@ import numpy as np
 
 from mpfem.cli_pack import label_values, non_negative_float, positive_float, positive_int
 from packings import mix, sizes
-from packings.deposit import deposit
+from packings.deposit import check_deposit_size, deposit
 from packings.model import Packing
 from packings.vibrate import DIRECTIONS, Vibration
 
@@ -119,6 +119,7 @@ def _diameters(args: argparse.Namespace, rng: np.random.Generator) -> np.ndarray
         return sizes.explicit(_numbers(args.diameters, "--diameters"))
     if args.n is None:
         raise ValueError("give --n, the number of discs")
+    check_deposit_size(args.n)  # before the diameters are drawn
     if args.diameter is not None:
         return sizes.monodisperse(args.n, args.diameter)
     if args.bimodal is not None:

@@ -62,6 +62,17 @@ _FIELDS = (
 )
 
 
+# The most time steps a vibration may take: 10^6 steps are 140 times the default shaking (1 s at
+# 60 Hz of 2 mm discs: 7,000 steps) and take minutes for a few hundred discs; a duration beyond
+# it is a slip (seconds for milliseconds, say), not a packing anyone waits for.
+MAX_VIBRATION_STEPS = 1_000_000
+# The most discs deposited: measured here 0.06 s per disc (300 discs 19 s, 1,000 discs 61 s,
+# one shared core), so 2 x 10^4 discs take about 20 minutes and more grow past an hour (the
+# insertion tests every new disc against all placed ones); far above what a run can mesh.
+MAX_DEPOSIT_DISCS = 20_000
+DEPOSIT_SECONDS_PER_DISC = 0.06
+
+
 class SettlingError(RuntimeError):
     """The discs did not come to rest within the allowed number of steps."""
 
@@ -125,6 +136,7 @@ def deposit(
     """
     d = explicit(diameters)
     n = d.size
+    check_deposit_size(n)
     width = default_width(d) if width is None else float(width)
     if not np.isfinite(width) or width <= d.max():
         raise ValueError(f"die width {width} mm must exceed the largest diameter {d.max()} mm")
@@ -155,6 +167,8 @@ def deposit(
 
     length = float(d.mean())
     time_unit = float(np.sqrt(length / STANDARD_GRAVITY_MM_S2))
+    if vibration is not None:
+        check_vibration_steps(vibration, length)
     radii = 0.5 * d / length
     w = width / length
     start, column = insert_column(radii, w, np.random.default_rng(seed))
@@ -209,6 +223,50 @@ def deposit(
         meta["mass_fractions"] = packing.mass_fractions(meta["densities_g_cm3"])
     packing.meta.update(meta)
     return packing
+
+
+def check_deposit_size(n_discs: int) -> None:
+    """Refuse (ValueError) a deposition of more than :data:`MAX_DEPOSIT_DISCS` discs, naming the
+    time it would take (:data:`DEPOSIT_SECONDS_PER_DISC` per disc, at least)."""
+    if n_discs > MAX_DEPOSIT_DISCS:
+        hours = n_discs * DEPOSIT_SECONDS_PER_DISC / 3600.0
+        minutes = MAX_DEPOSIT_DISCS * DEPOSIT_SECONDS_PER_DISC / 60.0
+        raise ValueError(
+            f"depositing {n_discs:.3g} discs would take {hours:.3g} hours or more (about "
+            f"{DEPOSIT_SECONDS_PER_DISC:g} s per disc, growing with N); the limit is "
+            f"{MAX_DEPOSIT_DISCS} discs (about {minutes:.0f} minutes): give fewer discs, or a "
+            "lattice (mpfem pack tetragonal, hcp or honeycomb)"
+        )
+
+
+def vibration_steps(vibration: Vibration, length: float) -> tuple[int, float]:
+    """Time steps of a shaking and their size: (steps, dt in units of sqrt(L/g)).
+
+    ``length`` is the length unit L (the mean diameter, mm); dt is the deposition step
+    :data:`TIME_STEP` or a hundredth of the shaking period, whichever is shorter, and the steps
+    are duration / dt (rounded up).
+    """
+    time_unit = float(np.sqrt(length / STANDARD_GRAVITY_MM_S2))
+    period = 1.0 / (vibration.frequency_hz * time_unit)
+    dt = min(TIME_STEP, period / STEPS_PER_PERIOD)
+    steps = np.ceil(vibration.duration_s / time_unit / dt)
+    return (int(steps) if np.isfinite(steps) else -1), dt
+
+
+def check_vibration_steps(vibration: Vibration, length: float) -> None:
+    """Refuse (ValueError) a shaking of more than :data:`MAX_VIBRATION_STEPS` time steps,
+    naming the estimate; ``length`` is the mean diameter, mm."""
+    steps, dt = vibration_steps(vibration, length)
+    time_unit = float(np.sqrt(length / STANDARD_GRAVITY_MM_S2))
+    if steps < 0 or steps > MAX_VIBRATION_STEPS:
+        estimate = f"{vibration.duration_s / time_unit / dt:.3g}"
+        raise ValueError(
+            f"a vibration of {vibration.duration_s:g} s at {vibration.frequency_hz:g} Hz needs "
+            f"{estimate} pymunk time steps (duration / dt, dt = {dt * time_unit:.3g} s, the "
+            f"shorter of {TIME_STEP:g} sqrt(d/g) and 1/{STEPS_PER_PERIOD} of the period); the "
+            f"limit is {MAX_VIBRATION_STEPS:.0e} steps "
+            f"({MAX_VIBRATION_STEPS * dt * time_unit:.3g} s of shaking here): shorten the duration"
+        )
 
 
 def _materials(materials: np.ndarray | list[str] | None, n: int) -> np.ndarray:
@@ -321,9 +379,7 @@ class _Simulation:
 
     def shake(self, vibration: Vibration, length: float, time_unit: float) -> int:
         """Move the die along ``vibration`` (mm, s) for its duration; return steps."""
-        period = 1.0 / (vibration.frequency_hz * time_unit)
-        dt = min(self.time_step, period / STEPS_PER_PERIOD)
-        n_steps = int(np.ceil(vibration.duration_s / time_unit / dt))
+        n_steps, dt = vibration_steps(vibration, length)
         u = vibration.displacement(np.arange(n_steps + 1) * dt * time_unit) / length
         velocity = np.diff(u, axis=0) / dt
         for vx, vy in velocity:

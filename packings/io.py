@@ -24,6 +24,9 @@ import numpy as np
 from packings.model import Die, Packing, PackingError
 
 SCHEMA = "mpfem.packing/1"
+# The most particles a file may hold: as many as the largest lattice mpfem builds
+# (packings.lattice.MAX_LATTICE_DISCS), far beyond any run; a longer file is refused unread.
+MAX_PARTICLES = 10_000_000
 _AXES = {2: ("x", "y"), 3: ("x", "y", "z")}
 
 
@@ -86,7 +89,12 @@ def save(packing: Packing, path: str | os.PathLike) -> None:
 
 
 def from_dict(data: Any) -> Packing:
-    """Build and validate a packing from a parsed ``mpfem.packing/1`` document."""
+    """Build and validate a packing from a parsed ``mpfem.packing/1`` document.
+
+    Raises :class:`PackingError` naming the problem for any document that is not a valid
+    packing: wrong types (strings for numbers, nested lists, scalars for lists), missing or
+    unknown keys, non-finite or huge numbers, more than :data:`MAX_PARTICLES` particles.
+    """
     if not isinstance(data, dict):
         raise PackingError("a packing file must hold a JSON object")
     schema = data.get("schema")
@@ -96,23 +104,34 @@ def from_dict(data: Any) -> Packing:
         if key not in data:
             raise PackingError(f"packing file misses the key {key!r}")
     dim = data["dim"]
-    if dim not in _AXES:
+    if isinstance(dim, bool) or not isinstance(dim, int) or dim not in _AXES:
         raise PackingError(f"'dim' must be 2 or 3, got {dim!r}")
     if data.get("units", "mm") != "mm":
         raise PackingError(f"packing units must be 'mm', got {data['units']!r}")
+    if not isinstance(data["die"], dict):
+        raise PackingError(f"'die' must be an object of lengths, got {data['die']!r:.60}")
     die_keys = ("width", "height") + (("depth",) if dim == 3 else ())
     die_values = [_number(data["die"], k, "die") for k in die_keys]
     particles = data["particles"]
     if not isinstance(particles, dict):
         raise PackingError("'particles' must be an object of arrays")
+    names = _AXES[dim] + ("radius", "material")
+    for name in names:
+        if name not in particles:
+            raise PackingError(f"packing file misses the key 'particles.{name}'")
+        if not isinstance(particles[name], list):
+            kind = "non-empty strings" if name == "material" else "numbers"
+            raise PackingError(f"'particles.{name}' must be a list of {kind}")
+    n = len(particles["radius"])
+    for name in names:
+        if len(particles[name]) != n:
+            raise PackingError(
+                f"'particles.{name}' has {len(particles[name])} entries, 'radius' has {n}"
+            )
+    if n > MAX_PARTICLES:
+        raise PackingError(f"the packing holds {n} particles; at most {MAX_PARTICLES} are read")
     columns = [_numbers(particles, k) for k in _AXES[dim] + ("radius",)]
-    if "material" not in particles:
-        raise PackingError("packing file misses the key 'particles.material'")
     material = particles["material"]
-    n = len(columns[-1])
-    for name, col in zip(_AXES[dim] + ("radius", "material"), [*columns, material], strict=True):
-        if len(col) != n:
-            raise PackingError(f"'particles.{name}' has {len(col)} entries, 'radius' has {n}")
     if not all(isinstance(m, str) and m for m in material):
         raise PackingError("'particles.material' must hold non-empty strings")
     mirror = data["die"].get("mirror_walls", False)
@@ -121,13 +140,16 @@ def from_dict(data: Any) -> Packing:
     unknown = sorted(set(data["die"]) - set(die_keys) - {"mirror_walls"})
     if unknown:
         raise PackingError(f"unknown key(s) in 'die': {', '.join(unknown)}")
+    meta = data.get("meta", {})
+    if not isinstance(meta, dict):
+        raise PackingError(f"'meta' must be an object, got {type(meta).__name__}")
     die = Die(*die_values[:2], die_values[2] if dim == 3 else None, mirror_walls=mirror)
     packing = Packing(
         die=die,
         centres=np.column_stack(columns[:-1]),
         radii=columns[-1],
         material=np.array(material, dtype=str),
-        meta=dict(data.get("meta", {})),
+        meta=dict(meta),
     )
     return packing.validate()
 
@@ -135,38 +157,51 @@ def from_dict(data: Any) -> Packing:
 def load(path: str | os.PathLike) -> Packing:
     """Read and validate a packing file; :class:`PackingError` names any problem."""
     try:
-        text = Path(path).read_text()
+        text = Path(path).read_text(encoding="utf-8")
     except OSError as e:
         raise PackingError(f"cannot read packing file {path}: {e.strerror}") from None
+    except UnicodeDecodeError as e:
+        raise PackingError(f"{path} is not UTF-8 text (byte {e.start}): not a packing") from None
+    return loads(text, source=str(path))
+
+
+def loads(text: str, source: str = "the packing text") -> Packing:
+    """Parse and validate packing JSON text; :class:`PackingError` names any problem, prefixed
+    by ``source`` (the file name)."""
     try:
         data = json.loads(text)
     except json.JSONDecodeError as e:
-        raise PackingError(f"{path} is not valid JSON: {e}") from None
+        raise PackingError(f"{source} is not valid JSON: {e}") from None
+    except (ValueError, RecursionError) as e:  # an integer of > 4300 digits, nesting too deep
+        raise PackingError(f"{source} is not a readable packing: {e!s:.100}") from None
     try:
         return from_dict(data)
     except PackingError as e:
-        raise PackingError(f"{path}: {e}") from None
+        raise PackingError(f"{source}: {e}") from None
 
 
-def _number(obj: Any, key: str, where: str) -> float:
-    if not isinstance(obj, dict) or key not in obj:
+def _number(obj: dict, key: str, where: str) -> float:
+    if key not in obj:
         raise PackingError(f"packing file misses the key '{where}.{key}'")
     value = obj[key]
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise PackingError(f"'{where}.{key}' must be a finite number, got {value!r}")
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not _finite(value):
+        raise PackingError(f"'{where}.{key}' must be a finite number, got {value!r:.60}")
     return float(value)
 
 
+def _finite(value: int | float) -> bool:
+    """Whether a JSON number is finite as a float (an integer beyond 1.8e308 is not)."""
+    try:
+        return math.isfinite(value)
+    except OverflowError:
+        return False
+
+
 def _numbers(particles: dict, key: str) -> np.ndarray:
-    if key not in particles:
-        raise PackingError(f"packing file misses the key 'particles.{key}'")
     values = particles[key]
-    if not isinstance(values, list) or not all(
-        isinstance(v, (int, float)) and not isinstance(v, bool) for v in values
-    ):
+    if not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in values):
         raise PackingError(f"'particles.{key}' must be a list of numbers")
-    arr = np.array(values, dtype=float)
-    bad = np.flatnonzero(~np.isfinite(arr))
-    if bad.size:
-        raise PackingError(f"'particles.{key}' of particle {bad[0]} is not finite")
-    return arr
+    finite = [_finite(v) for v in values]
+    if not all(finite):
+        raise PackingError(f"'particles.{key}' of particle {finite.index(False)} is not finite")
+    return np.array(values, dtype=float)

@@ -11,6 +11,7 @@ from mpfem.fits.laws import fit_law
 from mpfem.fits.result import FitError, FitResult, Law
 from mpfem.results.files import HISTORY, read_history
 
+_NUMBERS = (int, float, np.integer, np.floating)
 DENSITY_COLUMN = "relative_density"
 PRESSURE_COLUMN = "punch_pressure_MPa"
 
@@ -39,7 +40,15 @@ def history_points(rows: list[dict], stage: str | None = "load") -> tuple[np.nda
     -------
     relative_density, pressure : ndarray, shape (n,)
         In row order.
+
+    Raises
+    ------
+    FitError
+        Rows that are not dicts, no rows (of the stage), a missing column, or a cell that is
+        missing, empty, None or not a number (the row and column named).
     """
+    if not isinstance(rows, list) or not all(isinstance(row, dict) for row in rows):
+        raise FitError("the history must be a list of rows (dicts of column: value)")
     if stage is not None:
         stages = sorted({str(row.get("stage", "")) for row in rows})
         rows = [row for row in rows if row.get("stage") == stage]
@@ -54,8 +63,13 @@ def history_points(rows: list[dict], stage: str | None = "load") -> tuple[np.nda
             if column not in row:
                 raise FitError(f"the history has no column {column!r}")
             cell = row[column]
-            if isinstance(cell, str) or cell is None:
-                raise FitError(f"history row {i} ({stage or 'any'} stage): {column} = {cell!r}")
+            if isinstance(cell, bool) or not isinstance(
+                cell, (int, float, np.integer, np.floating)
+            ):
+                raise FitError(
+                    f"history row {i} ({stage or 'any'} stage): {column} = {cell!r} is not a "
+                    "number (a damaged or cut history.csv: run the case again)"
+                )
             values[i, j] = cell
     return values[:, 0], values[:, 1]
 
