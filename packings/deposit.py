@@ -71,6 +71,10 @@ MAX_VIBRATION_STEPS = 1_000_000
 # insertion tests every new disc against all placed ones); far above what a run can mesh.
 MAX_DEPOSIT_DISCS = 20_000
 DEPOSIT_SECONDS_PER_DISC = 0.06
+# The widest die, in mean diameters: pymunk's coordinates (floats in mean diameters) resolve a
+# disc's motion to 1e-10 of its size there; a die 1e300 mm wide for 1 mm discs never settled
+# (200,000 steps, then SettlingError).
+MAX_WIDTH_DIAMETERS = 1e6
 
 
 class SettlingError(RuntimeError):
@@ -140,6 +144,12 @@ def deposit(
     width = default_width(d) if width is None else float(width)
     if not np.isfinite(width) or width <= d.max():
         raise ValueError(f"die width {width} mm must exceed the largest diameter {d.max()} mm")
+    if width > MAX_WIDTH_DIAMETERS * d.mean():
+        raise ValueError(
+            f"die width {width:g} mm is {width / d.mean():.3g} mean diameters; the limit is "
+            f"{MAX_WIDTH_DIAMETERS:.0e} (the simulation's floats lose the discs' motion beyond "
+            "it): give a narrower die (--width, mm)"
+        )
     material = _materials(materials, n)
     rho = _densities(densities, material)
     mu_punch = friction if punch_friction is None else punch_friction

@@ -137,6 +137,7 @@ def test_console_traceback_only_with_debug(tmp_path):
             "needs 9.9e+12 pymunk time steps (duration / dt",
         ),
         ("random --n 20 --diameter 1 --vibrate --frequency 1e12", "the limit is 1e+06 steps"),
+        ("random --n 5 --diameter 1 --width 1e300", "is 1e+300 mean diameters; the limit is 1e+06"),
     ],
 )
 def test_absurd_pack_sizes_are_refused(argv, message, tmp_path, capsys):
