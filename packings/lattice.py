@@ -24,9 +24,9 @@ Densities against the paper cu-packings-2d (box measure: solid area / die width 
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
-from functools import cached_property
+from functools import cached_property, partial
 
 import numpy as np
 
@@ -45,18 +45,34 @@ MAX_LATTICE_DISCS = 10_000_000
 
 @dataclass(frozen=True)
 class _Candidate:
+    """An arrangement: its centres (in diameters, lowest/leftmost surfaces at 1/2), or its disc
+    count and extent with a function that builds the centres when it is chosen."""
+
     rows: int
     columns: int
     variant: str
-    centres: np.ndarray  # in units of the diameter, lowest/leftmost surfaces at 0
+    built: np.ndarray | None
+    count: int | None = None
+    known_extent: np.ndarray | None = None
+    build: Callable[[], np.ndarray] | None = None
+
+    @cached_property
+    def centres(self) -> np.ndarray:
+        return self.built if self.built is not None else self.build()
+
+    @property
+    def n_discs(self) -> int:
+        return len(self.built) if self.built is not None else int(self.count)
 
     @cached_property
     def extent(self) -> np.ndarray:
+        if self.known_extent is not None:
+            return self.known_extent
         return self.centres.max(axis=0) + 0.5
 
     @property
     def density(self) -> float:
-        return len(self.centres) * np.pi / 4.0 / float(np.prod(self.extent))
+        return self.n_discs * np.pi / 4.0 / float(np.prod(self.extent))
 
     @property
     def squareness(self) -> float:
@@ -192,7 +208,7 @@ def _best(candidates: Iterator[_Candidate], n: int | None) -> _Candidate | None:
     """
     best_die_like, best_any = None, None
     for candidate in candidates:
-        if n is not None and len(candidate.centres) != n:
+        if n is not None and candidate.n_discs != n:
             continue
         key = (round(candidate.density, 12), -candidate.squareness)
         if best_any is None or key > best_any[0]:
@@ -311,12 +327,35 @@ def _honeycomb_candidates(n, rows=None, columns=None) -> Iterator[_Candidate]:
                 if n is not None and counts[parity, phase][k] != n:
                     continue
                 keep = (a - j - phase) % 3 != 0
-                if not keep.any():
+                count = int(np.count_nonzero(keep))
+                if not count:
                     continue
-                pts = np.column_stack([x[keep], j[keep] * SQRT3 / 2])
-                for variant, p in (("horizontal rows", pts), ("vertical rows", pts[:, ::-1])):
-                    p = p - p.min(axis=0) + 0.5
-                    yield _Candidate(r, c, f"{variant}, empty-site phase {phase}", p)
+                # The extent of a built candidate, max(p) + 1/2 with p = pts - min(pts) + 1/2,
+                # is ((max - min) + 1/2) + 1/2 to the last bit (rounding is monotonic).
+                xs, js = x[keep], j[keep]
+                span_x = (xs.max() - xs.min() + 0.5) + 0.5
+                span_y = (js.max() * SQRT3 / 2 - js.min() * SQRT3 / 2 + 0.5) + 0.5
+                for variant, extent in (
+                    ("horizontal rows", np.array([span_x, span_y])),
+                    ("vertical rows", np.array([span_y, span_x])),
+                ):
+                    yield _Candidate(
+                        r,
+                        c,
+                        f"{variant}, empty-site phase {phase}",
+                        None,
+                        count=count,
+                        known_extent=extent,
+                        build=partial(_honeycomb_centres, xs, js, variant == "vertical rows"),
+                    )
+
+
+def _honeycomb_centres(xs: np.ndarray, js: np.ndarray, vertical: bool) -> np.ndarray:
+    """Centres of the kept sites (x, row index), shifted to touch the walls at 1/2."""
+    pts = np.column_stack([xs, js * SQRT3 / 2])
+    if vertical:
+        pts = pts[:, ::-1]
+    return pts - pts.min(axis=0) + 0.5
 
 
 # The kept sites of a honeycomb row repeat every 6 sites along the row and every 12 rows: the

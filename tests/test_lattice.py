@@ -204,29 +204,38 @@ def test_honeycomb_counts_match_built_candidates():
 
 @pytest.mark.parametrize("kind", sorted(TWINS))
 def test_search_builds_only_shapes_of_n_discs(kind, monkeypatch):
-    """Near-linear search: for n = 10^4 a generator builds only candidates of exactly n discs,
-    at most 400 of them (the first search built all 5 n = 50,000 shapes, each of about n discs:
-    quadratic)."""
-    built = []
+    """Near-linear search: for n = 10^4 a generator makes only candidates of exactly n discs,
+    at most 400 of them, and builds the centres of the chosen one alone where it can count and
+    measure without them (honeycomb); the first search built all 5 n = 50,000 shapes, each of
+    about n discs: quadratic."""
+    made, built = [], []
     original = lattice._Candidate.__init__
 
     def counting(self, *args, **kwargs):
         original(self, *args, **kwargs)
-        built.append(len(self.centres))
+        made.append(self.n_discs)
 
     monkeypatch.setattr(lattice._Candidate, "__init__", counting)
+    monkeypatch.setattr(
+        lattice, "_honeycomb_centres", lambda *a: built.append(1) or honeycomb_centres(*a)
+    )
     getattr(lattice, kind)(10_000, 1.0)
-    assert built and set(built) == {10_000}
-    assert len(built) <= 400
+    assert made and set(made) == {10_000}
+    assert len(made) <= 400
+    assert len(built) == (1 if kind == "honeycomb" else 0)
+
+
+honeycomb_centres = lattice._honeycomb_centres
 
 
 def test_large_lattice_is_fast():
-    """10^5 square and HCP discs in 20 s together on a shared core (measured: 1.2 s and 1.6 s;
-    the quadratic search took 8.5 s for 10^4 square discs, over 13 minutes for 10^4 HCP)."""
+    """10^5 discs of each lattice in 30 s together on a shared core (measured in-process:
+    square 0.7 s; the quadratic search took 22 s for 10^4 square discs, 91 s for 2 x 10^4,
+    over 13 minutes for 10^4 HCP)."""
     start = time.perf_counter()
-    for generator in (lattice.tetragonal, lattice.hcp):
+    for generator in (lattice.tetragonal, lattice.hcp, lattice.honeycomb):
         assert generator(100_000, 1.0).n_particles == 100_000
-    assert time.perf_counter() - start < 20.0
+    assert time.perf_counter() - start < 30.0
 
 
 @pytest.mark.parametrize(
