@@ -147,3 +147,27 @@ def test_accuracy_chooses_the_cheapest_charted_fineness():
         parse_scene(BASE.replace("fineness = 12", "accuracy = 0.001", 1))
     with pytest.raises(SceneError, match="structured meshes only"):
         parse_scene(BASE.replace("fineness = 12", 'accuracy = 0.2\nkind = "gmsh"', 1))
+
+
+def _without_table(key: str) -> str:
+    """BASE with its [key] table (header and keys up to the next table) removed."""
+    kept, skipping = [], False
+    for line in BASE.splitlines():
+        if line.startswith("["):
+            skipping = line == f"[{key}]"
+        if not skipping:
+            kept.append(line)
+    return "\n".join(kept) + "\n"
+
+
+@pytest.mark.parametrize("key", ["contact", "mesh", "loading", "solver", "output"])
+def test_a_table_given_as_a_value_is_refused(key):
+    """A scene table written as a value (contact = 3 before the first table, ...) is a
+    SceneError naming the table, not a TypeError or AttributeError from inside the parser
+    (found by the fuzz test of tests/test_fuzz_readers.py); so is a material law given as a
+    list (unhashable)."""
+    text = f"{key} = 3\n" + _without_table(key)
+    with pytest.raises(SceneError, match=rf"\[{key}\] must be a table"):
+        parse_scene(text)
+    with pytest.raises(SceneError, match=r"\[materials.Cu\] law must be one of"):
+        parse_scene(BASE.replace('law = "power"', "law = []"))

@@ -72,11 +72,11 @@ def parse_scene(text: str, base: str | os.PathLike = ".") -> Scene:
     return Scene(
         packing_file=Path(base) / packing["file"],
         materials=_materials(_table(data, "materials")),
-        contact=_contact(data.get("contact", {})),
-        mesh=_mesh(data.get("mesh", {})),
-        loading=_loading(data.get("loading", {})),
-        solver=_solver(data.get("solver", {})),
-        output=_output(data.get("output", {})),
+        contact=_contact(_optional_table(data, "contact")),
+        mesh=_mesh(_optional_table(data, "mesh")),
+        loading=_loading(_optional_table(data, "loading")),
+        solver=_solver(_optional_table(data, "solver")),
+        output=_output(_optional_table(data, "output")),
         source=text,
     )
 
@@ -86,6 +86,11 @@ def _table(data: dict, key: str) -> dict:
     if not isinstance(value, dict):
         raise SceneError(f"[{key}] must be a table")
     return value
+
+
+def _optional_table(data: dict, key: str) -> dict:
+    """The table ``key`` of the scene, empty where absent; a value that is no table is refused."""
+    return _table(data, key) if key in data else {}
 
 
 def _known(table: dict, allowed: set[str], where: str) -> None:
@@ -132,7 +137,7 @@ def _materials(table: dict) -> dict[str, MaterialSpec]:
         where = f"materials.{label}"
         if not isinstance(spec, dict):
             raise SceneError(f"[{where}] must be a table")
-        if spec.get("law") not in LAWS:
+        if not isinstance(spec.get("law"), str) or spec["law"] not in LAWS:
             raise SceneError(f"[{where}] law must be one of {', '.join(map(repr, LAWS))}")
         cls, names = LAWS[spec["law"]]
         _known(spec, {"law", "density", *names}, where)
