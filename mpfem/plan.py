@@ -341,8 +341,8 @@ def plan_scene(scene: Scene, packing: packings.Packing) -> Plan:
 
 
 def _count(value: float) -> int:
-    """``ceil(value)`` as an int, capped at 1e300 (a step of 1e-320 s gives an infinite count)."""
-    return math.ceil(min(value, 1e300))
+    """``ceil(value)`` as an int, capped at 1e306 (a step of 1e-320 s gives an infinite count)."""
+    return math.ceil(min(value, 1e306))
 
 
 def with_fineness(scene: Scene, fineness: float, rotation: float | None = None) -> Scene:
