@@ -245,17 +245,7 @@ def _toml_text(document) -> str | None:
         return None
 
 
-SCENE_ESCAPES = pytest.mark.xfail(
-    strict=True,
-    raises=(TypeError, AttributeError),
-    reason="mpfem/scene/parse.py (not this test's to fix): a scene table given as a value "
-    "(contact = nan, [mesh]/[loading]/[output] as a number or list) is a TypeError in _known; "
-    "[solver] as a value a TypeError/AttributeError in _solver; materials.X.law = [] a "
-    "TypeError (unhashable) in _materials. Remove this mark when they are SceneErrors.",
-)
-
-
-@pytest.mark.parametrize("kind", [pytest.param("scene", marks=SCENE_ESCAPES), "sweep"])
+@pytest.mark.parametrize("kind", ["scene", "sweep"])
 def test_mutated_toml_documents(kind, folder):
     """Scene and sweep files with one value replaced by a wrong type, NaN, inf, a negative or
     huge number, a nested list or table, a date; one key deleted; or one unknown key added."""
