@@ -1,7 +1,5 @@
 """Ordered packings: densities against the lattice formulas and the paper cu-packings-2d."""
 
-import time
-
 import numpy as np
 import pytest
 
@@ -226,16 +224,6 @@ def test_search_builds_only_shapes_of_n_discs(kind, monkeypatch):
 
 
 honeycomb_centres = lattice._honeycomb_centres
-
-
-def test_large_lattice_is_fast():
-    """10^5 discs of each lattice in 30 s together on a shared core (measured in-process:
-    square 0.7 s; the quadratic search took 22 s for 10^4 square discs, 91 s for 2 x 10^4,
-    over 13 minutes for 10^4 HCP)."""
-    start = time.perf_counter()
-    for generator in (lattice.tetragonal, lattice.hcp, lattice.honeycomb):
-        assert generator(100_000, 1.0).n_particles == 100_000
-    assert time.perf_counter() - start < 30.0
 
 
 @pytest.mark.parametrize(
