@@ -36,6 +36,12 @@ def add_sweep_parser(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--retry-failed", action="store_true", help="rerun runs recorded as failed")
     p.add_argument("--quiet", action="store_true", help="no progress lines, only the table")
+    p.add_argument(
+        "--log",
+        metavar="FILE",
+        help="append the runs' timestamped status lines (every 10 s per run) to FILE, also "
+        "with --quiet",
+    )
 
 
 def sweep_command(args: argparse.Namespace) -> None:
@@ -52,7 +58,17 @@ def sweep_command(args: argparse.Namespace) -> None:
         changes["retry_failed"] = True
     if changes:
         spec = dataclasses.replace(spec, **changes)
-    results = run_sweep(spec, args.output, progress=None if args.quiet else print)
+    if args.log:
+        from mpfem.progress import LogLines
+
+        try:
+            open(args.log, "a").close()
+        except OSError as e:
+            raise OSError(f"cannot open the log file {args.log}: {e.strerror}") from None
+        progress = LogLines(args.log, echo=not args.quiet)
+    else:
+        progress = None if args.quiet else print
+    results = run_sweep(spec, args.output, progress=progress)
     if args.quiet:
         print(sweep_table(results, list(spec.vary)))
     failed = sum(result.status == "failed" for result in results)

@@ -297,6 +297,25 @@ class RunProgress:
             self._log = None
 
 
+class LogLines:
+    """A line writer that appends each line, timestamped, to a file and optionally prints it.
+
+    Picklable (it holds the path, not an open file), so sweep workers in other processes can
+    write into one log: each line is one append (O_APPEND), whole lines do not interleave.
+    """
+
+    def __init__(self, path: str, echo: bool = True) -> None:
+        self.path = str(path)
+        self.echo = echo
+
+    def __call__(self, line: str) -> None:
+        """Append ``line`` to the file (and print it when echoing)."""
+        if self.echo:
+            print(line, flush=True)
+        with open(self.path, "a", encoding="utf-8") as f:
+            f.write(f"{time.strftime('%Y-%m-%d %H:%M:%S')}  {line}\n")
+
+
 def as_sink(progress: ProgressSink | Callable[[str], None] | None) -> ProgressSink:
     """The progress sink for what a caller gave: None (silent), a sink, or a line writer."""
     if progress is None:

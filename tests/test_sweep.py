@@ -144,13 +144,15 @@ def test_rerun_is_cached_and_leaves_runs_alone(folder, friction_sweep):
 def test_cli_records_a_failed_run_and_goes_on(folder, tmp_path, capfd):
     """Through ``mpfem sweep``: friction -1 is recorded failed with the scene's message naming
     friction (summary.csv, error.txt), the other run completes, the command exits 0 and says
-    how many failed; progress lines from the worker carry the run id."""
+    how many failed; progress lines from the worker carry the run id, on the terminal and,
+    timestamped, in the --log file."""
     sweep = tmp_path / "bad.toml"
     sweep.write_text(
         SWEEP.replace("[0.1, 0.2]", "[0.3, -1.0]").replace('"base.toml"', f'"{folder}/base.toml"')
     )
     output = tmp_path / "out"
-    assert main(["sweep", str(sweep), "-o", str(output), "--workers", "1"]) == 0
+    log = tmp_path / "sweep.log"
+    assert main(["sweep", str(sweep), "-o", str(output), "--workers", "1", "--log", str(log)]) == 0
     out = capfd.readouterr().out
     rows = _csv(output / "summary.csv")
     assert [row["status"] for row in rows] == ["completed", "failed"]
@@ -158,6 +160,9 @@ def test_cli_records_a_failed_run_and_goes_on(folder, tmp_path, capfd):
     error = (output / "runs" / rows[1]["id"] / "error.txt").read_text()
     assert error.strip() == rows[1]["error"]
     assert f"[{rows[0]['id']}]    load   0.0%  step" in out
+    logged = log.read_text()
+    assert f"  [{rows[0]['id']}]    load   0.0%  step" in logged
+    assert f"[{rows[1]['id']}] failed" in logged
     assert "2 runs, 1 failed" in out
 
 
