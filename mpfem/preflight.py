@@ -174,12 +174,15 @@ def plan_lines(result: plan.Plan, available: float | None) -> list[str]:
             f"{result.stable_step:.3g} s)"
         )
     room = f" of {_bytes(available)} available" if available is not None else ""
+    wall = f"about {_duration(result.wall_time)}"
+    if result.wall_time_upper is not None:  # increments above the calibration's cut back
+        wall += f", up to {_duration(result.wall_time_upper)} with cutbacks"
     return [
         f"plan: {len(mesh.elements)} particles, {mesh.n_elements} elements, {mesh.n_nodes} "
         f"nodes, {mesh.n_dofs} DOFs; punch travel {result.travel:.4g} mm at {speed:g} mm/s"
         f"{speed_note}",
-        f"  {scene.solver.kind}: {steps}, wall time about {_duration(result.wall_time)}, "
-        f"memory about {_bytes(result.memory)}{room} (estimates: mpfem plan)",
+        f"  {scene.solver.kind}: {steps}, wall time {wall} (loading and hold, no start-up or "
+        f"release), memory about {_bytes(result.memory)}{room} (estimates: mpfem plan)",
     ]
 
 
