@@ -216,3 +216,22 @@ def test_resume_with_a_damaged_series_pvd_is_a_resume_error(tmp_path, damage):
     pvd.write_text(damage(pvd.read_text()))
     with pytest.raises(ResumeError, match="series.pvd"):
         open_for_resume(tmp_path)
+
+
+def test_checkpoint_without_solver_arrays_is_a_resume_error():
+    """A checkpoint holding mpfem's counters but not the solver's arrays (another solver kind or
+    version, or hand-made) is refused as a ResumeError naming the missing entry, not a KeyError
+    from deep in the state rebuild."""
+    import packings
+    from mpfem.compaction import run_compaction
+    from mpfem.results.recorder import MemoryRecorder
+    from mpfem.scene import parse_scene
+    from tests.cu_material import CU_MATERIAL
+
+    scene = parse_scene(
+        '[packing]\nfile = "p.json"\n' + CU_MATERIAL + "[mesh]\nfineness = 6\n"
+        "[loading]\ntarget_density = 0.85\n"
+    )
+    packing = packings.tetragonal(n=1, diameter=2.0, material="Cu")
+    with pytest.raises(ResumeError, match="the checkpoint lacks 'contacts.body_multiplier'"):
+        run_compaction(scene, packing, MemoryRecorder(), resume={"step": np.array(3)})

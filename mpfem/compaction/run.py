@@ -24,6 +24,7 @@ from mpfem.compaction.model import CompactionModel, build_model, evaluate_contac
 from mpfem.compaction.options import ExplicitOptions, parse_options
 from mpfem.compaction.state import SolverState
 from mpfem.progress import ProgressSink
+from mpfem.results.files import ResumeError
 from mpfem.results.recorder import Recorder
 from mpfem.scene import Scene
 
@@ -92,13 +93,19 @@ def run_compaction(
     explicit = isinstance(options, ExplicitOptions)
     setup = ExplicitSetup(model, options) if explicit else None
     if resume is not None:
-        state = SolverState.from_checkpoint(resume)
+        try:
+            state = SolverState.from_checkpoint(resume)
+            log.restore(resume)
+        except KeyError as missing:
+            raise ResumeError(
+                f"the checkpoint lacks {missing}: it was written by another solver kind or "
+                "mpfem version, or is damaged; start the run again"
+            ) from None
         if state.nodes.shape != model.mesh.nodes.shape:
-            raise ValueError(
+            raise ResumeError(
                 f"the checkpoint holds {state.nodes.shape[0]} nodes, the scene's model "
                 f"{model.mesh.n_nodes}: it belongs to another scene or mesh"
             )
-        log.restore(resume)
     else:
         if explicit:
             state = initial_explicit_state(model, options)
