@@ -1,0 +1,87 @@
+"""Peak memory of compaction runs against the planner's estimate (mpfem.plan.memory_bytes).
+
+    python benchmarks/bench_memory.py [N ...]     # default: 1 64 256 1024 discs
+
+One process per solver and size (the peak resident set, ``ru_maxrss``, is per process): the
+tetragonal Cu packing of N discs at fineness 12, unturned (108 elements, 121 nodes a disc), run
+with a recorder that keeps nothing; explicit 200 steps at 2000 mm/s, implicit 3 increments with
+max_iterations 3 and no cutbacks (the first factorisations are the implicit peak). Prints the
+elements, the measured peak (MB), the estimate (MB) and their ratio. The constants of
+:mod:`mpfem.plan` (MEMORY_BASE_BYTES, EXPLICIT_ELEMENT_BYTES, IMPLICIT_ELEMENT_BYTES) are the
+largest per-element figures of this benchmark rounded up, so the ratio estimate / peak should
+stay >= 1; rerun it on a new machine or after a solver change and update them.
+"""
+
+from __future__ import annotations
+
+import resource
+import subprocess
+import sys
+
+from mpfem.plan import memory_bytes
+
+
+def _peak(kind: str, n: int) -> tuple[int, float]:
+    """(elements, peak resident MB) of one run in this process."""
+    import packings
+    from mpfem.compaction import CompactionError, run_compaction
+    from mpfem.results.recorder import MemoryRecorder
+
+    sys.path.insert(0, "benchmarks")
+    from cu_scene import cu_scene
+
+    solver = f'kind = "{kind}"\n' + (
+        "max_steps = 3\nmax_iterations = 3\nmax_cutbacks = 0"
+        if kind == "implicit"
+        else "max_steps = 200"
+    )
+    scene = cu_scene(
+        12,
+        "target_density = 0.95\npunch_speed = 2000.0\nunload = false",
+        solver,
+        output="record_every = 1000000\nfields_every = 1000000\ncheckpoint_every = 1e9",
+    )
+
+    class Keeper(MemoryRecorder):
+        def record(self, row: dict) -> None:
+            pass
+
+        def snapshot(self, fields) -> None:
+            pass
+
+    recorder = Keeper()
+    packing = packings.tetragonal(n=n, diameter=2.0, material="Cu")
+    try:
+        summary = run_compaction(scene, packing, recorder, progress=None)
+    except CompactionError:
+        summary = recorder.summary
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+    return int(summary["model"]["elements"]), peak
+
+
+def main(sizes: list[int]) -> None:
+    """Print measured peak and estimate for each solver and size (one subprocess each)."""
+    header = ("solver", "discs", "elements", "peak MB", "estimate MB", "ratio")
+    print(" ".join(f"{h:>{w}}" for h, w in zip(header, (8, 6, 9, 9, 12, 6), strict=True)))
+    for kind in ("explicit", "implicit"):
+        for n in sizes:
+            out = subprocess.run(
+                [sys.executable, __file__, "--one", kind, str(n)],
+                capture_output=True,
+                text=True,
+                check=True,
+            ).stdout.split()
+            elements, peak = int(out[0]), float(out[1])
+            estimate = memory_bytes(kind, elements) / 1e6
+            print(
+                f"{kind:>8} {n:6d} {elements:9d} {peak:9.1f} {estimate:12.1f} "
+                f"{estimate / peak:6.2f}"
+            )
+
+
+if __name__ == "__main__":
+    if sys.argv[1:2] == ["--one"]:
+        elements, peak = _peak(sys.argv[2], int(sys.argv[3]))
+        print(elements, peak)
+    else:
+        main([int(a) for a in sys.argv[1:]] or [1, 64, 256, 1024])
