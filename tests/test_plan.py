@@ -166,12 +166,19 @@ def test_upper_wall_time_for_large_increments():
 
 def test_implicit_count_matches_an_easy_run():
     """On a run whose increments all converge easily (no cutbacks), the solver takes exactly the
-    planned number of increments (hold increments included)."""
-    the_scene = scene(fineness=6, target="target_density = 0.80", hold=0.01)
+    planned number of increments (hold increments included). "Easy" is made to hold with a
+    margin rather than by luck: this run's increments take at most 7 Newton iterations here, one
+    above the default easy limit of 6, so the scene sets easy_iterations = 10 and the test checks
+    that every increment stayed within it (another BLAS may change an iteration or two)."""
+    the_scene = scene(
+        fineness=6, target="target_density = 0.80", hold=0.01, options="easy_iterations = 10"
+    )
     packing = packings.tetragonal(n=4, diameter=2.0, material="Cu")
     result = plan.plan_scene(the_scene, packing)
-    summary = run_compaction(the_scene, packing, MemoryRecorder(), progress=None)
+    recorder = MemoryRecorder()
+    summary = run_compaction(the_scene, packing, recorder, progress=None)
     assert summary["statistics"]["cutbacks"] == 0
+    assert max(row["iterations"] for row in recorder.rows) <= 10
     assert summary["statistics"]["steps"] == result.steps
 
 
