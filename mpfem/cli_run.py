@@ -15,6 +15,7 @@ from mpfem.preflight import preflight
 from mpfem.progress import RunProgress
 from mpfem.results import folder as run_folder
 from mpfem.results.files import FileRecorder, open_for_resume
+from mpfem.results.replace import NewRun
 from mpfem.scene import Scene, SceneError, load_scene
 
 DENSITY_LEVELS = (0.80, 0.85, 0.90, 0.95, 0.97, 0.99)
@@ -82,7 +83,7 @@ def run_command(args: argparse.Namespace) -> None:
     packing = packings.load(scene.packing_file)
     plan = preflight(scene, packing, force=args.force)
     protected = {"the scene file": Path(args.scene), "the packing file": scene.packing_file}
-    with run_folder.NewRun(args.output, overwrite=args.overwrite, protected=protected) as run:
+    with NewRun(args.output, overwrite=args.overwrite, protected=protected) as run:
         run.write_inputs(scene.source, packings.io.dumps(packing).encode())
         _say(plan, args)
         if run.replaces and not args.quiet:

@@ -16,30 +16,26 @@ The rules:
 - :func:`remove` (``--overwrite``) deletes only a folder that carries the marker, holds nothing
   but :data:`RUN_FILES` (and ``fields/`` snapshots), is neither the working directory nor holds
   it or an input file, and no other process holds;
-- :class:`NewRun` writes a run that replaces an earlier one into a hidden sibling folder and
-  swaps the two (one ``renameat2(RENAME_EXCHANGE)`` where Linux offers it) only once the new
-  run has written its first checkpoint or its summary: an invalid scene, a crash or Ctrl-C
-  before that leaves the earlier run as it was; after that, the new run can be resumed;
+- :class:`mpfem.results.replace.NewRun` writes a run that replaces an earlier one into a hidden
+  sibling folder and swaps the two (one ``renameat2(RENAME_EXCHANGE)`` where Linux offers it)
+  only once the new run has written its first checkpoint or its summary: an invalid scene, a
+  crash or Ctrl-C before that leaves the earlier run as it was; after that, it can be resumed;
 - :func:`lock_for_resume` refuses a folder without the marker, one that another process is
   writing, and one whose scene.toml or packing.json changed since the run started.
 """
 
 from __future__ import annotations
 
-import ctypes
 import datetime
-import errno
 import fcntl
-import glob
 import hashlib
 import json
 import os
 import re
 import shutil
-import tempfile
 from pathlib import Path
 
-from mpfem.results.files import CHECKPOINT, HISTORY, FileRecorder, ResumeError
+from mpfem.results.files import CHECKPOINT, HISTORY, ResumeError
 from packings.io import atomic_write_bytes
 
 MARKER = ".mpfem-run"
@@ -283,7 +279,7 @@ def remove(folder: str | os.PathLike, protected: dict[str, Path] | None = None) 
         shutil.rmtree(folder)
 
 
-def _remove_run_files(folder: Path, created: bool) -> None:
+def remove_run_files(folder: Path, created: bool) -> None:
     """Delete what a run wrote into ``folder`` (and the folder if this process created it)."""
     for path in sorted(folder.iterdir()):
         if _is_run_file(Path(path.name)) and path.is_dir():
@@ -292,167 +288,3 @@ def _remove_run_files(folder: Path, created: bool) -> None:
             path.unlink()
     if created and not any(folder.iterdir()):
         folder.rmdir()
-
-
-def exchange(first: Path, second: Path) -> None:
-    """Swap two folders: one atomic ``renameat2(RENAME_EXCHANGE)`` on Linux, otherwise two
-    renames (between which ``second`` is briefly absent)."""
-    libc = ctypes.CDLL(None, use_errno=True)
-    renameat2 = getattr(libc, "renameat2", None)
-    if renameat2 is not None:
-        at_cwd, rename_exchange = -100, 2
-        if renameat2(at_cwd, os.fsencode(first), at_cwd, os.fsencode(second), rename_exchange) == 0:
-            return
-        code = ctypes.get_errno()
-        if code not in (errno.EINVAL, errno.ENOSYS, errno.ENOTSUP):
-            raise OSError(code, f"cannot swap {first} and {second}: {os.strerror(code)}")
-    parked = first.with_name(first.name + ".parked")
-    os.rename(second, parked)
-    os.rename(first, second)
-    os.rename(parked, first)
-
-
-class NewRun:
-    """The output folder of a new run: created, or an earlier run replaced atomically.
-
-    Use as a context manager around the run, after the inputs have been validated: entering
-    checks and locks the target (and for a replacement makes the hidden sibling
-    ``.NAME.mpfem-new-*`` the run writes into); :meth:`recorder` gives the run's recorder,
-    which swaps the sibling in at its first checkpoint or summary (:attr:`saved`). Leaving on
-    an exception before that removes what the new run wrote and keeps the earlier run.
-
-    Parameters
-    ----------
-    target : path-like
-        The output folder (``-o``).
-    overwrite : bool
-        Replace an earlier run there (:func:`check_removable` decides whether it may go).
-    protected : dict of str -> Path, optional
-        Paths the replaced folder must not hold, by description (the scene and packing files).
-    """
-
-    def __init__(
-        self,
-        target: str | os.PathLike,
-        *,
-        overwrite: bool = False,
-        protected: dict[str, Path] | None = None,
-    ) -> None:
-        self.target = Path(target)
-        self.overwrite = overwrite
-        self.protected = dict(protected or {})
-        self.folder = self.target
-        self.saved = False
-        self.replaces = False
-        self._created = False
-        self._locks: list[FolderLock] = []
-
-    def __enter__(self) -> NewRun:
-        target = self.target
-        if target.is_dir() and any(target.iterdir()) and self.overwrite:
-            if (target / LOCK).is_file():  # name a live writer before anything else
-                self._locks.append(lock(target))
-            staging = None
-            try:
-                check_removable(target, self.protected)
-                if not self._locks:
-                    self._locks.append(lock(target))
-                check_removable(target, self.protected)  # under the lock: as it stays
-                _remove_stale_siblings(target)
-                staging = Path(
-                    tempfile.mkdtemp(prefix=f".{target.name}.mpfem-new-", dir=target.parent)
-                )
-                staging.chmod(0o777 & ~_umask())
-                self._locks.append(create(staging))
-            except BaseException:
-                self._release()
-                if staging is not None:
-                    shutil.rmtree(staging, ignore_errors=True)
-                raise
-            self.folder, self.replaces = staging, True
-        else:
-            self._created = not target.exists()
-            self._locks.append(create(target))
-        return self
-
-    def write_inputs(self, scene_text: str, packing_bytes: bytes) -> None:
-        """Write scene.toml and packing.json (the inputs as run) and seal them in the marker."""
-        atomic_write_bytes(self.folder / "scene.toml", scene_text.encode())
-        atomic_write_bytes(self.folder / "packing.json", packing_bytes)
-        seal(self.folder)
-
-    def recorder(self) -> FileRecorder:
-        """The recorder of the run (writes into :attr:`folder`, swaps at its first save)."""
-        return _SwappingRecorder(self)
-
-    def interrupted(self) -> str:
-        """What an interruption of the run leaves, as one line for its user."""
-        if self.saved:
-            return f"interrupted; continue with: mpfem run --resume {self.target}"
-        if self.replaces:
-            return f"interrupted before the first checkpoint: {self.target} keeps the earlier run"
-        return f"interrupted before the first checkpoint: nothing kept to resume in {self.target}"
-
-    def _on_save(self, recorder: FileRecorder) -> None:
-        if self.saved:
-            return
-        self.saved = True
-        if not self.replaces:
-            return
-        staging = self.folder
-        exchange(staging, self.target)
-        self.folder = recorder.folder = self.target
-        shutil.rmtree(staging, ignore_errors=True)  # the earlier run, now under the hidden name
-        self._locks.pop(0).release()
-
-    def __exit__(self, exc_type, exc, traceback) -> None:
-        try:
-            if exc_type is not None and not self.saved:
-                if self.replaces:
-                    shutil.rmtree(self.folder, ignore_errors=True)
-                else:
-                    _remove_run_files(self.target, self._created)
-        finally:
-            self._release()
-
-    def _release(self) -> None:
-        for held in self._locks:
-            held.release()
-        self._locks.clear()
-
-
-class _SwappingRecorder(FileRecorder):
-    """A FileRecorder that tells its :class:`NewRun` when it has saved a checkpoint or summary."""
-
-    def __init__(self, run: NewRun) -> None:
-        super().__init__(run.folder)
-        self._run = run
-
-    def checkpoint(self, state: dict) -> None:
-        """Store the state (see :meth:`FileRecorder.checkpoint`), then swap the folder in."""
-        super().checkpoint(state)
-        self._run._on_save(self)
-
-    def finish(self, summary: dict) -> None:
-        """Write history and summary (see :meth:`FileRecorder.finish`), then swap the folder in."""
-        super().finish(summary)
-        self._run._on_save(self)
-
-
-def _remove_stale_siblings(target: Path) -> None:
-    """Delete the hidden siblings of ``target`` that a killed replacement left (no live lock)."""
-    pattern = glob.escape(str(target.parent / f".{target.name}.mpfem-new-")) + "*"
-    for path in map(Path, glob.glob(pattern)):
-        if not path.is_dir() or read_marker(path) is None:
-            continue
-        try:
-            with lock(path):
-                shutil.rmtree(path)
-        except FolderInUse:
-            continue
-
-
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
