@@ -35,11 +35,21 @@ def p_wave_modulus(params: np.ndarray) -> np.ndarray:
     return young * (1.0 - poisson) / ((1.0 + poisson) * (1.0 - 2.0 * poisson))
 
 
+# corner a's successor a + 1 and predecessor a - 1 around a quad (np.roll by -1 and +1)
+NEXT_CORNER = np.array([1, 2, 3, 0])
+PREVIOUS_CORNER = np.array([3, 0, 1, 2])
+
+
 def quad_areas(nodes: np.ndarray, elements: np.ndarray) -> np.ndarray:
     """Signed areas of quads (m,), mm^2 (shoelace)."""
     x = nodes[elements, 0]
     y = nodes[elements, 1]
-    return 0.5 * np.sum(x * np.roll(y, -1, axis=1) - np.roll(x, -1, axis=1) * y, axis=1)
+    return _shoelace(x, y, x[:, NEXT_CORNER], y[:, NEXT_CORNER])
+
+
+def _shoelace(x, y, x_next, y_next) -> np.ndarray:
+    """Signed areas (m,) from corner coordinates (m, 4) and those of the next corners."""
+    return 0.5 * np.sum(x * y_next - x_next * y, axis=1)
 
 
 def element_time_steps(nodes, elements, params, density) -> np.ndarray:
@@ -100,24 +110,33 @@ def bulk_viscosity_force(
     dt: float,
     linear: float,
     quadratic: float,
-) -> np.ndarray:
+    areas_n: np.ndarray | None = None,
+    with_areas: bool = False,
+) -> np.ndarray | tuple[np.ndarray, np.ndarray]:
     """Nodal bulk-viscosity force (n, 2), N/mm, acting like an internal force (see module doc).
 
     density0, area0, modulus : (m,) initial density (tonne/mm^3), area (mm^2), P-wave modulus.
+    areas_n : (m,) the signed areas at ``nodes_n`` (``quad_areas(nodes_n, elements)``) when
+        the caller has them (the explicit solver: the areas of its previous step), mm^2.
+    with_areas : also return the signed areas (m,) at ``nodes``, mm^2 (the next step's areas_n).
     """
-    area = quad_areas(nodes, elements)
-    area_n = quad_areas(nodes_n, elements)
+    x = nodes[elements, 0]
+    y = nodes[elements, 1]
+    x_next, y_next = x[:, NEXT_CORNER], y[:, NEXT_CORNER]
+    area = _shoelace(x, y, x_next, y_next)
+    area_n = quad_areas(nodes_n, elements) if areas_n is None else areas_n
     rate = (area - area_n) / (0.5 * (area + area_n) * dt)
     rho = density0 * area0 / area
     length = np.sqrt(area)
     q = -linear * rho * np.sqrt(modulus / rho) * length * rate
     q += np.where(rate < 0.0, rho * (quadratic * length * rate) ** 2, 0.0)
-    x = nodes[elements, 0]
-    y = nodes[elements, 1]
     # A b_a = 1/2 [y_{a+1} - y_{a-1}, x_{a-1} - x_{a+1}]
-    fx = -0.5 * q[:, None] * (np.roll(y, -1, axis=1) - np.roll(y, 1, axis=1))
-    fy = -0.5 * q[:, None] * (np.roll(x, 1, axis=1) - np.roll(x, -1, axis=1))
-    force = np.zeros((nodes.shape[0], 2))
-    force[:, 0] = np.bincount(elements.ravel(), fx.ravel(), minlength=nodes.shape[0])
-    force[:, 1] = np.bincount(elements.ravel(), fy.ravel(), minlength=nodes.shape[0])
+    fx = -0.5 * q[:, None] * (y_next - y[:, PREVIOUS_CORNER])
+    fy = -0.5 * q[:, None] * (x[:, PREVIOUS_CORNER] - x_next)
+    corners = elements.ravel()
+    force = np.empty((nodes.shape[0], 2))
+    force[:, 0] = np.bincount(corners, fx.ravel(), minlength=nodes.shape[0])
+    force[:, 1] = np.bincount(corners, fy.ravel(), minlength=nodes.shape[0])
+    if with_areas:
+        return force, area
     return force

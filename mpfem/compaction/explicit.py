@@ -105,6 +105,19 @@ class ExplicitSetup:
         self.added_mass_fraction = float(self.mass.sum() / model.node_mass.sum() - 1.0)
         self.area0 = quad_areas(mesh.nodes, mesh.elements)
         self.modulus = p_wave_modulus(model.params)
+        # the configuration whose signed areas were computed last, and those areas: a step's
+        # current configuration is the next step's t_n (the solver never writes into it)
+        self._areas_of: np.ndarray | None = None
+        self._areas: np.ndarray | None = None
+
+    def areas_at(self, nodes: np.ndarray) -> np.ndarray | None:
+        """The signed element areas (m,) at ``nodes`` if this very array was the last one
+        measured (:meth:`remember_areas`), else None, mm^2."""
+        return self._areas if nodes is self._areas_of else None
+
+    def remember_areas(self, nodes: np.ndarray, areas: np.ndarray) -> None:
+        """Keep the signed element areas (m,) of the configuration ``nodes``, mm^2."""
+        self._areas_of, self._areas = nodes, areas
 
     def time_step(self, model: CompactionModel, nodes: np.ndarray, options: ExplicitOptions):
         """The step to use (s) and the stable step (s) in the configuration ``nodes``."""
@@ -239,10 +252,12 @@ def _step(model, setup, options, program, state: SolverState, dt: float):
     if state.stage == LOAD:
         travel = min(travel, program.target_displacement)
     f_int = _internal_force(model, options, state, nodes, dt)
-    f_bv = bulk_viscosity_force(
+    f_bv, areas = bulk_viscosity_force(
         nodes, state.nodes, model.mesh.elements, setup.density, setup.area0, setup.modulus, dt,
         options.bulk_viscosity_linear, options.bulk_viscosity_quadratic,
+        setup.areas_at(state.nodes), with_areas=True,
     )  # fmt: skip
+    setup.remember_areas(nodes, areas)
     height = model.initial_height - travel
     contacts = evaluate_contacts(model, nodes, state.nodes, height, state.contacts, dt, False)
     velocity = v_half + 0.5 * dt * (contacts.force - f_int - f_bv) / mass

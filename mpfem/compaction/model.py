@@ -8,6 +8,7 @@ particle-punch interface) through :mod:`mpfem.compaction.plane_contact`.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -22,16 +23,17 @@ from mpfem.contact import (
     Frictionless,
     PenaltyCoulomb,
     PenaltyNormal,
-    RigidPlane,
     contact_boundary,
-    contact_forces,
     tributary_lengths,
 )
-from mpfem.contact.rigid import pack_planes
+from mpfem.contact.assemble import check_nodes, check_time_increment, unchecked_contact_forces
+from mpfem.contact.settings import ContactParameterError
 from mpfem.element.mass import GRAM_PER_CUBIC_CENTIMETRE, lumped_mass
 from mpfem.mesh import MultiBodyMesh, mesh_packing
 from mpfem.scene import ContactSpec, Scene, SceneError
 
+# the particle pairs' contact has no planes (walls and punches go through plane_forces)
+NO_PLANES = np.zeros((0, 4))
 # Contact depth limit (master edge lengths; the contact default is 1). Penetrations stay near
 # 1e-3 element sizes, and the search radius (1 + depth_limit) edge lengths keeps far slaves out:
 # on flattened, non-convex particle faces the smoothed-normal projection of a slave about one
@@ -100,14 +102,10 @@ class CompactionModel:
 
     @property
     def wall_planes(self) -> np.ndarray:
-        """Packed (2, 4) die walls x = 0 and x = W, normals inwards."""
-        return pack_planes(
-            [
-                RigidPlane("left_wall", (0.0, 0.0), (1.0, 0.0)),
-                RigidPlane("right_wall", (self.width, 0.0), (-1.0, 0.0)),
-            ],
-            2,
-        )
+        """Packed (2, 4) die walls x = 0 and x = W, normals inwards (the rows that
+        ``pack_planes`` makes of the RigidPlanes "left_wall" and "right_wall", built directly:
+        the solvers ask for them every step and their unit normals need no validation)."""
+        return np.array([[0.0, 0.0, 1.0, 0.0], [float(self.width), 0.0, -1.0, 0.0]])
 
     @property
     def largest_modulus(self) -> float:
@@ -115,14 +113,12 @@ class CompactionModel:
         return float(self.params[:, 1].max())
 
     def punch_planes(self, height: float) -> np.ndarray:
-        """Packed (2, 4) punches: bottom at y = 0 and top at y = height (mm), normals inwards."""
-        return pack_planes(
-            [
-                RigidPlane("bottom_punch", (0.0, 0.0), (0.0, 1.0)),
-                RigidPlane("top_punch", (0.0, height), (0.0, -1.0)),
-            ],
-            2,
-        )
+        """Packed (2, 4) punches: bottom at y = 0 and top at y = height (mm), normals inwards
+        (as ``pack_planes`` packs the RigidPlanes "bottom_punch" and "top_punch", built
+        directly: the solvers ask for them every step)."""
+        if not math.isfinite(height):
+            raise ContactParameterError("plane 'top_punch': point and normal must match")
+        return np.array([[0.0, 0.0, 0.0, 1.0], [0.0, float(height), 0.0, -1.0]])
 
 
 def nominal_speed(scene: Scene) -> float:
@@ -296,13 +292,17 @@ def evaluate_contacts(
     tangent: bool,
 ) -> Contacts:
     """Contact forces of walls, punches and particles with the top punch at ``height`` (mm)."""
-    nodes = np.ascontiguousarray(nodes, dtype=np.float64)
-    nodes_n = np.ascontiguousarray(nodes_n, dtype=np.float64)
     boundary = model.boundary
+    # validated once here (tributary_lengths checks nodes_n); the particle contact then takes
+    # the fast path, which computes the same numbers
     lengths = tributary_lengths(boundary, nodes_n)
-    particles = contact_forces(
-        boundary, nodes, nodes_n, (), model.settings, states.particles, dt, tangent
-    )
+    nodes_n = np.ascontiguousarray(nodes_n, dtype=np.float64)
+    nodes = check_nodes(boundary, nodes, "nodes")
+    check_time_increment(dt)
+    particles = unchecked_contact_forces(
+        boundary, nodes, nodes_n, NO_PLANES, lengths, model.settings, states.particles, dt,
+        tangent,
+    )  # fmt: skip
     slaves = boundary.slave_nodes
     modulus = boundary.body_modulus[boundary.segment_body]
     normal = model.settings.normal.pack()

@@ -33,7 +33,7 @@ from mpfem.contact.friction import tangential_traction
 from mpfem.contact.geometry import project_on_segment, tributary_lengths_kernel
 from mpfem.contact.normal import normal_pressure, penalty_stiffness
 from mpfem.contact.rigid import RigidPlane, pack_planes
-from mpfem.contact.search import find_contacts
+from mpfem.contact.search import unchecked_find_contacts
 from mpfem.contact.settings import ContactParameterError, ContactSettings
 from mpfem.contact.state import ContactResult, ContactState
 
@@ -239,7 +239,7 @@ def tributary_lengths(boundary: ContactBoundary, nodes: np.ndarray) -> np.ndarra
     """Tributary boundary length of every slave (half its two boundary edges), mm, (n_slaves,)."""
     lengths = np.empty(boundary.n_segments)
     tributary_lengths_kernel(
-        _checked(boundary, nodes, "nodes"), boundary.segments, boundary.segment_previous, lengths
+        check_nodes(boundary, nodes, "nodes"), boundary.segments, boundary.segment_previous, lengths
     )
     return lengths
 
@@ -273,10 +273,9 @@ def contact_forces(
     -------
     ContactResult
     """
-    nodes = _checked(boundary, nodes, "nodes")
-    nodes_n = _checked(boundary, nodes_n, "nodes_n")
-    if not (np.isfinite(dt) and dt > 0.0):
-        raise ContactParameterError(f"dt must be a positive time increment in s, got {dt!r}")
+    nodes = check_nodes(boundary, nodes, "nodes")
+    nodes_n = check_nodes(boundary, nodes_n, "nodes_n")
+    check_time_increment(dt)
     packed_planes = pack_planes(list(planes), 2)
     n_slaves, n_planes = boundary.n_segments, len(planes)
     if state.body_multiplier.shape != (n_slaves,) or state.plane_multiplier.shape != (
@@ -288,8 +287,37 @@ def contact_forces(
             f"{state.plane_multiplier.shape[1:]} planes, not {n_slaves} and {n_planes}"
         )
     lengths = tributary_lengths(boundary, nodes_n)
+    return unchecked_contact_forces(
+        boundary, nodes, nodes_n, packed_planes, lengths, settings, state, dt, tangent
+    )
+
+
+def check_time_increment(dt: float) -> None:
+    """Refuse a step duration ``dt`` (s) that is not finite and positive."""
+    if not (np.isfinite(dt) and dt > 0.0):
+        raise ContactParameterError(f"dt must be a positive time increment in s, got {dt!r}")
+
+
+def unchecked_contact_forces(
+    boundary: ContactBoundary,
+    nodes: np.ndarray,
+    nodes_n: np.ndarray,
+    packed_planes: np.ndarray,
+    lengths: np.ndarray,
+    settings: ContactSettings,
+    state: ContactState,
+    dt: float,
+    tangent: bool,
+) -> ContactResult:
+    """:func:`contact_forces` on inputs the caller has validated already (the solvers' fast
+    path, every step): ``nodes``, ``nodes_n`` finite contiguous float64 (n_nodes, 2) arrays,
+    ``packed_planes`` (n_planes, 4) from :func:`pack_planes`, ``lengths`` the
+    :func:`tributary_lengths` at ``nodes_n``, ``state`` shaped for them, ``dt`` > 0 s."""
+    n_slaves, n_planes = boundary.n_segments, packed_planes.shape[0]
     normal = settings.normal.pack()
-    master, _, _ = find_contacts(boundary, nodes, lengths, state.body_multiplier, settings)
+    master, _, _ = unchecked_find_contacts(
+        boundary, nodes, lengths, state.body_multiplier, settings
+    )
     packed_state = np.concatenate(
         [
             state.body_multiplier[:, None],
@@ -372,7 +400,9 @@ def _plane_contact_bound(boundary, nodes, lengths, planes, normal, multiplier) -
     )
 
 
-def _checked(boundary: ContactBoundary, nodes: np.ndarray, name: str) -> np.ndarray:
+def check_nodes(boundary: ContactBoundary, nodes: np.ndarray, name: str) -> np.ndarray:
+    """``nodes`` as a contiguous float64 array after checking that it is a finite
+    (n_nodes, 2) array of coordinates (mm); ContactParameterError naming ``name`` otherwise."""
     nodes = np.ascontiguousarray(nodes, dtype=np.float64)
     if nodes.shape != (boundary.n_nodes, 2) or not np.all(np.isfinite(nodes)):
         raise ContactParameterError(

@@ -240,12 +240,31 @@ def find_contacts(
     gap : (n_slaves,) its gap, mm (+inf if none).
     pairs : (k, 2) body pairs of the broad phase.
     """
-    nodes = _checked_nodes(boundary, nodes)
+    return unchecked_find_contacts(
+        boundary, _checked_nodes(boundary, nodes), lengths, multiplier, settings
+    )
+
+
+def unchecked_find_contacts(
+    boundary: ContactBoundary,
+    nodes: np.ndarray,
+    lengths: np.ndarray,
+    multiplier: np.ndarray,
+    settings: ContactSettings,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`find_contacts` on ``nodes`` the caller has validated already (a finite,
+    contiguous float64 (n_nodes, 2) array: the solvers' fast path, every step)."""
     edges = nodes[boundary.segments[:, 1]] - nodes[boundary.segments[:, 0]]
     longest = float(np.sqrt((edges**2).sum(axis=1)).max())
     margin = max(settings.search_margin, settings.depth_limit) * longest
-    boxes = body_boxes(boundary, nodes, margin)
-    pairs = candidate_pairs(boxes)
+    if not (np.isfinite(margin) and margin >= 0.0):
+        raise ContactParameterError(f"margin must be finite and >= 0 mm, got {margin!r}")
+    boxes = np.empty((boundary.n_bodies, 4))
+    body_boxes_kernel(nodes, boundary.segments, boundary.body_segment_start, float(margin), boxes)
+    if boxes.shape[0] < 2:
+        pairs = np.empty((0, 2), dtype=np.int64)
+    else:
+        pairs = candidate_pairs_kernel(boxes)
     master = np.full(boundary.n_segments, -1, dtype=np.int64)
     gap = np.full(boundary.n_segments, np.inf)
     narrow_phase_kernel(
