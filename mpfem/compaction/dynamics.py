@@ -47,9 +47,39 @@ def quad_areas(nodes: np.ndarray, elements: np.ndarray) -> np.ndarray:
     return _shoelace(x, y, x[:, NEXT_CORNER], y[:, NEXT_CORNER])
 
 
+class QuadCorners:
+    """Where the corner coordinates of quads lie in ``nodes.ravel()``, fixed for a mesh.
+
+    ``x``, ``y``, ``x_next``, ``y_next``, ``x_previous``, ``y_previous`` are (m, 4) flat indices
+    of the coordinates of corner a, a + 1 and a - 1 of every quad: gathered with ``take``, they
+    give the arrays ``nodes[elements, 0]`` and its rolls (np.roll by -1 and +1 along the corners)
+    hold, at a fraction of the cost of fancy indexing.
+    """
+
+    def __init__(self, elements: np.ndarray) -> None:
+        elements = np.ascontiguousarray(elements, dtype=np.int64)
+        self.elements = elements
+        self.corners = elements.ravel()
+        self.x = 2 * elements
+        self.y = self.x + 1
+        self.x_next = np.ascontiguousarray(self.x[:, NEXT_CORNER])
+        self.y_next = np.ascontiguousarray(self.y[:, NEXT_CORNER])
+        self.x_previous = np.ascontiguousarray(self.x[:, PREVIOUS_CORNER])
+        self.y_previous = np.ascontiguousarray(self.y[:, PREVIOUS_CORNER])
+
+    def gather(self, nodes: np.ndarray, which: tuple[str, ...]) -> list[np.ndarray]:
+        """The corner coordinates (m, 4) of ``nodes`` (n, 2) named by ``which`` ("x", "y_next",
+        ...), mm."""
+        flat = np.ascontiguousarray(nodes, dtype=np.float64).ravel()
+        return [flat.take(getattr(self, name)) for name in which]
+
+
 def _shoelace(x, y, x_next, y_next) -> np.ndarray:
     """Signed areas (m,) from corner coordinates (m, 4) and those of the next corners."""
-    return 0.5 * np.sum(x * y_next - x_next * y, axis=1)
+    terms = x * y_next - x_next * y
+    # the terms added corner by corner: the order in which np.sum(terms, axis=1) adds them
+    # (checked bit for bit), without the cost of its reduction over an axis of length 4
+    return 0.5 * (((terms[:, 0] + terms[:, 1]) + terms[:, 2]) + terms[:, 3])
 
 
 def element_time_steps(nodes, elements, params, density) -> np.ndarray:
@@ -112,6 +142,7 @@ def bulk_viscosity_force(
     quadratic: float,
     areas_n: np.ndarray | None = None,
     with_areas: bool = False,
+    corners: QuadCorners | None = None,
 ) -> np.ndarray | tuple[np.ndarray, np.ndarray]:
     """Nodal bulk-viscosity force (n, 2), N/mm, acting like an internal force (see module doc).
 
@@ -119,10 +150,12 @@ def bulk_viscosity_force(
     areas_n : (m,) the signed areas at ``nodes_n`` (``quad_areas(nodes_n, elements)``) when
         the caller has them (the explicit solver: the areas of its previous step), mm^2.
     with_areas : also return the signed areas (m,) at ``nodes``, mm^2 (the next step's areas_n).
+    corners : ``QuadCorners(elements)``, when the caller keeps one for its mesh.
     """
-    x = nodes[elements, 0]
-    y = nodes[elements, 1]
-    x_next, y_next = x[:, NEXT_CORNER], y[:, NEXT_CORNER]
+    corners = QuadCorners(elements) if corners is None else corners
+    x, y, x_next, y_next, x_previous, y_previous = corners.gather(
+        nodes, ("x", "y", "x_next", "y_next", "x_previous", "y_previous")
+    )
     area = _shoelace(x, y, x_next, y_next)
     area_n = quad_areas(nodes_n, elements) if areas_n is None else areas_n
     rate = (area - area_n) / (0.5 * (area + area_n) * dt)
@@ -131,12 +164,11 @@ def bulk_viscosity_force(
     q = -linear * rho * np.sqrt(modulus / rho) * length * rate
     q += np.where(rate < 0.0, rho * (quadratic * length * rate) ** 2, 0.0)
     # A b_a = 1/2 [y_{a+1} - y_{a-1}, x_{a-1} - x_{a+1}]
-    fx = -0.5 * q[:, None] * (y_next - y[:, PREVIOUS_CORNER])
-    fy = -0.5 * q[:, None] * (x[:, PREVIOUS_CORNER] - x_next)
-    corners = elements.ravel()
+    fx = -0.5 * q[:, None] * (y_next - y_previous)
+    fy = -0.5 * q[:, None] * (x_previous - x_next)
     force = np.empty((nodes.shape[0], 2))
-    force[:, 0] = np.bincount(corners, fx.ravel(), minlength=nodes.shape[0])
-    force[:, 1] = np.bincount(corners, fy.ravel(), minlength=nodes.shape[0])
+    force[:, 0] = np.bincount(corners.corners, fx.ravel(), minlength=nodes.shape[0])
+    force[:, 1] = np.bincount(corners.corners, fy.ravel(), minlength=nodes.shape[0])
     if with_areas:
         return force, area
     return force

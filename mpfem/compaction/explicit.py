@@ -26,6 +26,7 @@ import numpy as np
 from mpfem.assembly import assemble_vector
 from mpfem.compaction.bookkeeping import CompactionError, RunLog
 from mpfem.compaction.dynamics import (
+    QuadCorners,
     bulk_viscosity_force,
     p_wave_modulus,
     quad_areas,
@@ -105,6 +106,7 @@ class ExplicitSetup:
         self.added_mass_fraction = float(self.mass.sum() / model.node_mass.sum() - 1.0)
         self.area0 = quad_areas(mesh.nodes, mesh.elements)
         self.modulus = p_wave_modulus(model.params)
+        self.corners = QuadCorners(mesh.elements)
         # the configuration whose signed areas were computed last, and those areas: a step's
         # current configuration is the next step's t_n (the solver never writes into it)
         self._areas_of: np.ndarray | None = None
@@ -255,7 +257,7 @@ def _step(model, setup, options, program, state: SolverState, dt: float):
     f_bv, areas = bulk_viscosity_force(
         nodes, state.nodes, model.mesh.elements, setup.density, setup.area0, setup.modulus, dt,
         options.bulk_viscosity_linear, options.bulk_viscosity_quadratic,
-        setup.areas_at(state.nodes), with_areas=True,
+        setup.areas_at(state.nodes), with_areas=True, corners=setup.corners,
     )  # fmt: skip
     setup.remember_areas(nodes, areas)
     height = model.initial_height - travel

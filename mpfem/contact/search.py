@@ -255,7 +255,10 @@ def unchecked_find_contacts(
     """:func:`find_contacts` on ``nodes`` the caller has validated already (a finite,
     contiguous float64 (n_nodes, 2) array: the solvers' fast path, every step)."""
     edges = nodes[boundary.segments[:, 1]] - nodes[boundary.segments[:, 0]]
-    longest = float(np.sqrt((edges**2).sum(axis=1)).max())
+    squares = edges**2
+    # the root of the largest squared length: the same number as the largest root (sqrt is
+    # correctly rounded, hence monotone), one root instead of one per segment
+    longest = float(np.sqrt((squares[:, 0] + squares[:, 1]).max()))
     margin = max(settings.search_margin, settings.depth_limit) * longest
     if not (np.isfinite(margin) and margin >= 0.0):
         raise ContactParameterError(f"margin must be finite and >= 0 mm, got {margin!r}")
