@@ -122,20 +122,16 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 def _dispatch(args: argparse.Namespace) -> None:
     """Run the subcommand ``args.command``."""
-    if args.command == "pack":
-        run_pack(args)
-    elif args.command == "show":
-        run_show(args)
-    elif args.command == "run":
-        run_command(args)
-    elif args.command == "plan":
-        run_plan(args)
-    elif args.command == "sweep":
-        sweep_command(args)
-    elif args.command == "fit":
-        run_fit(args)
-    elif args.command == "plot":
-        run_plot(args)
+    commands = {
+        "pack": run_pack,
+        "show": run_show,
+        "run": run_command,
+        "plan": run_plan,
+        "sweep": sweep_command,
+        "fit": run_fit,
+        "plot": run_plot,
+    }
+    commands[args.command](args)
 
 
 def debug_requested(argv: Sequence[str]) -> bool:
