@@ -181,7 +181,7 @@ def format_plan(result: Plan, accuracy: float, suggested: Plan | None = None) ->
     """The plan as text: sizes, the labelled estimate and its basis, accuracy, suggestion
     (``suggested``: the plan of the same scene at the suggested fineness, if another)."""
     from mpfem import plan
-    from mpfem.compaction.explicit import QUASI_STATIC_ESTIMATE_LIMIT
+    from mpfem.compaction.quasi_static import QUASI_STATIC_ESTIMATE_LIMIT
 
     mesh, scene = result.mesh, result.scene
     lines = [

@@ -163,7 +163,7 @@ class Plan:
     expected_error : interpolated largest relative pressure error of the fineness, or None
         outside the measured range.
     stable_step : explicit: the stable step at the start, s; implicit: None.
-    kinetic_estimate : explicit: mpfem.compaction.explicit.kinetic_estimate (the kinetic energy
+    kinetic_estimate : explicit: mpfem.compaction.quasi_static.kinetic_estimate (the kinetic energy
         of the scaled mass at the punch speed over the work of compaction); implicit: None.
     memory : estimated peak memory, bytes (memory_bytes).
     """
@@ -280,7 +280,8 @@ def explicit_time_steps(
     mass scaling included), and its kinetic_estimate for ``travel`` mm at ``speed`` mm/s.
 
     Raises TimeStepError (a ValueError) for a fixed time_step above the stable one, unforced."""
-    from mpfem.compaction.explicit import ExplicitSetup, kinetic_estimate
+    from mpfem.compaction.explicit import ExplicitSetup
+    from mpfem.compaction.quasi_static import kinetic_estimate
 
     model = build_model(scene, packing)
     setup = ExplicitSetup(model, options)

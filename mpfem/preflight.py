@@ -25,9 +25,9 @@ import os
 
 import packings
 from mpfem import plan
-from mpfem.compaction.explicit import QUASI_STATIC_ESTIMATE_LIMIT
 from mpfem.compaction.model import EXPLICIT_PUNCH_SPEED, nominal_speed
 from mpfem.compaction.options import ExplicitOptions, parse_options
+from mpfem.compaction.quasi_static import QUASI_STATIC_ESTIMATE_LIMIT
 from mpfem.mesh.disc import MeshParameterError
 from mpfem.scene import Scene, SceneError
 from mpfem.solver.explicit import TimeStepError

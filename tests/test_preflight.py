@@ -13,7 +13,7 @@ from cu_material import CU_MATERIAL
 
 import packings
 from mpfem import plan, preflight
-from mpfem.compaction.explicit import QUASI_STATIC_ESTIMATE_LIMIT
+from mpfem.compaction.quasi_static import QUASI_STATIC_ESTIMATE_LIMIT
 from mpfem.scene import SceneError, load_scene, parse_scene
 from packings.model import Die, Packing
 
