@@ -19,17 +19,15 @@ except ModuleNotFoundError:  # Python 3.10
     import tomli as tomllib
 from mpfem.cli import main
 from mpfem.results.files import read_history
+from tests.cu_material import CU_MATERIAL
 
-SCENE = """
+SCENE = (
+    """
 [packing]
 file = "p.json"
-[materials.Cu]
-law = "power"
-E = 120000.0
-nu = 0.3
-C = 448.0
-n = 0.126
-[contact]
+"""
+    + CU_MATERIAL
+    + """[contact]
 friction = 0.2
 [mesh]
 fineness = 6
@@ -42,6 +40,7 @@ max_increment = 0.2
 [output]
 fields_every = 4
 """
+)
 
 BAD_SCENES = {
     "negative E": SCENE.replace("E = 120000.0", "E = -120000.0"),
