@@ -61,10 +61,6 @@ def sweep_command(args: argparse.Namespace) -> None:
     if args.log:
         from mpfem.progress import LogLines
 
-        try:
-            open(args.log, "a").close()
-        except OSError as e:
-            raise OSError(f"cannot open the log file {args.log}: {e.strerror}") from None
         progress = LogLines(args.log, echo=not args.quiet)
     else:
         progress = None if args.quiet else print

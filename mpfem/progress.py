@@ -261,18 +261,8 @@ class RunProgress:
             self._sinks.append(_BarProgress(stream))
         elif mode == "lines":
             self._sinks.append(LineProgress(lambda text: print(text, file=stream, flush=True)))
-        self._log = None
         if log_file is not None:
-            try:
-                self._log = open(log_file, "a", encoding="utf-8")  # closed in close()
-            except OSError as e:
-                raise OSError(f"cannot open the log file {log_file}: {e.strerror}") from None
-            self._sinks.append(LineProgress(self._log_line, interval))
-
-    def _log_line(self, text: str) -> None:
-        assert self._log is not None
-        self._log.write(f"{time.strftime('%Y-%m-%d %H:%M:%S')}  {text}\n")
-        self._log.flush()
+            self._sinks.append(LineProgress(LogLines(log_file, echo=False), interval))
 
     def update(self, row: dict, fraction: float | None) -> None:
         """Pass a recorded row on to the display and the log."""
@@ -289,12 +279,9 @@ class RunProgress:
         self.message(text)
 
     def close(self) -> None:
-        """Finish the bar and close the log file."""
+        """Finish the bar."""
         for sink in self._sinks:
             sink.close()
-        if self._log is not None:
-            self._log.close()
-            self._log = None
 
 
 class LogLines:
@@ -307,6 +294,10 @@ class LogLines:
     def __init__(self, path: str, echo: bool = True) -> None:
         self.path = str(path)
         self.echo = echo
+        try:  # refuse an unwritable log before the run starts, not at its first line
+            open(self.path, "a", encoding="utf-8").close()
+        except OSError as e:
+            raise OSError(f"cannot open the log file {path}: {e.strerror}") from None
 
     def __call__(self, line: str) -> None:
         """Append ``line`` to the file (and print it when echoing)."""
