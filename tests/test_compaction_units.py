@@ -10,6 +10,7 @@ from mpfem.compaction.dynamics import bulk_viscosity_force, element_time_steps, 
 from mpfem.compaction.plane_contact import plane_forces
 from mpfem.contact import (
     ArctanCoulomb,
+    Frictionless,
     PenaltyNormal,
 )
 from mpfem.element import QuadState, fbar_quad_forces
@@ -244,3 +245,23 @@ def test_scene_material_missing_from_packing_materials_is_named():
     packing = packings.tetragonal(n=4, diameter=2.0, material="Fe")
     with pytest.raises(SceneError, match="'Fe'"):
         build_model(scene, packing)
+
+
+def test_punch_friction_is_its_own_pair(tmp_path):
+    """[contact] punch_friction sets the particle-punch law alone (a smooth punch on rough
+    particles is expressible); without it the punches take the particle friction, as before."""
+    packings.save(
+        packings.lattice.tetragonal(n=1, diameter=2.0, material="Cu"), tmp_path / "p.json"
+    )
+    loading = "target_density = 0.9"
+    base = SCENE.format(loading=loading)
+    rough = parse_scene(base + "[contact]\nfriction = 0.3\n", tmp_path)
+    smooth = parse_scene(base + "[contact]\nfriction = 0.3\npunch_friction = 0.0\n", tmp_path)
+    packing = packings.load(tmp_path / "p.json")
+    model = build_model(rough, packing)
+    assert np.array_equal(model.punch_friction, model.settings.particle_friction.pack())
+    model = build_model(smooth, packing)
+    assert model.settings.particle_friction.pack()[1] == 0.3  # the particles stay rough
+    assert np.array_equal(model.punch_friction, Frictionless().pack())
+    with pytest.raises(SceneError, match="punch_friction"):
+        parse_scene(base + "[contact]\npunch_friction = -0.1\n", tmp_path)

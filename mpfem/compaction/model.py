@@ -64,7 +64,8 @@ class CompactionModel:
     node_mass : (n,) lumped nodal mass, tonne per mm thickness.
     boundary : contact boundary of the mesh.
     settings : contact settings (normal law, particle and wall friction).
-    punch_friction : packed friction law of the punch faces (= particle friction).
+    punch_friction : packed friction law of the punch faces ([contact] punch_friction, by
+        default the particle friction).
     width : die width W, mm.
     initial_height : cavity height h0 at the start, mm.
     solid_area : initial meshed particle area, mm^2 (per unit thickness).
@@ -155,7 +156,9 @@ def contact_settings(spec: ContactSpec, speed: float) -> tuple[ContactSettings, 
         wall_friction=friction(spec.wall_friction),
         depth_limit=SEARCH_DEPTH_LIMIT,
     )
-    return settings, settings.particle_friction.pack()
+    if spec.punch_friction is None:
+        return settings, settings.particle_friction.pack()
+    return settings, friction(spec.punch_friction).pack()
 
 
 def build_model(scene: Scene, packing) -> CompactionModel:

@@ -15,7 +15,8 @@ Parsed once into frozen dataclasses; unknown tables or keys and bad values raise
     density = 8.96                  # g/cm^3 (needed by the explicit solver and E_m)
 
     [contact]
-    friction = 0.2                  # particle-particle (and particle-punch) Coulomb coefficient
+    friction = 0.2                  # particle-particle Coulomb coefficient
+    punch_friction = 0.2            # particle-punch coefficient (default: friction)
     wall_friction = 0.0             # particle-die wall coefficient
     friction_law = "arctan"         # or "stick_slip"
     slip_velocity = 0.0             # v_c of the arctan law, mm/s (0: 1% of the punch speed)

@@ -163,7 +163,7 @@ def _contact(table: dict) -> ContactSpec:
     where = "contact"
     _known(table, {f.name for f in fields(ContactSpec)}, where)
     kwargs: dict[str, Any] = {}
-    for key in ("friction", "wall_friction", "slip_velocity"):
+    for key in ("friction", "wall_friction", "punch_friction", "slip_velocity"):
         if key in table:
             kwargs[key] = _number(table, key, where, low=0.0)
     if "penalty_factor" in table:

@@ -67,10 +67,16 @@ class MaterialSpec:
 
 @dataclass(frozen=True)
 class ContactSpec:
-    """Contact settings (coefficients dimensionless, slip velocity mm/s)."""
+    """Contact settings (coefficients dimensionless, slip velocity mm/s).
+
+    Friction per surface pair: ``friction`` between particles, ``punch_friction`` between
+    particles and the punch faces (None: the particle friction, as cu-packings-2d prescribes),
+    ``wall_friction`` between particles and the die walls.
+    """
 
     friction: float = 0.2
     wall_friction: float = 0.0
+    punch_friction: float | None = None
     friction_law: str = "arctan"
     slip_velocity: float = 0.0
     penalty_factor: float = 10.0
