@@ -33,13 +33,14 @@ from mpfem.compaction.dynamics import quad_areas
 from mpfem.compaction.loading import LoadingProgram
 from mpfem.compaction.model import build_model, nominal_speed
 from mpfem.compaction.options import ExplicitOptions, ImplicitOptions, parse_options
+from mpfem.mesh import accuracy
 from mpfem.mesh.accuracy import (  # noqa: F401 (the accuracy figures are part of a plan)
-    ACCURACY_TABLES,
-    REFERENCE_FINENESS,
+    DATA_DIR,
     accuracy_table,
     best_charted,
     cheapest_fineness,
     expected_error,
+    load_values,
 )
 from mpfem.mesh.disc import (
     DiscMesh,
@@ -50,57 +51,58 @@ from mpfem.mesh.disc import (
 from mpfem.mesh.multibody import half_disc
 from mpfem.scene import Scene, SceneError
 
-# All constants measured with `python -u benchmarks/bench_speed_accuracy.py` (2026-12-13, the
-# 2-core shared machine; wall times there varied by up to 2.5x between two runs under other
-# load): the 16-disc tetragonal Cu compact of examples/cu_tetragonal16.toml pressed to
-# rho = 0.96, implicit increments <= 0.02 mm.
-# implicit wall time per increment, s, of a model of 1000 elements, and its growth exponent with
-# the element count: t = IMPLICIT_INCREMENT_COST (elements / 1000)^IMPLICIT_COST_EXPONENT
-# (least squares in log-log over the 8 implicit runs, 528-12288 elements, 3.4-4.8 Newton
-# iterations per increment; the fit is within -13%..+11% of each)
-IMPLICIT_INCREMENT_COST = 0.0633
-IMPLICIT_COST_EXPONENT = 1.20
-# measured implicit increments / the all-easy count of implicit_increments: 1.00-1.04 on the
-# 8 runs (mean 1.01); with larger increments than 0.02 mm cutbacks are likely more frequent
-IMPLICIT_INCREMENT_GROWTH = 1.01
-# the largest increment (/ h0) of the calibration above; with larger increments the increments
-# cut back and failed Newton attempts (up to max_iterations each) cost time: with the default
-# h0 / 40 the same compact took 10.4 s for 25 increments at fineness 10 (12 planned, estimate
-# 1.2 s: 8.7x) and 101.6 s for 32 increments at fineness 20 (12 planned, 5.4 s: 18.8x)
-CALIBRATED_LARGEST_INCREMENT = 1.0 / 400.0
-LARGE_INCREMENT_WALL_RATIO = 18.8
-# implicit Newton iterations on turned meshes ([mesh] rotation 0.25) over unturned ones, same
-# compact and increments (bench_speed_accuracy.py --rotation 0.25, fineness 12 / 16 / 20 / 24:
-# 597 / 601 / 603 / 665 against 308 / 311 / 377 / 358 iterations, ratios 1.60-1.94); the
-# wall-time ratios were 2.8-3.9 under a different machine load
-TURNED_MESH_ITERATION_RATIO = 1.9
-# explicit wall time per step, s: EXPLICIT_STEP_SECONDS + EXPLICIT_ELEMENT_STEP_COST x elements:
-# least squares over the explicit cost rows (3000 steps from the start, 528-12288 elements:
-# 3.64e-4 s + 3.58e-7 s x elements, within 2.6% of each; the fixed part is the Python work of a
-# step), times 1.42, the ratio of the whole fineness-12 run at 1000 mm/s (238.1 s / 166233
-# steps) to its first 3000 steps (contacts multiply as the compact closes)
-EXPLICIT_STEP_SECONDS = 5.17e-4
-EXPLICIT_ELEMENT_STEP_COST = 5.08e-7
-# measured explicit steps / (loading time / first step): 166233 / 163860 at fineness 12,
-# 1000 mm/s (the stable step shrinks as the particles flatten)
-EXPLICIT_STEP_GROWTH = 1.0145
-# Peak memory of a run, bytes: MEMORY_BASE_BYTES + bytes per element x elements. Measured
-# (2026-12-16, this 2-core machine) as the peak resident set (resource.getrusage ru_maxrss) of
-# one process per size that imports mpfem, builds the tetragonal Cu packing of n discs at
-# fineness 12 (108 elements, 121 nodes per disc, rotation 0) and calls run_compaction with a
-# recorder that keeps nothing, n = 1, 64, 256, 1024 (108 / 6912 / 27648 / 110592 elements):
-# explicit, 200 steps to rho 0.95 at 2000 mm/s: 177.2 / 184.9 / 205.6 / 285.2 MB, 1.13 / 1.03 /
-# 0.98 kB per element above the 1-disc run; implicit, 3 increments (max_iterations 3,
-# max_cutbacks 0: the first factorisations are the peak): 180.7 / 248.9 / 456.9 / 1061.6 MB,
-# 10.0 / 10.0 / 8.0 kB per element (the sparse LU factors and the tangent; a full 3-increment
-# run with cutbacks at 6912 elements peaked at 258.7 MB, 11.5 kB). The constants are the
-# largest per-element figures rounded up, so the estimate errs high (by up to 50% at 1e5
-# elements implicit); the base is the 1-disc run (Python, numpy, scipy, numba and the cached
-# kernels). Nodes and DOFs are a fixed multiple of the elements of a mesh (121 / 108 here, at
-# most 1.5 for the coarsest), so one constant per solver carries them.
-MEMORY_BASE_BYTES = 180e6
-EXPLICIT_ELEMENT_BYTES = 1.15e3
-IMPLICIT_ELEMENT_BYTES = 12.0e3
+# The measured constants (benchmark results, shipped as data files of mpfem/data that name the
+# benchmark, its command line, the date and the machine; read once, on first use):
+# plan_costs.json (benchmarks/bench_speed_accuracy.py, the 16-disc tetragonal Cu compact of
+# examples/cu_tetragonal16.toml pressed to rho = 0.96, implicit increments <= 0.02 mm):
+#   IMPLICIT_INCREMENT_COST, s, and IMPLICIT_COST_EXPONENT: implicit wall time per increment
+#     t = IMPLICIT_INCREMENT_COST (elements / 1000)^IMPLICIT_COST_EXPONENT;
+#   IMPLICIT_INCREMENT_GROWTH: measured implicit increments / the all-easy count;
+#   CALIBRATED_LARGEST_INCREMENT (/ h0) of that calibration, and LARGE_INCREMENT_WALL_RATIO,
+#     the largest measured wall-time ratio with larger increments (cutbacks);
+#   TURNED_MESH_ITERATION_RATIO: Newton iterations on turned meshes over unturned ones;
+#   EXPLICIT_STEP_SECONDS + EXPLICIT_ELEMENT_STEP_COST x elements: explicit wall time per step;
+#   EXPLICIT_STEP_GROWTH: measured explicit steps / (loading time / first step);
+# memory_costs.json (benchmarks/bench_memory.py): peak memory of a run, bytes,
+#   MEMORY_BASE_BYTES + EXPLICIT_ELEMENT_BYTES or IMPLICIT_ELEMENT_BYTES x elements.
+# Each file's "how" entries give the measurement behind each number.
+PLAN_COSTS = (
+    "IMPLICIT_INCREMENT_COST",
+    "IMPLICIT_COST_EXPONENT",
+    "IMPLICIT_INCREMENT_GROWTH",
+    "CALIBRATED_LARGEST_INCREMENT",
+    "LARGE_INCREMENT_WALL_RATIO",
+    "TURNED_MESH_ITERATION_RATIO",
+    "EXPLICIT_STEP_SECONDS",
+    "EXPLICIT_ELEMENT_STEP_COST",
+    "EXPLICIT_STEP_GROWTH",
+)
+MEMORY_COSTS = ("MEMORY_BASE_BYTES", "EXPLICIT_ELEMENT_BYTES", "IMPLICIT_ELEMENT_BYTES")
+PLAN_COSTS_FILE = "plan_costs.json"
+MEMORY_COSTS_FILE = "memory_costs.json"
+
+
+def measured_costs() -> dict[str, float]:
+    """The measured constants of the plan by their names (PLAN_COSTS, MEMORY_COSTS), read
+    once from mpfem/data/plan_costs.json and memory_costs.json; MeasuredDataError (a
+    ValueError) naming the file if one is missing or malformed."""
+    costs = load_values(
+        DATA_DIR / PLAN_COSTS_FILE, "plan_costs", tuple(n.lower() for n in PLAN_COSTS)
+    )
+    memory = load_values(
+        DATA_DIR / MEMORY_COSTS_FILE, "memory_costs", tuple(n.lower() for n in MEMORY_COSTS)
+    )
+    return {name.upper(): value for name, value in {**costs, **memory}.items()}
+
+
+def __getattr__(name: str) -> object:
+    """The measured constants as module attributes (``plan.EXPLICIT_STEP_GROWTH``), read on
+    first use; the accuracy tables of mpfem.mesh.accuracy likewise."""
+    if name in PLAN_COSTS or name in MEMORY_COSTS:
+        return measured_costs()[name]
+    if name in ("ACCURACY_TABLES", "REFERENCE_FINENESS"):
+        return getattr(accuracy, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 @dataclass(frozen=True)
@@ -291,23 +293,29 @@ def explicit_time_steps(
 
 def memory_bytes(kind: str, elements: int) -> float:
     """Estimated peak memory (bytes) of a run of solver ``kind`` on ``elements`` quads."""
-    per_element = EXPLICIT_ELEMENT_BYTES if kind == "explicit" else IMPLICIT_ELEMENT_BYTES
-    return MEMORY_BASE_BYTES + per_element * elements
+    costs = measured_costs()
+    per_element = costs[
+        "EXPLICIT_ELEMENT_BYTES" if kind == "explicit" else "IMPLICIT_ELEMENT_BYTES"
+    ]
+    return costs["MEMORY_BASE_BYTES"] + per_element * elements
 
 
 def explicit_step_seconds(elements: int) -> float:
     """Measured wall time (s) of one explicit step of a model of ``elements`` quads."""
-    return EXPLICIT_STEP_SECONDS + EXPLICIT_ELEMENT_STEP_COST * elements
+    costs = measured_costs()
+    return costs["EXPLICIT_STEP_SECONDS"] + costs["EXPLICIT_ELEMENT_STEP_COST"] * elements
 
 
 def implicit_increment_seconds(elements: int) -> float:
     """Measured wall time (s) of one implicit increment of a model of ``elements`` quads."""
-    return IMPLICIT_INCREMENT_COST * (elements / 1000.0) ** IMPLICIT_COST_EXPONENT
+    costs = measured_costs()
+    return costs["IMPLICIT_INCREMENT_COST"] * (elements / 1000.0) ** costs["IMPLICIT_COST_EXPONENT"]
 
 
 def plan_scene(scene: Scene, packing: packings.Packing) -> Plan:
     """Estimate the run of ``scene`` on ``packing`` without running it (see the module doc)."""
     options = parse_options(scene.solver.kind, scene.solver.options)
+    costs = measured_costs()
     if packing.dim != 2:
         raise SceneError("only 2D packings can be compacted so far")
     sizes = mesh_sizes(scene, packing)
@@ -320,20 +328,20 @@ def plan_scene(scene: Scene, packing: packings.Packing) -> Plan:
             scene, packing, options, travel, nominal_speed(scene)
         )
         steps = _count((time + hold) / dt)
-        expected = _count(steps * EXPLICIT_STEP_GROWTH)
+        expected = _count(steps * costs["EXPLICIT_STEP_GROWTH"])
         wall = expected * explicit_step_seconds(sizes.n_elements)
     else:
         dt = None
         speed = nominal_speed(scene)
         steps = implicit_increments(options, float(packing.die.height), speed * time)
         steps += options.hold_increments if hold > 0.0 else 0
-        expected = math.ceil(steps * IMPLICIT_INCREMENT_GROWTH)
+        expected = math.ceil(steps * costs["IMPLICIT_INCREMENT_GROWTH"])
         wall = expected * implicit_increment_seconds(sizes.n_elements)
         if scene.mesh.rotation != 0.0:
-            wall *= TURNED_MESH_ITERATION_RATIO
+            wall *= costs["TURNED_MESH_ITERATION_RATIO"]
         largest = options.increments(float(packing.die.height))[1] / float(packing.die.height)
-        if largest > 1.01 * CALIBRATED_LARGEST_INCREMENT:
-            upper = wall * LARGE_INCREMENT_WALL_RATIO
+        if largest > 1.01 * costs["CALIBRATED_LARGEST_INCREMENT"]:
+            upper = wall * costs["LARGE_INCREMENT_WALL_RATIO"]
     return Plan(
         scene, sizes, travel, basis, time, dt, steps, expected, wall, upper,
         expected_error(scene.mesh.fineness, scene.mesh.rotation), stable, kinetic,
