@@ -1,7 +1,7 @@
 """Speed against accuracy: mesh fineness (implicit) and punch speed / mass scaling (explicit).
 
 Run: ``python benchmarks/bench_speed_accuracy.py [-o speed_accuracy.png] [--no-explicit]
-[--rotation R]``.
+[--rotation R] [--write-data]``.
 The 16-disc tetragonal Cu compact of examples/cu_tetragonal16.toml (cu-packings-2d: E = 120 GPa,
 nu = 0.3, C = 448 MPa, n = 0.126, mu = 0.2 particle-particle and particle-punch, smooth die wall,
 8.96 g/cm^3) is pressed to rho = 0.96 without release by the implicit solver (increments of at
@@ -19,12 +19,21 @@ errors against the implicit run at fineness 12. The cost figures printed (and th
 explicit step over COST_STEPS steps at fineness 6, 12, 24, 32) are the constants of
 :mod:`mpfem.plan`.
 
+``--write-data`` writes what this run measured into the package's data files (atomically,
+with this command line, the date and the machine; benchmarks/measured_data.py): the fineness
+table of its rotation into mpfem/data/mesh_accuracy.json, and, at rotation 0 with the explicit
+rows, the wall-time constants into mpfem/data/plan_costs.json (the implicit cost fit over the 8
+implicit runs, the increment growth over the planner's all-easy count, the explicit cost fit
+times the ratio of the whole fineness-12 run at 1000 mm/s to its first COST_STEPS steps, the
+explicit step growth); the constants it does not measure (the turned-mesh and large-increment
+ratios) are kept, each naming the measurement it came from.
+
 ``--rotation R`` turns every disc mesh by R boundary node spacings ([mesh] rotation): with 0 (the
 default) every contact of the lattice starts vertex against vertex and P(rho) rises in steps
 whose densities move with the mesh; 0.25 puts vertices opposite facet middles. A run that fails
 (the implicit solver does not converge on turned meshes coarser than fineness 12) is listed
-with its error and left off the chart. The fineness tables of :mod:`mpfem.mesh.accuracy` are
-this benchmark's implicit tables at rotation 0 and 0.25.
+with its error and left off the chart. The fineness tables of :mod:`mpfem.mesh.accuracy`
+(mpfem/data/mesh_accuracy.json) are this benchmark's implicit tables at rotation 0 and 0.25.
 """
 
 from __future__ import annotations
@@ -33,12 +42,14 @@ import argparse
 import math
 import time
 
+import measured_data
 import numpy as np
 from cu_scene import cu_scene
 
 import packings
 from mpfem.compaction import CompactionError, build_model, parse_options, run_compaction
 from mpfem.compaction.explicit import ExplicitSetup
+from mpfem.plan import plan_scene
 from mpfem.results import MemoryRecorder
 
 LOADING = "target_density = 0.96\npunch_speed = {speed}\nunload = false"
@@ -53,6 +64,7 @@ MASS_FACTORS = (10.0, 100.0)
 N_DISCS = 16
 COST_FINENESSES = (6, 12, 24, 32)
 COST_STEPS = 3000
+BENCHMARK = "benchmarks/bench_speed_accuracy.py"
 # mesh rotation of every run, fraction of the boundary node spacing (set by --rotation)
 ROTATION = 0.0
 
@@ -91,6 +103,7 @@ def run(kind: str, fineness: float, speed: float, options: str) -> dict:
         "elements": summary["model"]["elements"],
         "added_mass": stats.get("added_mass_fraction", 0.0),
         "kinetic": stats["max_kinetic_to_internal"],
+        "planned_steps": plan_scene(scene(kind, fineness, speed, options), packing()).steps,
     }
 
 
@@ -105,9 +118,11 @@ def error_columns(error: np.ndarray) -> str:
     return "  ".join(f"{100 * e:+7.2f}" for e in error) + f"  {100 * np.abs(error).max():6.2f}"
 
 
-def implicit_table(png: str) -> dict | None:
+def implicit_table(png: str) -> tuple[dict | None, dict[float, float], list[dict]]:
     """Run the fineness ladder, print the table, save the chart; returns the fineness-12 run
-    (None if it failed). Failed runs are listed with their error and left off the chart."""
+    (None if it failed), the largest error of each converged fineness below the reference,
+    and every converged run (the reference and the check included). Failed runs are listed
+    with their error and left off the chart."""
     all_runs = {f: run("implicit", f, 1.0, IMPLICIT_OPTIONS) for f in FINENESSES}
     reference = run("implicit", REFERENCE_FINENESS, 1.0, IMPLICIT_OPTIONS)
     check = run("implicit", CHECK_FINENESS, 1.0, IMPLICIT_OPTIONS)
@@ -161,7 +176,8 @@ def implicit_table(png: str) -> dict | None:
         np.array(walls), np.array([worst[f] for f in runs]), [f"{f:g}" for f in runs], png
     )
     print(f"chart written to {png}")
-    return runs.get(EXPLICIT_FINENESS)
+    converged = [*runs.values(), reference] + ([] if "failed" in check else [check])
+    return runs.get(EXPLICIT_FINENESS), {f: worst[f] for f in runs}, converged
 
 
 def stable_time_step(fineness: float) -> float:
@@ -173,8 +189,9 @@ def stable_time_step(fineness: float) -> float:
     return float(dt)
 
 
-def explicit_table(implicit: dict) -> None:
-    """Explicit runs at fineness 12 against the implicit run at the same fineness."""
+def explicit_table(implicit: dict) -> dict:
+    """Explicit runs at fineness 12 against the implicit run at the same fineness; returns
+    the run at SPEEDS[0] without mass scaling."""
     dt = stable_time_step(EXPLICIT_FINENESS)
     cases = [(speed, "", 1.0) for speed in SPEEDS]
     for factor in MASS_FACTORS:
@@ -183,6 +200,7 @@ def explicit_table(implicit: dict) -> None:
           f"fineness; unscaled step {dt:.4e} s")  # fmt: skip
     header = "  ".join(f"e@{rho:.2f}%" for rho in DENSITIES)
     print(f"speed (mm/s)  mass x  wall (s)   steps  max KE/IE  {header}  max |e|%")
+    whole = {}
     for speed, options, _ in cases:
         result = run("explicit", EXPLICIT_FINENESS, speed, options)
         print(
@@ -192,12 +210,17 @@ def explicit_table(implicit: dict) -> None:
         )
         per_step = result["wall"] / (result["steps"] * result["elements"])
         print(f"              cost: wall / (steps x elements) = {per_step:.3e} s")
+        if options == "" and speed == SPEEDS[0]:
+            whole = result
+    return whole
 
 
-def explicit_cost() -> None:
-    """Wall time per explicit step at several model sizes (COST_STEPS steps at the start)."""
+def explicit_cost() -> dict[int, tuple[int, float]]:
+    """Wall time per explicit step at several model sizes (COST_STEPS steps at the start):
+    {fineness: (elements, s per step)}."""
     print(f"\nexplicit cost, {COST_STEPS} steps at {SPEEDS[0]:g} mm/s from the start:")
     print("fineness  elements  s per step  s per element-step")
+    rows = {}
     for fineness in COST_FINENESSES:
         result = run("explicit", fineness, SPEEDS[0], f"max_steps = {COST_STEPS}")
         per_step = result["wall"] / result["steps"]
@@ -205,6 +228,46 @@ def explicit_cost() -> None:
             f"{fineness:8g}  {result['elements']:8d}  {per_step:10.3e}  "
             f"{per_step / result['elements']:18.3e}"
         )
+        rows[fineness] = (result["elements"], per_step)
+    return rows
+
+
+def plan_costs(converged: list[dict], cost_rows: dict, whole: dict) -> dict[str, dict]:
+    """The wall-time constants of mpfem.plan from this run's implicit runs (``converged``),
+    explicit cost rows and whole explicit run at fineness EXPLICIT_FINENESS, SPEEDS[0]."""
+    elements = np.array([r["elements"] for r in converged], dtype=float)
+    per_increment = np.array([r["wall"] / r["steps"] for r in converged])
+    exponent, log_cost = np.polyfit(np.log(elements / 1000.0), np.log(per_increment), 1)
+    growth = np.mean([r["steps"] / r["planned_steps"] for r in converged])
+    sizes = np.array([e for e, _ in cost_rows.values()], dtype=float)
+    per_step = np.array([t for _, t in cost_rows.values()])
+    slope, fixed = np.polyfit(sizes, per_step, 1)
+    closing = (whole["wall"] / whole["steps"]) / cost_rows[EXPLICIT_FINENESS][1]
+    n = len(converged)
+    fit = f"least squares over the {n} implicit runs ({IMPLICIT_OPTIONS} mm)"
+    explicit = (
+        f"least squares over the explicit cost rows ({COST_STEPS} steps from the start, "
+        f"fineness {', '.join(f'{f:g}' for f in cost_rows)}: {fixed:.3g} s + {slope:.3g} s x "
+        f"elements) times {closing:.3g}, the ratio of the whole fineness-{EXPLICIT_FINENESS} run "
+        f"at {SPEEDS[0]:g} mm/s to its first {COST_STEPS} steps"
+    )
+    return {
+        "implicit_increment_cost": {"value": round(float(np.exp(log_cost)), 4), "unit": "s",
+            "how": f"implicit wall time per increment at 1000 elements, {fit} (log-log)"},
+        "implicit_cost_exponent": {"value": round(float(exponent), 2), "unit": "1",
+            "how": f"growth exponent of the implicit wall time per increment, {fit}"},
+        "implicit_increment_growth": {"value": round(float(growth), 2), "unit": "1",
+            "how": f"mean measured increments / mpfem.plan's all-easy count over the {n} runs"},
+        "calibrated_largest_increment": {"value": 0.02 / 8.0, "unit": "h0",
+            "how": "the largest increment (/ h0) of the implicit calibration (0.02 mm of 8 mm)"},
+        "explicit_step_seconds": {"value": float(f"{fixed * closing:.3g}"), "unit": "s",
+            "how": f"fixed explicit wall time per step: {explicit}"},
+        "explicit_element_step_cost": {"value": float(f"{slope * closing:.3g}"), "unit": "s",
+            "how": f"explicit wall time per element-step: {explicit}"},
+        "explicit_step_growth": {"value": round(whole["steps"] / whole["planned_steps"], 4),
+            "unit": "1", "how": f"measured explicit steps / planned steps at the first step, "
+            f"fineness {EXPLICIT_FINENESS}, {SPEEDS[0]:g} mm/s"},
+    }  # fmt: skip
 
 
 def main() -> None:
@@ -214,16 +277,35 @@ def main() -> None:
     parser.add_argument(
         "--rotation", type=float, default=0.0, help="[mesh] rotation of every run (default 0)"
     )
+    parser.add_argument(
+        "--write-data",
+        action="store_true",
+        help="write the measured tables into mpfem/data (benchmarks/measured_data.py)",
+    )
     args = parser.parse_args()
     global ROTATION
     ROTATION = args.rotation
     print(f"mesh rotation {ROTATION:g} of the boundary node spacing")
     run("implicit", 12, 1.0, "max_steps = 5")  # numba compilation outside the timings
-    implicit = implicit_table(args.output)
+    implicit, worst, converged = implicit_table(args.output)
+    if args.write_data:
+        measured = measured_data.measured_block(BENCHMARK)
+        measured_data.write_accuracy_table(ROTATION, worst, REFERENCE_FINENESS, measured)
+        print(f"accuracy table of rotation {ROTATION:g} written to mpfem/data")
     if not args.no_explicit and implicit is not None:
         run("explicit", 6, 4000.0, "")
-        explicit_cost()
-        explicit_table(implicit)
+        cost_rows = explicit_cost()
+        whole = explicit_table(implicit)
+        if args.write_data and ROTATION == 0.0:
+            measured_data.write_measured_values(
+                measured_data.DATA_DIR / measured_data.PLAN_COSTS_FILE,
+                "plan_costs",
+                "wall-time constants of mpfem.plan (the 16-disc tetragonal Cu compact of "
+                "examples/cu_tetragonal16.toml pressed to rho = 0.96)",
+                plan_costs(converged, cost_rows, whole),
+                measured_data.measured_block(BENCHMARK),
+            )
+            print("plan costs written to mpfem/data")
 
 
 if __name__ == "__main__":

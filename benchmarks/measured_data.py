@@ -127,3 +127,28 @@ def write_values(
             raise ValueError(f"{name}: a measured value must be a number, got {entry!r}")
     data = {"kind": kind, "description": description, "measured": measured, "values": values}
     write_json_atomic(path, data)
+
+
+def write_measured_values(
+    path: str | Path,
+    kind: str,
+    description: str,
+    measured_now: dict[str, dict],
+    measured: dict,
+) -> None:
+    """Write the constants ``measured_now`` ({name: {"value", "unit", "how"}}) of ``kind``
+    to ``path`` with the provenance ``measured``, keeping the constants of the existing file
+    that this run did not measure: each kept one gets a "carried_over_from" entry naming the
+    measurement it came from (its file's benchmark, command and date)."""
+    path = Path(path)
+    values = dict(measured_now)
+    if path.exists():
+        old = read_measured(path, kind)
+        source = {key: old["measured"][key] for key in ("benchmark", "command", "date")}
+        for name, entry in old.get("values", {}).items():
+            if name not in values:
+                values[name] = {
+                    **entry,
+                    "carried_over_from": entry.get("carried_over_from", source),
+                }
+    write_values(path, kind, description, values, measured)

@@ -41,6 +41,12 @@ DATA_DIR = Path(__file__).resolve().parents[1] / "data"
 # the provenance every measured data file names (its "measured" block)
 PROVENANCE_KEYS = ("benchmark", "command", "date", "machine")
 ACCURACY_FILE = "mesh_accuracy.json"
+# the benchmark that writes each kind of measured data file (with --write-data)
+WRITERS = {
+    "mesh_accuracy": "benchmarks/bench_speed_accuracy.py",
+    "plan_costs": "benchmarks/bench_speed_accuracy.py",
+    "memory_costs": "benchmarks/bench_memory.py",
+}
 
 
 class MeasuredDataError(ValueError):
@@ -58,8 +64,8 @@ def read_measured(path: str | Path, kind: str) -> dict:
         text = path.read_text(encoding="utf-8")
     except FileNotFoundError:
         raise MeasuredDataError(
-            f"measured data file {path} is missing (it ships with mpfem in mpfem/data; the "
-            "benchmark named in mpfem/data/README.md writes it with --write-data)"
+            f"measured data file {path} is missing (it ships with mpfem in mpfem/data; "
+            f"{WRITERS.get(kind, 'its benchmark')} --write-data writes it)"
         ) from None
     try:
         data = json.loads(text)
