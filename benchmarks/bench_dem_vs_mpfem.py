@@ -38,12 +38,12 @@ import time
 from dataclasses import replace
 
 import numpy as np
+from charts import plot_dem_against_mpfem
 from cu_scene import cu_scene
 
 import packings
 from mpfem.compaction import run_compaction
 from mpfem.dem import DemCompaction, PlasticDiscContact, press
-from mpfem.plots import plot_dem_against_mpfem
 from mpfem.results import MemoryRecorder
 from packings.deposit import deposit
 from packings.sizes import monodisperse

@@ -392,7 +392,7 @@ def main() -> None:
         groups += explicit_knobs()
     if args.only in (None, "lattice"):
         groups += lattice_knobs()
-    from mpfem import plots
+    import charts  # matplotlib loads only for the chart
 
     panels, density_panels = [], []
     for title, points in groups:
@@ -404,9 +404,9 @@ def main() -> None:
         density_panels.append(
             (f"{title}: density", "max |rho - rho_ref| at P", walls, density, labels)
         )
-    plots.plot_knob_panels(panels, args.output)
+    charts.plot_knob_panels(panels, args.output)
     density_path = args.output.replace(".png", "_density.png")
-    plots.plot_knob_panels(density_panels, density_path, target=DENSITY_TARGET)
+    charts.plot_knob_panels(density_panels, density_path, target=DENSITY_TARGET)
     print(f"\ncharts written to {args.output} and {density_path}")
 
 

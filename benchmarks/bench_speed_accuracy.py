@@ -169,10 +169,10 @@ def implicit_table(png: str) -> tuple[dict | None, dict[float, float], list[dict
         per_increment = result["wall"] / (result["steps"] * result["elements"])
         per_iteration = result["wall"] / (result["iterations"] * result["elements"])
         print(f"  fineness {fineness:g}: {per_increment:.3e}, {per_iteration:.3e}")
-    from mpfem import plots
+    import charts  # matplotlib loads only for the chart
 
     walls = [r["wall"] for r in runs.values()]
-    plots.plot_speed_accuracy(
+    charts.plot_speed_accuracy(
         np.array(walls), np.array([worst[f] for f in runs]), [f"{f:g}" for f in runs], png
     )
     print(f"chart written to {png}")
