@@ -1,9 +1,10 @@
 """Throughput of the material kernel ``update_points`` on 1e6 points, one core, tangent off / on.
 
-Laws (parameters from /work/shared/reference/materials.toml): Cu power law of paper
-cu-release-2d (E 128 GPa, nu 0.33, C 575.3 MPa, n 0.237, D = 0), the same with an illustrative
-rate term D = 20 MPa s^k, k = 0.2 (not a paper's value; it exercises the rate-dependent
-return), and the Johnson-Cook Ti-6Al-4V of paper ti64-hvc-2d3d.
+Laws (the papers' parameters, as listed in studies/cu_release_2d/README.md and
+studies/ti64_hvc_2d/README.md): Cu power law of paper cu-release-2d (E 128 GPa, nu 0.33,
+C 575.3 MPa, n 0.237, D = 0), the same with an illustrative rate term D = 20 MPa s^k, k = 0.2
+(not a paper's value; it exercises the rate-dependent return), and the Johnson-Cook Ti-6Al-4V
+of paper ti64-hvc-2d3d.
 
 Point sets (ebar_n uniform in [0, 0.5], one point in ten virgin with ebar_n = 0; random
 principal directions, deviatoric directions and pressures |p| <= sigma_y / 3):
