@@ -1,7 +1,9 @@
 """Global assembly of element vectors and matrices (scipy sparse CSR, fixed sparsity pattern).
 
 The pattern of a mesh is built once (COO -> CSR, duplicates summed); each element entry keeps
-the index of its CSR slot, so assembling a new tangent is one ``np.bincount``.
+the index of its CSR slot, so assembling a new tangent is one ``np.bincount``. Every function
+takes the element descriptor (``mpfem.element.types``, default Q4): an element has
+d = nodes_per_element * dofs_per_node degrees of freedom (8 for Q4, 24 for Hex8), node-major.
 """
 
 from __future__ import annotations
@@ -12,7 +14,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from mpfem.element.quad_fbar import QuadResult, QuadState, fbar_quad_forces
-from mpfem.element.shape import element_dofs
+from mpfem.element.types import QUAD4, ElementType
 
 
 @dataclass(frozen=True)
@@ -21,10 +23,10 @@ class SparsityPattern:
 
     Attributes
     ----------
-    n_dofs : number of global degrees of freedom (2 per node).
-    dofs : (m, 8) global dof numbers per element.
+    n_dofs : number of global degrees of freedom (dofs_per_node per node).
+    dofs : (m, d) global dof numbers per element (d = 8 for Q4, 24 for Hex8).
     indptr, indices : CSR structure (n_dofs + 1,), (nnz,).
-    slots : (m * 64,) CSR data index of each element-matrix entry, row-major per element.
+    slots : (m * d * d,) CSR data index of each element-matrix entry, row-major per element.
     """
 
     n_dofs: int
@@ -34,23 +36,25 @@ class SparsityPattern:
     slots: np.ndarray
 
 
-def sparsity_pattern(elements: np.ndarray, n_nodes: int) -> SparsityPattern:
-    """Build the CSR pattern of a Q4 mesh.
+def sparsity_pattern(
+    elements: np.ndarray, n_nodes: int, element: ElementType = QUAD4
+) -> SparsityPattern:
+    """Build the CSR pattern of a mesh of one element type.
 
     Parameters
     ----------
-    elements : (m, 4) node numbers.
-    n_nodes : number of nodes n (the matrix is (2 n, 2 n)).
+    elements : (m, nodes_per_element) node numbers.
+    n_nodes : number of nodes n (the matrix is (k n, k n), k = dofs_per_node).
+    element : the element descriptor (default Q4).
     """
-    elements = np.asarray(elements)
-    if elements.ndim != 2 or elements.shape[1] != 4:
-        raise ValueError(f"elements must have shape (m, 4), got {elements.shape}")
+    elements = element.check_elements(elements)
     if elements.size and (elements.min() < 0 or elements.max() >= n_nodes):
         raise ValueError(f"elements refer to nodes outside 0..{n_nodes - 1}")
-    dofs = element_dofs(elements)
-    n_dofs = 2 * n_nodes
-    rows = np.repeat(dofs, 8, axis=1).ravel()
-    cols = np.tile(dofs, (1, 8)).ravel()
+    dofs = element.element_dofs(elements)
+    n_dofs = element.dofs_per_node * n_nodes
+    d = element.dofs_per_element
+    rows = np.repeat(dofs, d, axis=1).ravel()
+    cols = np.tile(dofs, (1, d)).ravel()
     # one key per (row, col); np.unique sorts them row-major and gives each entry its CSR slot
     keys = rows * n_dofs + cols
     unique_keys, slots = np.unique(keys, return_inverse=True)
@@ -63,22 +67,32 @@ def sparsity_pattern(elements: np.ndarray, n_nodes: int) -> SparsityPattern:
 
 
 def assemble_matrix(pattern: SparsityPattern, k_element: np.ndarray) -> sp.csr_matrix:
-    """Sum element matrices (m, 8, 8) into the global CSR matrix (n_dofs, n_dofs)."""
-    m = pattern.dofs.shape[0]
-    if k_element.shape != (m, 8, 8):
-        raise ValueError(f"k_element must have shape {(m, 8, 8)}, got {k_element.shape}")
+    """Sum element matrices (m, d, d) into the global CSR matrix (n_dofs, n_dofs).
+
+    d is the number of dofs per element of the pattern (8 for Q4, 24 for Hex8).
+    """
+    m, d = pattern.dofs.shape
+    if k_element.shape != (m, d, d):
+        raise ValueError(f"k_element must have shape {(m, d, d)}, got {k_element.shape}")
     data = np.bincount(pattern.slots, weights=k_element.ravel(), minlength=pattern.indices.size)
     return sp.csr_matrix(
         (data, pattern.indices, pattern.indptr), shape=(pattern.n_dofs, pattern.n_dofs)
     )
 
 
-def assemble_vector(elements: np.ndarray, f_element: np.ndarray, n_nodes: int) -> np.ndarray:
-    """Sum element vectors (m, 8) into the global vector (2 n_nodes,), node-major dofs."""
-    dofs = element_dofs(elements)
+def assemble_vector(
+    elements: np.ndarray, f_element: np.ndarray, n_nodes: int, element: ElementType = QUAD4
+) -> np.ndarray:
+    """Sum element vectors (m, d) into the global vector (k n_nodes,), node-major dofs.
+
+    d = nodes_per_element * k, k = dofs_per_node of ``element`` (default Q4: d = 8, k = 2).
+    """
+    dofs = element.element_dofs(elements)
     if f_element.shape != dofs.shape:
         raise ValueError(f"f_element must have shape {dofs.shape}, got {f_element.shape}")
-    return np.bincount(dofs.ravel(), weights=f_element.ravel(), minlength=2 * n_nodes)
+    return np.bincount(
+        dofs.ravel(), weights=f_element.ravel(), minlength=element.dofs_per_node * n_nodes
+    )
 
 
 def internal_force_and_tangent(

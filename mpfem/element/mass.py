@@ -1,52 +1,57 @@
-"""Lumped (row-sum) nodal masses of plane-strain bilinear quads.
+"""Lumped (row-sum) nodal masses of isoparametric elements (Quad4 plane strain, Hex8).
 
-m_a = sum_e int_e rho N_a dA, by 2 x 2 Gauss quadrature (exact for the bilinear mass matrix
-row sums), per unit thickness. For a parallelogram every node receives a quarter of the element
-mass. Densities are in tonne/mm^3 (1 g/cm^3 = 1e-9 tonne/mm^3), so masses are in tonne per mm
-thickness and m a is in N per mm thickness with a in mm/s^2.
+m_a = sum_e int_e rho N_a dV, by the full Gauss rule of the element descriptor (exact for the
+row sums of the multilinear consistent mass matrix). Quad4 masses are per unit thickness. For a
+parallelogram (parallelepiped) every node receives a quarter (an eighth) of the element mass.
+Densities are in tonne/mm^3 (1 g/cm^3 = 1e-9 tonne/mm^3), so masses are in tonne (per mm
+thickness in 2D) and m a is in N (per mm) with a in mm/s^2.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from mpfem.element.measures import jacobian_determinants
 from mpfem.element.shape import check_mesh_arrays
+from mpfem.element.types import QUAD4, ElementType
 
 # 1 g/cm^3 in tonne/mm^3
 GRAM_PER_CUBIC_CENTIMETRE = 1e-9
 
-_XI = np.array([-1.0, 1.0, 1.0, -1.0])
-_ETA = np.array([-1.0, -1.0, 1.0, 1.0])
 
-
-def lumped_mass(nodes: np.ndarray, elements: np.ndarray, density: float | np.ndarray) -> np.ndarray:
+def lumped_mass(
+    nodes: np.ndarray,
+    elements: np.ndarray,
+    density: float | np.ndarray,
+    element: ElementType = QUAD4,
+) -> np.ndarray:
     """Row-sum lumped mass of every node.
 
     Parameters
     ----------
-    nodes : (n, 2) coordinates, mm.
-    elements : (m, 4) node numbers, counter-clockwise.
+    nodes : (n, dim) coordinates, mm.
+    elements : (m, nodes_per_element) node numbers in the descriptor's order.
     density : float or (m,) array
         Mass density per element, tonne/mm^3, > 0.
+    element : the element descriptor (default Quad4).
 
     Returns
     -------
-    (n,) nodal masses, tonne per mm thickness.
+    (n,) nodal masses, tonne (per mm thickness in 2D).
     """
-    nodes, elements = check_mesh_arrays(nodes, elements)
+    nodes, elements = check_mesh_arrays(nodes, elements, element)
     m = elements.shape[0]
     rho = np.broadcast_to(np.asarray(density, dtype=np.float64), (m,))
     if not np.all(np.isfinite(rho)) or np.any(rho <= 0.0):
         raise ValueError("density must be finite and > 0 (tonne/mm^3) for every element")
-    xe = nodes[elements]  # (m, 4, 2)
-    masses = np.zeros((m, 4))
-    gauss = 1.0 / np.sqrt(3.0)
-    for xi, eta in zip(gauss * _XI, gauss * _ETA, strict=True):
-        shape = 0.25 * (1.0 + _XI * xi) * (1.0 + _ETA * eta)
-        dn = 0.25 * np.array([_XI * (1.0 + _ETA * eta), _ETA * (1.0 + _XI * xi)])  # (2, 4)
-        jacobian = np.einsum("ra,mai->mri", dn, xe)
-        det = jacobian[:, 0, 0] * jacobian[:, 1, 1] - jacobian[:, 0, 1] * jacobian[:, 1, 0]
+    masses = np.zeros((m, element.nodes_per_element))
+    points = element.gauss_points
+    shapes = element.shape_functions(points)
+    dets = jacobian_determinants(element, nodes, elements, points)  # (m, p)
+    for g in range(points.shape[0]):
+        det = dets[:, g]
         if np.any(det <= 0.0):
             raise ValueError(f"element {int(np.argmin(det))} has a non-positive Jacobian")
-        masses += (rho * det)[:, None] * shape[None, :]
+        weight = element.gauss_weights[g]
+        masses += (rho * det * weight)[:, None] * shapes[g][None, :]
     return np.bincount(elements.ravel(), weights=masses.ravel(), minlength=nodes.shape[0])

@@ -27,13 +27,12 @@ import numpy as np
 from numba import njit
 
 from mpfem.element.shape import (
-    GAUSS_ETA,
-    GAUSS_XI,
+    QUAD4_CENTRE_DERIVATIVES,
+    QUAD4_GAUSS_DERIVATIVES,
     ElementInversionError,
     check_mesh_arrays,
     check_shape,
     gather_element,
-    natural_derivatives,
     spatial_gradients,
 )
 from mpfem.material.kernels import update_point
@@ -100,11 +99,8 @@ def fbar_quad_kernel(
     Returns -1 on success, 2 e if element e is not positive at t_n and 2 e + 1 if it is not
     positive in the current configuration (the first such element stops the loop).
     """
-    dn = np.empty((4, 2, 4))
-    for g in range(4):
-        natural_derivatives(GAUSS_XI[g], GAUSS_ETA[g], dn[g])
-    dn0 = np.empty((2, 4))
-    natural_derivatives(0.0, 0.0, dn0)
+    dn = QUAD4_GAUSS_DERIVATIVES.copy()
+    dn0 = QUAD4_CENTRE_DERIVATIVES.copy()
     xe = np.empty((4, 2))
     xne = np.empty((4, 2))
     grad = np.empty((2, 4))

@@ -1,7 +1,9 @@
-"""Bilinear quadrilateral (Q4) geometry: shape-function gradients, Gauss points, errors.
+"""Element geometry kernels (Q4 gradients, mean gradients), mesh checks and errors.
 
-Node order is counter-clockwise, natural coordinates of the nodes (-1,-1), (1,-1), (1,1),
-(-1,1). Degrees of freedom are node-major: [u1x, u1y, u2x, u2y, ...].
+The reference cell, Gauss points and shape functions come from the descriptors of
+``mpfem.element.types``; this module holds the numba kernels that use them. Q4 node order is
+counter-clockwise, natural coordinates of the nodes (-1,-1), (1,-1), (1,1), (-1,1). Degrees of
+freedom are node-major: [u1x, u1y, u2x, u2y, ...].
 """
 
 from __future__ import annotations
@@ -9,11 +11,11 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-GAUSS = 1.0 / np.sqrt(3.0)
-NODE_XI = np.array([-1.0, 1.0, 1.0, -1.0])
-NODE_ETA = np.array([-1.0, -1.0, 1.0, 1.0])
-GAUSS_XI = GAUSS * NODE_XI
-GAUSS_ETA = GAUSS * NODE_ETA
+from mpfem.element.types import QUAD4, ElementType
+
+# natural derivatives dN_a/dxi_r of Q4 at its 2x2 Gauss points (4, 2, 4) and at the centre (2, 4)
+QUAD4_GAUSS_DERIVATIVES = QUAD4.natural_derivatives(QUAD4.gauss_points)
+QUAD4_CENTRE_DERIVATIVES = QUAD4.natural_derivatives(QUAD4.centre_point)[0]
 
 
 class ElementInversionError(ValueError):
@@ -29,21 +31,12 @@ class ElementInversionError(ValueError):
 
 @njit(cache=True, inline="always")
 def gather_element(nodes, nodes_n, elements, e, xe, xne):
-    """Copy the current (``xe``) and t_n (``xne``) coordinates of element ``e``'s 4 nodes, mm."""
-    for a in range(4):
+    """Copy the current (``xe``) and t_n (``xne``) coordinates (n, dim) of element ``e``, mm."""
+    for a in range(xe.shape[0]):
         node = elements[e, a]
-        xe[a, 0] = nodes[node, 0]
-        xe[a, 1] = nodes[node, 1]
-        xne[a, 0] = nodes_n[node, 0]
-        xne[a, 1] = nodes_n[node, 1]
-
-
-@njit(cache=True)
-def natural_derivatives(xi: float, eta: float, dn: np.ndarray) -> None:
-    """Fill dn (2, 4) with dN_a/dxi (row 0) and dN_a/deta (row 1) at (xi, eta)."""
-    for a in range(4):
-        dn[0, a] = 0.25 * NODE_XI[a] * (1.0 + NODE_ETA[a] * eta)
-        dn[1, a] = 0.25 * NODE_ETA[a] * (1.0 + NODE_XI[a] * xi)
+        for i in range(xe.shape[1]):
+            xe[a, i] = nodes[node, i]
+            xne[a, i] = nodes_n[node, i]
 
 
 @njit(cache=True)
@@ -94,25 +87,31 @@ def mean_gradients(xe: np.ndarray, grad: np.ndarray) -> float:
     return area
 
 
-def element_dofs(elements: np.ndarray) -> np.ndarray:
-    """Global degree-of-freedom numbers (m, 8) of Q4 elements (m, 4), node-major order."""
-    elements = np.asarray(elements)
-    dofs = np.empty((elements.shape[0], 8), dtype=np.int64)
-    dofs[:, 0::2] = 2 * elements
-    dofs[:, 1::2] = 2 * elements + 1
-    return dofs
+def element_dofs(elements: np.ndarray, element: ElementType = QUAD4) -> np.ndarray:
+    """Global dof numbers (m, n dim) of elements (m, n) of type ``element``, node-major order.
+
+    For Q4 (the default): (m, 8) from (m, 4).
+    """
+    return element.element_dofs(elements)
 
 
-def check_mesh_arrays(nodes: np.ndarray, elements: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Validate nodes (n, 2) float and elements (m, 4) int; return contiguous copies if needed."""
+def check_mesh_arrays(
+    nodes: np.ndarray, elements: np.ndarray, element: ElementType = QUAD4
+) -> tuple[np.ndarray, np.ndarray]:
+    """Validate nodes (n, dim) float and elements (m, n_e) int of type ``element`` (default Q4).
+
+    Returns contiguous float64 / int64 copies where needed.
+    """
     nodes = np.ascontiguousarray(nodes, dtype=np.float64)
-    if nodes.ndim != 2 or nodes.shape[1] != 2:
-        raise ValueError(f"nodes must have shape (n, 2), got {nodes.shape}")
+    dim = element.dim
+    if nodes.ndim != 2 or nodes.shape[1] != dim:
+        raise ValueError(f"nodes must have shape (n, {dim}), got {nodes.shape}")
     if not np.all(np.isfinite(nodes)):
         raise ValueError("nodes contain NaN or infinite coordinates")
     elements = np.asarray(elements)
-    if elements.ndim != 2 or elements.shape[1] != 4:
-        raise ValueError(f"elements must have shape (m, 4), got {elements.shape}")
+    n_e = element.nodes_per_element
+    if elements.ndim != 2 or elements.shape[1] != n_e:
+        raise ValueError(f"elements must have shape (m, {n_e}), got {elements.shape}")
     if not np.issubdtype(elements.dtype, np.integer):
         raise ValueError(f"elements must be integer node numbers, got dtype {elements.dtype}")
     elements = np.ascontiguousarray(elements, dtype=np.int64)
