@@ -1,7 +1,12 @@
 """Materials: finite-strain von Mises plasticity (Hencky elasticity, exponential-map return)."""
 
 from mpfem.material.flow_stress import flow_stress_kernel
-from mpfem.material.kernels import update_point, update_points
+from mpfem.material.kernels import (
+    update_point,
+    update_point_solid,
+    update_points,
+    update_points_solid,
+)
 from mpfem.material.laws import (
     FlowStressLaw,
     JohnsonCook,
@@ -10,7 +15,12 @@ from mpfem.material.laws import (
     PerfectlyPlastic,
     PowerLaw,
 )
-from mpfem.material.update import InvertedDeformationError, PointState, stress_update
+from mpfem.material.update import (
+    InvertedDeformationError,
+    PointState,
+    stress_update,
+    stress_update_solid,
+)
 
 __all__ = [
     "FlowStressLaw",
@@ -23,6 +33,9 @@ __all__ = [
     "PowerLaw",
     "flow_stress_kernel",
     "stress_update",
+    "stress_update_solid",
     "update_point",
+    "update_point_solid",
     "update_points",
+    "update_points_solid",
 ]

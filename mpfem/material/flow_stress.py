@@ -11,10 +11,16 @@ Packed parameter vector ``params`` (float64, shape (9,)), written by ``law.pack(
     law_id 3  Johnson-Cook       p0 = A, p1 = B, p2 = n, p3 = C, p4 = ebardot0
               sigma_y = (A + B ebar^n)(1 + C ln(max(ebardot, ebardot0) / ebardot0))
     unused entries are 0.
+
+Read the fields by name: the index constants ``LAW_ID``, ``YOUNGS_MODULUS``, ``POISSON_RATIO``,
+``FIRST_LAW_PARAMETER`` (kernels: ``params[YOUNGS_MODULUS]``), or the accessors
+:func:`youngs_modulus`, :func:`poisson_ratio`, :func:`shear_modulus`, :func:`bulk_modulus`, which
+take one packed vector (9,) or a stack (..., 9) and return a float or an array (...,).
 """
 
 import math
 
+import numpy as np
 from numba import njit
 
 LAW_PERFECTLY_PLASTIC = 0
@@ -22,6 +28,44 @@ LAW_LINEAR_HARDENING = 1
 LAW_POWER = 2
 LAW_JOHNSON_COOK = 3
 PARAMETER_COUNT = 9
+
+# field indices of the packed vector
+LAW_ID = 0
+YOUNGS_MODULUS = 1
+POISSON_RATIO = 2
+FIRST_LAW_PARAMETER = 3
+
+
+def _packed(params: np.ndarray) -> np.ndarray:
+    params = np.asarray(params, dtype=np.float64)
+    if params.ndim == 0 or params.shape[-1] != PARAMETER_COUNT:
+        raise ValueError(
+            f"packed material parameters must have shape (..., {PARAMETER_COUNT}), "
+            f"got {params.shape}"
+        )
+    return params
+
+
+def youngs_modulus(params: np.ndarray) -> np.ndarray:
+    """Young's modulus E (MPa) of packed parameters (9,) or (..., 9): float array (...,)."""
+    return _packed(params)[..., YOUNGS_MODULUS]
+
+
+def poisson_ratio(params: np.ndarray) -> np.ndarray:
+    """Poisson's ratio nu (dimensionless) of packed parameters (9,) or (..., 9)."""
+    return _packed(params)[..., POISSON_RATIO]
+
+
+def shear_modulus(params: np.ndarray) -> np.ndarray:
+    """G = E / (2 (1 + nu)) in MPa of packed parameters (9,) or (..., 9) (the kernels' order)."""
+    params = _packed(params)
+    return params[..., YOUNGS_MODULUS] / (2.0 * (1.0 + params[..., POISSON_RATIO]))
+
+
+def bulk_modulus(params: np.ndarray) -> np.ndarray:
+    """K = E / (3 (1 - 2 nu)) in MPa of packed parameters (9,) or (..., 9) (the kernels' order)."""
+    params = _packed(params)
+    return params[..., YOUNGS_MODULUS] / (3.0 * (1.0 - 2.0 * params[..., POISSON_RATIO]))
 
 
 @njit(cache=True)
