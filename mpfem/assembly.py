@@ -13,8 +13,9 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
+from mpfem.element.hex_fbar import HexResult, HexState, fbar_hex_forces
 from mpfem.element.quad_fbar import QuadResult, QuadState, fbar_quad_forces
-from mpfem.element.types import QUAD4, ElementType
+from mpfem.element.types import HEX8, QUAD4, ElementType
 
 
 @dataclass(frozen=True)
@@ -100,16 +101,23 @@ def internal_force_and_tangent(
     nodes_n: np.ndarray,
     elements: np.ndarray,
     params: np.ndarray,
-    state_n: QuadState,
+    state_n: QuadState | HexState,
     dt: float,
     pattern: SparsityPattern,
     fbar: bool = True,
-) -> tuple[np.ndarray, sp.csr_matrix, QuadResult]:
-    """Global internal force (2 n,) N/mm, tangent (2 n, 2 n) CSR and element results of a Q4 mesh.
+    element: ElementType = QUAD4,
+) -> tuple[np.ndarray, sp.csr_matrix, QuadResult | HexResult]:
+    """Global internal force (k n,), tangent (k n, k n) CSR and element results of a mesh.
 
-    Parameters are those of :func:`mpfem.element.fbar_quad_forces`; ``pattern`` comes from
-    :func:`sparsity_pattern` for the same elements.
+    Q4 (default; N/mm per mm thickness) calls :func:`mpfem.element.fbar_quad_forces`, Hex8 (N,
+    N/mm) :func:`mpfem.element.fbar_hex_forces`, with their parameters; ``pattern`` comes from
+    :func:`sparsity_pattern` for the same elements and descriptor.
     """
-    result = fbar_quad_forces(nodes, nodes_n, elements, params, state_n, dt, True, fbar)
-    f_int = assemble_vector(elements, result.internal_force, nodes.shape[0])
+    if element is QUAD4:
+        result = fbar_quad_forces(nodes, nodes_n, elements, params, state_n, dt, True, fbar)
+    elif element is HEX8:
+        result = fbar_hex_forces(nodes, nodes_n, elements, params, state_n, dt, True, fbar)
+    else:
+        raise ValueError(f"no F-bar kernel for element type {element.name}")
+    f_int = assemble_vector(elements, result.internal_force, nodes.shape[0], element)
     return f_int, assemble_matrix(pattern, result.stiffness), result

@@ -33,6 +33,7 @@ from mpfem.element.shape import (
     gather_element,
     mean_gradients,
 )
+from mpfem.material.flow_stress import POISSON_RATIO, YOUNGS_MODULUS
 from mpfem.material.kernels import update_point
 
 
@@ -133,8 +134,8 @@ def onepoint_quad_kernel(
             dqx += gamma * (xe[a, 0] - xne[a, 0])
             dqy += gamma * (xe[a, 1] - xne[a, 1])
             bb += b[0, a] * b[0, a] + b[1, a] * b[1, a]
-        young = params[e, 1]
-        poisson = params[e, 2]
+        young = params[e, YOUNGS_MODULUS]
+        poisson = params[e, POISSON_RATIO]
         modulus = young * (1.0 - poisson) / ((1.0 + poisson) * (1.0 - 2.0 * poisson))
         stiffness = alpha * modulus * area * bb
         norm = np.sqrt((f11 + f22) ** 2 + (f21 - f12) ** 2)
