@@ -235,3 +235,69 @@ def test_checkpoint_without_solver_arrays_is_a_resume_error():
     packing = packings.tetragonal(n=1, diameter=2.0, material="Cu")
     with pytest.raises(ResumeError, match="the checkpoint lacks 'contacts.body_multiplier'"):
         run_compaction(scene, packing, MemoryRecorder(), resume={"step": np.array(3)})
+
+
+def test_hex8_snapshot_reads_back_as_hexahedra(tmp_path):
+    """A Hex8 snapshot (3D nodes, 8-node cells; descriptor taken from the shapes) is written as
+    VTU hexahedra: meshio reads back one "hexahedron" block with the connectivity, the points
+    and the 3-component displacement and cell fields unchanged (exact: VTU stores float64);
+    the descriptor's VTK cell id is meshio's for that name."""
+    from meshio._vtk_common import meshio_to_vtk_type
+
+    from mpfem.element.types import HEX8
+
+    nodes = HEX8.reference_nodes * 0.5 + 0.5
+    displacement = np.random.default_rng(0).standard_normal((8, 3))
+    rec = FileRecorder(tmp_path)
+    rec.snapshot(
+        FieldSnapshot(
+            step=1,
+            time_s=0.25,
+            nodes=nodes,
+            elements=np.arange(8)[None, :],
+            point_data={"displacement": displacement},
+            cell_data={"von_mises": np.array([123.5])},
+        )
+    )
+    mesh = meshio.read(tmp_path / "fields" / "snapshot_00000.vtu")
+    assert [block.type for block in mesh.cells] == ["hexahedron"]
+    assert np.array_equal(mesh.cells[0].data, np.arange(8)[None, :])
+    assert np.array_equal(mesh.points, nodes)
+    assert np.array_equal(mesh.point_data["displacement"], displacement)
+    assert mesh.cell_data["von_mises"][0][0] == 123.5
+    assert meshio_to_vtk_type[HEX8.meshio_cell] == HEX8.vtk_cell_id
+
+
+def test_quad_snapshot_bytes_equal_a_direct_meshio_quad_write(tmp_path):
+    """2D output is unchanged by the descriptor: the snapshot file is byte for byte the VTU
+    meshio writes for the same points, "quad" cells and fields (the former literal)."""
+    from meshio._vtk_common import meshio_to_vtk_type
+
+    from mpfem.element.types import QUAD4
+
+    snapshot = _snapshot(3)
+    FileRecorder(tmp_path / "rec").snapshot(snapshot)
+    points = np.column_stack([snapshot.nodes, np.zeros(4)])
+    displacement = np.column_stack([snapshot.point_data["displacement"], np.zeros(4)])
+    reference = tmp_path / "reference.vtu"
+    meshio.write(
+        reference,
+        meshio.Mesh(
+            points,
+            [("quad", snapshot.elements)],
+            point_data={"displacement": displacement},
+            cell_data={k: [v] for k, v in snapshot.cell_data.items()},
+        ),
+        file_format="vtu",
+    )
+    written = (tmp_path / "rec" / "fields" / "snapshot_00000.vtu").read_bytes()
+    assert written == reference.read_bytes()
+    assert meshio_to_vtk_type[QUAD4.meshio_cell] == QUAD4.vtk_cell_id
+
+
+def test_snapshot_with_cells_of_no_known_type_is_refused(tmp_path):
+    """Elements of 3 nodes on 2D points match no descriptor: a ValueError names the shapes."""
+    snapshot = _snapshot(0)
+    bad = FieldSnapshot(0, 0.0, snapshot.nodes, np.array([[0, 1, 2]]))
+    with pytest.raises(ValueError, match="no element type has 3 nodes in 2D"):
+        FileRecorder(tmp_path).snapshot(bad)

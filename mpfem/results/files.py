@@ -29,6 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
+from mpfem.element.types import ElementType, element_type_of
 from mpfem.results.recorder import HISTORY_COLUMNS, FieldSnapshot
 from packings.io import atomic_write_bytes
 
@@ -56,10 +57,21 @@ class FileRecorder:
         History rows already recorded (when resuming).
     snapshots : list of (time_s, file name), optional
         Snapshots already written (when resuming).
+    element : ElementType, optional
+        Descriptor of the mesh's cells (``mpfem.element.types``), whose ``meshio_cell`` names the
+        VTU cell type; by default taken from each snapshot's node dimension and nodes per
+        element (Q4 for (n, 2) nodes and (m, 4) elements, Hex8 for (n, 3) and (m, 8)).
     """
 
-    def __init__(self, folder: str | os.PathLike, rows=None, snapshots=None) -> None:
+    def __init__(
+        self,
+        folder: str | os.PathLike,
+        rows=None,
+        snapshots=None,
+        element: ElementType | None = None,
+    ) -> None:
         self.folder = Path(folder)
+        self.element = element
         (self.folder / "fields").mkdir(parents=True, exist_ok=True)
         self.rows: list[dict] = list(rows or [])
         self.snapshots: list[tuple[float, str]] = list(snapshots or [])
@@ -85,9 +97,14 @@ class FileRecorder:
             if value.ndim == 2 and value.shape[1] == 2:  # ParaView wants 3-component vectors
                 value = np.column_stack([value, np.zeros(len(value))])
             point_data[key] = value
+        elements = np.asarray(fields.elements)
+        element = self.element
+        if element is None:
+            element = element_type_of(fields.nodes.shape[1], elements.shape[1])
+        element.check_elements(elements)
         mesh = meshio.Mesh(
             points,
-            [("quad", np.asarray(fields.elements))],
+            [(element.meshio_cell, elements)],
             point_data=point_data,
             cell_data={k: [np.asarray(v)] for k, v in fields.cell_data.items()},
         )
