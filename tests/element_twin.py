@@ -7,7 +7,8 @@ matrices, the F-bar tangent term, mean gradients by Gauss integration, hourglass
 
 import numpy as np
 
-from mpfem.material.kernels import update_point
+from mpfem.material.flow_stress import poisson_ratio, youngs_modulus
+from mpfem.material.kernels import update_point, update_point_solid
 
 XI = np.array([-1.0, 1.0, 1.0, -1.0])
 ETA = np.array([-1.0, -1.0, 1.0, 1.0])
@@ -94,7 +95,7 @@ def onepoint_quad_twin(xe, xne, params, be_n, ebar_n, hourglass_n, work_n, dt, a
     h = np.array([1.0, -1.0, 1.0, -1.0])
     gamma = 0.25 * (h - (h @ xe) @ b)
     dq = gamma @ (xe - xne)
-    young, poisson = params[1], params[2]
+    young, poisson = youngs_modulus(params), poisson_ratio(params)
     modulus = young * (1 - poisson) / ((1 + poisson) * (1 - 2 * poisson))
     stiffness = alpha * modulus * area * np.sum(b * b)
     # rotation of the polar decomposition f = R U
@@ -132,3 +133,72 @@ def block_mesh(columns, rows, width, height, distortion=0.0, seed=0):
         ]
     )
     return nodes, elements
+
+
+HEX_NODES = np.array(
+    [
+        [-1, -1, -1],
+        [1, -1, -1],
+        [1, 1, -1],
+        [-1, 1, -1],
+        [-1, -1, 1],
+        [1, -1, 1],
+        [1, 1, 1],
+        [-1, 1, 1],
+    ],
+    dtype=float,
+)
+# pairs (i, j) of the 3D component order [11, 22, 33, 12, 21, 23, 32, 13, 31]
+SOLID_PAIRS = [(0, 0), (1, 1), (2, 2), (0, 1), (1, 0), (1, 2), (2, 1), (0, 2), (2, 0)]
+
+
+def hex_gradients(xe, point):
+    """dN_a/dx_i (3, 8) and det(dx/dxi) at natural ``point`` (3,) for coordinates xe (8, 3)."""
+    factors = 1.0 + HEX_NODES * point  # (8, 3)
+    dn = np.empty((3, 8))
+    for i in range(3):
+        others = [j for j in range(3) if j != i]
+        dn[i] = 0.125 * HEX_NODES[:, i] * factors[:, others[0]] * factors[:, others[1]]
+    jac = dn @ xe  # jac[r, i] = dx_i / dxi_r
+    return np.linalg.solve(jac, dn), np.linalg.det(jac)
+
+
+def fbar_hex_twin(xe, xne, params, be_n, ebar_n, dt, fbar):
+    """One F-bar (or plain) Hex8: f_int (24,), K (24, 24), sigma (8, 6), be (8, 6), ebar (8,).
+
+    Matrix form of the equations of mpfem.element.hex_fbar: f_bar = (j0 / j)^(1/3) f,
+    K = sum det (G^T a G + G^T q (G0 - G)), q = ((1/3) a : (I x I) - (2/3) sigma x I)."""
+    grad0, det0 = hex_gradients(xe, np.zeros(3))
+    _, det_n0 = hex_gradients(xne, np.zeros(3))
+    j0 = det0 / det_n0
+    f_int = np.zeros(24)
+    stiffness = np.zeros((24, 24))
+    sigma = np.zeros((8, 6))
+    be = np.zeros((8, 6))
+    ebar = np.zeros(8)
+    delta = np.array([1.0, 1.0, 1.0, 0, 0, 0, 0, 0, 0])
+
+    def operator(grad):
+        g = np.zeros((9, 24))
+        for row, (i, j) in enumerate(SOLID_PAIRS):
+            g[row, i::3] = grad[j]
+        return g
+
+    for g, point in enumerate(HEX_NODES / np.sqrt(3.0)):
+        grad_n, _ = hex_gradients(xne, point)
+        grad, det = hex_gradients(xe, point)
+        f = np.eye(3) + (xe - xne).T @ grad_n.T
+        if fbar:
+            f = np.cbrt(j0 / np.linalg.det(f)) * f
+        a = np.zeros((9, 9))
+        ebar[g] = update_point_solid(params, f, be_n[g], ebar_n[g], dt, True, sigma[g], be[g], a)
+        s = sigma[g]
+        stress = np.array([[s[0], s[3], s[5]], [s[3], s[1], s[4]], [s[5], s[4], s[2]]])
+        f_int += det * (stress @ grad).T.ravel()
+        gop = operator(grad)
+        stiffness += det * gop.T @ a @ gop
+        if fbar:
+            pairs = np.array([stress[i, j] for i, j in SOLID_PAIRS])
+            q = np.outer(a @ delta / 3.0 - 2.0 / 3.0 * pairs, delta)
+            stiffness += det * gop.T @ q @ (operator(grad0) - gop)
+    return f_int, stiffness, sigma, be, ebar

@@ -3,6 +3,7 @@ plane-strain consistency with the F-bar Q4, uniaxial flow curves of one element,
 
 import numpy as np
 import pytest
+from element_twin import fbar_hex_twin
 from scipy.optimize import brentq
 from scipy.spatial.transform import Rotation
 from test_element_types import brick_mesh
@@ -251,3 +252,30 @@ def test_hex8_refuses_inverted_elements_and_bad_shapes():
         fbar_hex_forces(nodes, nodes, elements[:, :4], params, HexState.initial(1), 1e-3)
     with pytest.raises(ValueError, match=r"state_n.elastic_left_cauchy_green must have shape"):
         fbar_hex_forces(nodes, nodes, elements, params, QuadState.initial(1), 1e-3)
+
+
+@pytest.mark.parametrize("fbar", [True, False], ids=["fbar", "plain"])
+def test_hex8_kernel_matches_numpy_twin(fbar):
+    """Kernel vs the NumPy twin (shape functions and Jacobians by matrix inversion, G matrices,
+    F-bar term as matrix products) on a plastic second increment of a distorted element:
+    forces, tangent and stress to 1e-10 of their size, be and ebar to 1e-12 (round-off of two
+    arithmetic orders of the same equations)."""
+    nodes, elements = distorted_cube(9)
+    nodes_n, state_n, current = plastic_history(POWER, nodes, elements, 4)
+    params = POWER.pack()[None, :]
+    result = fbar_hex_forces(current, nodes_n, elements, params, state_n, 1e-3, True, fbar)
+    f_int, k, sigma, be, ebar = fbar_hex_twin(
+        current,
+        nodes_n,
+        params[0],
+        state_n.elastic_left_cauchy_green[0],
+        state_n.equivalent_plastic_strain[0],
+        1e-3,
+        fbar,
+    )
+    assert np.all(ebar > state_n.equivalent_plastic_strain[0])
+    np.testing.assert_allclose(result.internal_force[0], f_int, atol=1e-10 * np.abs(f_int).max())
+    np.testing.assert_allclose(result.stiffness[0], k, atol=1e-10 * np.abs(k).max())
+    np.testing.assert_allclose(result.stress[0], sigma, atol=1e-10 * np.abs(sigma).max())
+    np.testing.assert_allclose(result.state.elastic_left_cauchy_green[0], be, atol=1e-12)
+    np.testing.assert_allclose(result.state.equivalent_plastic_strain[0], ebar, atol=1e-12)
