@@ -116,9 +116,8 @@ def test_descriptor_lookup_and_dofs():
     assert element_type_of(2, 4) is QUAD4 and element_type_of(3, 8) is HEX8
     with pytest.raises(ValueError, match="no element type has 3 nodes"):
         element_type_of(2, 3)
-    assert HEX8.element_dofs(np.array([[0, 1, 2, 3, 4, 5, 6, 7]]))[0, :6].tolist() == [
-        0, 1, 2, 3, 4, 5,
-    ]  # fmt: skip
+    hex_dofs = HEX8.element_dofs(np.array([[0, 1, 2, 3, 4, 5, 6, 7]]))
+    assert hex_dofs[0].tolist() == list(range(24))
     assert QUAD4.element_dofs(np.array([[3, 0, 1, 2]]))[0].tolist() == [6, 7, 0, 1, 2, 3, 4, 5]
     with pytest.raises(ValueError, match=r"Hex8 elements must have shape \(m, 8\)"):
         HEX8.element_dofs(np.zeros((2, 4), dtype=int))
