@@ -27,11 +27,13 @@ from collections.abc import Sequence
 import packings
 from mpfem import __version__
 from mpfem.cli_fit import add_fit_parser, run_fit
-from mpfem.cli_pack import add_pack_parser, run_pack, summary
+from mpfem.cli_pack import add_pack_parser, run_pack
 from mpfem.cli_plan import add_plan_parser, run_plan
 from mpfem.cli_plot import add_plot_parser, run_plot
+from mpfem.cli_random import add_random_parser
 from mpfem.cli_run import add_run_parser, run_command
 from mpfem.cli_sweep import add_sweep_parser, sweep_command
+from packings.recipes import summary
 
 DEBUG_VARIABLE = "MPFEM_DEBUG"
 EXIT_RUN_FAILED = 1
@@ -69,7 +71,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
-    add_pack_parser(sub)
+    add_random_parser(add_pack_parser(sub))
     add_run_parser(sub)
     add_plan_parser(sub)
     add_sweep_parser(sub)

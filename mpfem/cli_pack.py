@@ -1,68 +1,57 @@
-"""``mpfem pack KIND``: generate a packing file (and optionally its picture)."""
+"""``mpfem pack KIND``: generate a packing file (and optionally its picture).
+
+The command is argparse in front of the packing recipes (:mod:`packings.recipes`): its options
+are the recipe's keyword options (``--d-min`` is ``d_min``), its argument types parse the text
+and check it with the recipes' own value checks, and the recipe checks the combination and
+builds the packing. ``mpfem pack random`` is registered by :mod:`mpfem.cli_random`.
+"""
 
 from __future__ import annotations
 
 import argparse
-import math
-
-import numpy as np
+from collections.abc import Callable
 
 import packings
-from packings import lattice
+from packings import lattice, recipes
 
-LATTICES = {
-    "tetragonal": lattice.tetragonal,
-    "hcp": lattice.hcp,
-    "honeycomb": lattice.honeycomb,
-}
+LATTICES = recipes.LATTICES
 
 
 def positive_int(text: str) -> int:
     """argparse type: an integer >= 1, also in exponent notation (``1e5``)."""
     try:
-        value = int(text)
+        value: float = int(text)
     except ValueError:
-        value = _integral_float(text)
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be a positive integer, got {value}")
-    return value
-
-
-def _integral_float(text: str) -> int:
-    """``1e5`` -> 100000; ArgumentTypeError for text that is not a whole finite number."""
-    try:
-        number = float(text)
-    except ValueError:
-        number = float("nan")
-    if not (math.isfinite(number) and number == int(number)):
-        raise argparse.ArgumentTypeError(f"must be a positive integer, got {text!r}")
-    return int(number)
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"must be a positive integer, got {text!r}") from None
+    return _checked(recipes.count, value)
 
 
 def positive_float(text: str) -> float:
     """argparse type: a finite number > 0."""
-    value = _float(text)
-    if not value > 0.0:
-        raise argparse.ArgumentTypeError(f"must be a positive number, got {text}")
-    return value
+    return _checked(recipes.positive, _float(text))
 
 
 def non_negative_float(text: str) -> float:
     """argparse type: a finite number >= 0."""
-    value = _float(text)
-    if value < 0.0:
-        raise argparse.ArgumentTypeError(f"must not be negative, got {text}")
-    return value
+    return _checked(recipes.non_negative, _float(text))
 
 
 def _float(text: str) -> float:
     try:
-        value = float(text)
+        return float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
-    if value != value or value in (float("inf"), float("-inf")):
-        raise argparse.ArgumentTypeError(f"must be a finite number, got {text}")
-    return value
+
+
+def _checked(check: Callable[[float], float], value: float):
+    """``check(value)``, its ValueError as the argparse type error (argparse adds the option)."""
+    try:
+        return check(value)
+    except ValueError as error:
+        raise argparse.ArgumentTypeError(str(error)) from None
 
 
 def label_values(text: str) -> dict[str, float]:
@@ -74,12 +63,21 @@ def label_values(text: str) -> dict[str, float]:
             raise argparse.ArgumentTypeError(f"expected LABEL=VALUE[,LABEL=VALUE...], got {text!r}")
         if label.strip() in out:
             raise argparse.ArgumentTypeError(f"label {label.strip()!r} given twice")
-        out[label.strip()] = _float(number)
+        out[label.strip()] = _checked(recipes.finite, _float(number))
     return out
 
 
-def add_pack_parser(sub: argparse._SubParsersAction) -> None:
-    """Register ``mpfem pack`` and its generators."""
+def numbers(text: str) -> list[float]:
+    """argparse type: ``1.0,2.0,0.3`` -> [1.0, 2.0, 0.3]."""
+    try:
+        return [float(v) for v in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be comma-separated numbers, got {text!r}") from None
+
+
+def add_pack_parser(sub: argparse._SubParsersAction) -> argparse._SubParsersAction:
+    """Register ``mpfem pack`` with its lattices and ``cell``; return its KIND subparsers (for
+    :func:`mpfem.cli_random.add_random_parser`)."""
     pack = sub.add_parser(
         "pack",
         help="generate a packing (lattice or DEM deposition) and write it as JSON",
@@ -107,7 +105,7 @@ def add_pack_parser(sub: argparse._SubParsersAction) -> None:
                 "--rows and --columns; --columns counts the whole discs of an even row); "
                 "reducible with 'mpfem pack cell'",
             )
-        _add_common(p)
+        add_common(p)
     cell = kinds.add_parser(
         "cell",
         help="the column or unit cell of a lattice packing file",
@@ -118,14 +116,15 @@ def add_pack_parser(sub: argparse._SubParsersAction) -> None:
         "unturned ([mesh] rotation = 0).",
     )
     cell.add_argument("packing", help="lattice packing file (JSON)")
-    cell.add_argument("--cell", choices=("column", "unit"), default="column", help="which cell")
-    _add_common(cell, material=False)
-    from mpfem.cli_random import add_random_parser
+    cell.add_argument(
+        "--cell", choices=recipes.CELLS, default=recipes.CellRecipe.cell, help="which cell"
+    )
+    add_common(cell, material=False)
+    return kinds
 
-    add_random_parser(kinds, _add_common)
 
-
-def _add_common(p: argparse.ArgumentParser, material: bool = True) -> None:
+def add_common(p: argparse.ArgumentParser, material: bool = True) -> None:
+    """Add ``-o/--output``, ``--material`` (unless ``material`` is False) and ``--plot``."""
     p.add_argument("-o", "--output", required=True, help="packing file to write (JSON)")
     if material:
         p.add_argument(
@@ -138,34 +137,16 @@ def _add_common(p: argparse.ArgumentParser, material: bool = True) -> None:
 
 
 def run_pack(args: argparse.Namespace) -> None:
-    """Generate, validate, write and report a packing."""
+    """Build the packing of the recipe ``args.kind`` from the options, write and report it."""
+    options = {name: getattr(args, name) for name in recipes.option_names(args.kind)}
     if args.kind == "cell":
-        source = packings.load(args.packing)
-        build = packings.column_cell if args.cell == "column" else packings.unit_cell
-        packing = build(source)
-    elif args.kind in LATTICES:
-        if args.n is None and (args.rows is None or args.columns is None):
-            raise ValueError("give --n, or both --rows and --columns")
-        if args.n is not None and (args.rows is not None or args.columns is not None):
-            raise ValueError("give --n or --rows/--columns, not both")
-        if getattr(args, "mirror_walls", False):
-            if args.n is not None:
-                raise ValueError("--mirror-walls needs --rows and --columns, not --n")
-            packing = lattice.hcp_mirror(args.rows, args.columns, args.diameter, args.material)
-        else:
-            packing = LATTICES[args.kind](
-                n=args.n,
-                diameter=args.diameter,
-                rows=args.rows,
-                columns=args.columns,
-                material=args.material,
-            )
-    else:
-        from mpfem.cli_random import random_packing
-
-        packing = random_packing(args)
+        options["packing"] = packings.load(args.packing)
+    try:
+        packing = recipes.make_packing(args.kind, **options)
+    except recipes.RecipeError as error:
+        raise ValueError(error.spelled(option_spelling)) from None
     packings.save(packing, args.output)
-    print(summary(packing))
+    print(recipes.report(packing))
     print(f"packing written to {args.output}")
     if args.plot:
         from mpfem import plots
@@ -174,26 +155,6 @@ def run_pack(args: argparse.Namespace) -> None:
         print(f"picture written to {args.plot}")
 
 
-def summary(packing: packings.Packing) -> str:
-    """A few lines describing a packing (units in the text)."""
-    stats = packing.size_statistics()
-    die = packing.die
-    extent = " x ".join(f"{v:.6g}" for v in die.extent)
-    cn = packing.coordination_numbers()
-    counts = {m: int((packing.material == m).sum()) for m in sorted(set(packing.material))}
-    lines = [
-        f"particles        {packing.n_particles} ({packing.dim}D; "
-        + ", ".join(f"{m}: {c}" for m, c in counts.items())
-        + ")",
-        f"die              {extent} mm"
-        + (
-            f", mirror walls ({np.count_nonzero(packing.cut_sides())} half discs)"
-            if die.mirror_walls
-            else ""
-        ),
-        f"relative density {packing.relative_density():.4f}",
-        f"diameter (mm)    mean {stats['mean']:.4g}, std {stats['std']:.3g}, "
-        f"D10 {stats['D10']:.4g}, D50 {stats['D50']:.4g}, D90 {stats['D90']:.4g}",
-        f"coordination     mean {cn.mean():.3f} (walls counted), min {cn.min()}, max {cn.max()}",
-    ]
-    return "\n".join(lines)
+def option_spelling(name: str) -> str:
+    """A recipe option as the command line writes it: ``d_min`` -> ``--d-min``."""
+    return "--" + name.replace("_", "-")
