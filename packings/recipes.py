@@ -188,6 +188,14 @@ def _check(recipe: object, name: str, check: Callable[[object], Any]) -> None:
     object.__setattr__(recipe, name, checked)
 
 
+def _within_limit(check: Callable[[int], None], n_discs: int) -> None:
+    """``check(n_discs)`` (a generator's size limit), its ValueError as a RecipeError."""
+    try:
+        check(n_discs)
+    except ValueError as error:
+        raise RecipeError(_braces(str(error))) from None
+
+
 def _braces(text: str) -> str:
     """``text`` safe as a format template (its own braces doubled)."""
     return text.replace("{", "{{").replace("}", "}}")
@@ -230,7 +238,9 @@ class _LatticeRecipe:
             raise RecipeError("give {0}, or both {1} and {2}", "n", "rows", "columns")
         if self.n is not None and (self.rows is not None or self.columns is not None):
             raise RecipeError("give {0} or {1}/{2}, not both", "n", "rows", "columns")
-        check_lattice_size(self.n if self.n is not None else self.rows * self.columns)
+        _within_limit(
+            check_lattice_size, self.n if self.n is not None else self.rows * self.columns
+        )
 
     def build(self) -> Packing:
         """The lattice packing (validated; ``meta`` names the generator and the arrangement)."""
@@ -404,11 +414,11 @@ class RandomRecipe:
         if self.diameters is not None:
             if self.n is not None:
                 raise RecipeError("{0} is implied by {1}; give one of them", "n", "diameters")
-            check_deposit_size(len(self.diameters))
+            _within_limit(check_deposit_size, len(self.diameters))
             return
         if self.n is None:
             raise RecipeError("give {0}, the number of discs", "n")
-        check_deposit_size(self.n)
+        _within_limit(check_deposit_size, self.n)
         if self.bimodal is not None and len(self.bimodal) != 3:
             raise RecipeError(
                 "{0} takes SMALL,LARGE,FRACTION (two diameters, mm, and the number fraction of "

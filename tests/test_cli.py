@@ -160,3 +160,138 @@ def test_mirror_hcp_and_cells(tmp_path, capsys):
         assert main([*bad, "-o", str(tmp_path / "x.json")]) == 2
         err = capsys.readouterr().err
         assert err.count("\n") == 1 and message in err
+
+
+# ---- the packing recipes behind `mpfem pack` ------------------------------------------------
+
+REQUIRED = {
+    "tetragonal": ["--n", "4", "--diameter", "1"],
+    "hcp": ["--n", "4", "--diameter", "1"],
+    "honeycomb": ["--n", "4", "--diameter", "1"],
+    "random": [],
+    "cell": ["p.json"],
+}
+
+
+@pytest.mark.parametrize("kind", sorted(REQUIRED))
+def test_command_options_are_the_recipe_options(kind, capsys):
+    """``mpfem pack KIND`` has exactly the recipe's options (plus -o and --plot), each under
+    the recipe's name (``--d-min`` for ``d_min``), and its help lists each one: the command and
+    the recipe cannot drift apart."""
+    from mpfem.cli import build_parser
+    from packings.recipes import option_names
+
+    args = build_parser().parse_args(["pack", kind, *REQUIRED[kind], "-o", "x.json"])
+    command_own = {"command", "debug", "kind", "output", "plot"}
+    assert set(vars(args)) - command_own == set(option_names(kind))
+    with pytest.raises(SystemExit):
+        main(["pack", kind, "--help"])
+    text = capsys.readouterr().out
+    for name in option_names(kind):
+        spelled = name if name == "packing" else "--" + name.replace("_", "-")
+        assert spelled in text, name
+
+
+def test_recipe_refuses_unknown_options_by_name():
+    """The recipe entry point refuses an unknown option, naming it and the known ones (the
+    command line spells it --seed), an unknown kind and a missing required option; nothing is
+    built."""
+    from packings.recipes import RecipeError, make_packing, recipe
+
+    with pytest.raises(RecipeError) as error:
+        make_packing("tetragonal", n=4, diameter=2.0, seed=1)
+    assert str(error.value) == (
+        "unknown option(s) seed of the tetragonal recipe; its options: diameter, n, rows, "
+        "columns, material"
+    )
+    assert error.value.spelled(lambda name: f"--{name}").startswith("unknown option(s) --seed ")
+    with pytest.raises(RecipeError, match="unknown option.s. frequencies, wall_fricton of"):
+        recipe("random", n=4, diameter=1.0, frequencies=60.0, wall_fricton=0.1)
+    with pytest.raises(RecipeError, match="kind must be one of tetragonal, hcp, honeycomb, "):
+        recipe("cubic", n=4, diameter=1.0)
+    with pytest.raises(RecipeError, match="^the hcp recipe needs diameter$"):
+        recipe("hcp", n=4)
+
+
+@pytest.mark.parametrize(
+    "kind,options,message",
+    [
+        ("tetragonal", {"n": 0, "diameter": 1.0}, "n must be a positive integer, got 0"),
+        ("hcp", {"n": 2.5, "diameter": 1.0}, "n must be a positive integer, got 2.5"),
+        ("hcp", {"n": True, "diameter": 1.0}, "n must be a positive integer, got True"),
+        ("honeycomb", {"n": 4, "diameter": "2"}, "diameter must be a number, got '2'"),
+        ("tetragonal", {"n": 4, "diameter": float("nan")}, "diameter must be a finite number"),
+        ("tetragonal", {"n": 4, "rows": 2, "diameter": 1.0}, "give n or rows/columns, not both"),
+        ("tetragonal", {"rows": 2, "diameter": 1.0}, "give n, or both rows and columns"),
+        ("tetragonal", {"n": 4, "diameter": 1.0, "material": ""}, "material must be a non-empty"),
+        ("hcp", {"n": 4, "diameter": 1.0, "mirror_walls": True}, "mirror_walls needs rows and"),
+        ("tetragonal", {"n": 10**12, "diameter": 1.0}, "a lattice of 1e+12 discs"),
+        ("random", {"n": 4}, "exactly one size option: diameter, d10/d50/d90, bimodal or diam"),
+        ("random", {"n": 4, "diameter": 1.0, "d10": 0.5}, "(got diameter, d10/d50/d90)"),
+        ("random", {"diameters": [1.0, 2.0], "n": 2}, "n is implied by diameters"),
+        ("random", {"diameter": 1.0}, "give n, the number of discs"),
+        ("random", {"n": 30000, "diameter": 1.0}, "the limit is 20000 discs"),
+        ("random", {"n": 4, "bimodal": [1.0, 2.0]}, "bimodal takes SMALL,LARGE,FRACTION"),
+        ("random", {"n": 4, "bimodal": "1,2,0.3"}, "bimodal must be a list of numbers"),
+        ("random", {"n": 4, "d10": 0.1, "d50": 0.2}, "needs all of d10, d50, d90"),
+        ("random", {"n": 4, "diameter": 1.0, "seed": 1.0}, "seed must be an integer >= 0"),
+        ("random", {"n": 4, "diameter": 1.0, "friction": -0.1}, "friction must not be negative"),
+        ("random", {"n": 4, "diameter": 1.0, "restitution": 1.5}, "restitution must lie in [0, 1]"),
+        ("random", {"n": 4, "diameter": 1.0, "vibrate": "yes"}, "vibrate must be true or false"),
+        ("random", {"n": 4, "diameter": 1.0, "direction": "up"}, "direction must be one of vert"),
+        ("random", {"n": 4, "diameter": 1.0, "mix": {"a": 1.0}}, "mix needs density"),
+        ("random", {"n": 4, "diameter": 1.0, "density": {"a": 1.0}}, "density is used with mix"),
+        ("random", {"n": 4, "diameter": 1.0, "mix": {"a": "x"}}, "mix entry 'a' must be a number"),
+        ("random", {"n": 4, "diameter": 1.0, "mix": {"{0}": []}}, "mix entry '{0}' must be a num"),
+        ("cell", {"packing": "p.json"}, "packing must be a Packing, got str"),
+    ],
+)
+def test_recipe_checks_name_the_option(kind, options, message):
+    """Bad values, wrong types, contradictory or missing options and absurd sizes: a
+    RecipeError (a ValueError) whose message names the option, before anything is built."""
+    from packings.recipes import RecipeError, recipe
+
+    with pytest.raises(RecipeError) as error:
+        recipe(kind, **options)
+    assert message in str(error.value)
+    assert isinstance(error.value, ValueError)
+
+
+def test_recipe_values_give_the_command_bytes(tmp_path):
+    """A count given as an integral float and a length as an integer (as TOML may give them)
+    build byte for byte the packing of the command's --n 16 --diameter 2 (parsed by argparse,
+    an independent path to the same values) and of the lattice function itself."""
+    from packings.recipes import make_packing
+
+    out = tmp_path / "t.json"
+    assert main(["pack", "tetragonal", "--n", "16", "--diameter", "2", "-o", str(out)]) == 0
+    text = out.read_text()
+    assert packings.io.dumps(make_packing("tetragonal", n=16.0, diameter=2)) == text
+    assert packings.io.dumps(packings.tetragonal(n=16, diameter=2.0)) == text
+
+
+def test_library_never_imports_the_command_line():
+    """No module of mpfem or packings outside the command-line modules (mpfem/cli*.py) imports
+    one of them, at the top or inside a function (read from the sources' syntax trees)."""
+    import ast
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parent.parent
+    offenders = []
+    for package in ("mpfem", "packings"):
+        for path in sorted((root / package).rglob("*.py")):
+            if path.parent == root / "mpfem" and path.name.startswith("cli"):
+                continue
+            for node in ast.walk(ast.parse(path.read_text())):
+                if isinstance(node, ast.Import):
+                    names = [alias.name for alias in node.names]
+                elif isinstance(node, ast.ImportFrom) and node.level == 0:
+                    names = [node.module or ""]
+                    if node.module == "mpfem":
+                        names += [f"mpfem.{alias.name}" for alias in node.names]
+                else:
+                    continue
+                for name in names:
+                    if name == "mpfem.cli" or name.startswith(("mpfem.cli.", "mpfem.cli_")):
+                        offenders.append(f"{path.relative_to(root)}: {name}")
+    assert offenders == []

@@ -9,6 +9,7 @@ import csv
 import dataclasses
 import json
 import shutil
+import subprocess
 import sys
 
 import pytest
@@ -29,7 +30,7 @@ from mpfem.sweep import (
     run_id,
     run_sweep,
 )
-from mpfem.sweep.generate import generate_packing, pack_arguments
+from mpfem.sweep.generate import generate_packing, recipe_options
 from mpfem.sweep.table import draw_figures, pressure_at_density
 
 if sys.version_info >= (3, 11):
@@ -257,37 +258,78 @@ def test_generated_random_packings_differ_by_seed(tmp_path):
         target = tmp_path / f"sweep{seed}.json"
         generate_packing(generate, target, say=lambda line: None)
         reference = tmp_path / f"pack{seed}.json"
-        assert main([*pack_arguments(generate), "-o", str(reference)]) == 0
+        command = ["pack", "random", "--n", "6", "--diameter", "1.0", "--material", "Cu"]
+        assert main([*command, "--seed", str(seed), "-o", str(reference)]) == 0
         assert target.read_bytes() == reference.read_bytes()
         files.append(packings.load(target))
     assert abs(files[0].centres - files[1].centres).max() > 1e-6
 
 
-def test_pack_arguments():
-    """Generate options become the command's arguments: flags for true, nothing for false,
-    LABEL=VALUE lists for tables, comma lists for lists, floats exact."""
+def test_generate_values_build_what_the_command_builds(tmp_path, capsys):
+    """TOML values (an integer diameter, a float count, a list, tables, true and false flags,
+    dashed names) build the packing the command builds from the same options as text, byte for
+    byte (independent front end: argparse's text parsing), and the run is told the command's
+    report. The generate dict becomes the recipe's keyword options (kind dropped, d-min as
+    d_min)."""
     generate = {
         "kind": "random",
-        "n": 6,
-        "diameter": 0.1,
+        "n": 6.0,
+        "bimodal": [1, 2.0, 0.5],
+        "seed": 3,
         "vibrate": True,
+        "duration": 0.2,
         "during-fill": False,
+        "wall-friction": 0,
         "mix": {"soft": 0.25, "hard": 0.75},
-        "bimodal": [1.0, 2.0, 0.3],
+        "density": {"soft": 2.7, "hard": 7.87},
     }
-    assert pack_arguments(generate) == [
-        "pack",
-        "random",
-        "--n",
-        "6",
-        "--diameter",
-        "0.1",
-        "--vibrate",
-        "--mix",
-        "soft=0.25,hard=0.75",
-        "--bimodal",
-        "1.0,2.0,0.3",
-    ]
+    assert recipe_options(generate) == {
+        "n": 6.0,
+        "bimodal": [1, 2.0, 0.5],
+        "seed": 3,
+        "vibrate": True,
+        "duration": 0.2,
+        "during_fill": False,
+        "wall_friction": 0,
+        "mix": {"soft": 0.25, "hard": 0.75},
+        "density": {"soft": 2.7, "hard": 7.87},
+    }
+    lines = []
+    generate_packing(generate, tmp_path / "sweep.json", say=lines.append)
+    command = (
+        "pack random --n 6 --bimodal 1,2,0.5 --seed 3 --vibrate --duration 0.2 --wall-friction 0 "
+        "--mix soft=0.25,hard=0.75 --density soft=2.7,hard=7.87"
+    )
+    assert main([*command.split(), "-o", str(tmp_path / "pack.json")]) == 0
+    assert (tmp_path / "sweep.json").read_bytes() == (tmp_path / "pack.json").read_bytes()
+    printed = capsys.readouterr().out.splitlines()
+    assert lines[:-1] == printed[:-1] and lines[0].startswith("realised mass fractions: ")
+    assert lines[-1] == f"packing written to {tmp_path / 'sweep.json'}"
+    with pytest.raises(ValueError, match="during_fill must be true or false, got 'no'"):
+        generate_packing({**generate, "during-fill": "no"}, tmp_path / "x.json", lines.append)
+    assert not (tmp_path / "x.json").exists()
+
+
+def test_sweep_generates_without_the_command_line(tmp_path):
+    """The library never imports the command line: in a fresh interpreter, planning a sweep
+    with [generate] and generating a run's packing (mpfem.sweep, its runs module included)
+    leave every mpfem.cli* module unimported, and the packing is written."""
+    script = f"""
+import sys
+import mpfem.sweep.runs
+from mpfem.sweep.generate import check_generate_options, generate_packing
+generate = {{"kind": "hcp", "n": 5, "diameter": 2.0, "material": "Cu"}}
+check_generate_options(generate)
+generate_packing(generate, {str(tmp_path / "p.json")!r}, say=lambda line: None)
+loaded = sorted(m for m in sys.modules if m == "mpfem.cli" or m.startswith("mpfem.cli_"))
+print("cli modules:", loaded)
+"""
+    result = subprocess.run(
+        [sys.executable, "-c", script], capture_output=True, text=True, check=False
+    )
+    assert result.returncode == 0, result.stderr
+    assert "cli modules: []" in result.stdout
+    assert packings.load(tmp_path / "p.json").n_particles == 5
 
 
 def test_run_ids(folder, tmp_path):
@@ -350,11 +392,11 @@ def test_sweep_errors(folder, sweep, message):
 
 
 def test_plan_errors(folder):
-    """Problems found while expanding the runs: an option `mpfem pack` does not know, an
-    unknown generator, and two runs with the same scene."""
+    """Problems found while expanding the runs: an option the recipe (`mpfem pack`) does not
+    know, an unknown generator, and two runs with the same scene."""
     data = base_scene_data(folder)
     generate = {"kind": "tetragonal", "n": 4, "diameter": 2.0}
-    with pytest.raises(SweepError, match="not understood by `mpfem pack tetragonal`: --seed 1"):
+    with pytest.raises(SweepError, match="option.s. seed not understood by the tetragonal recipe"):
         plan_runs(
             SweepSpec(scene=data, base=folder, generate=generate, vary={"generate.seed": [1]})
         )

@@ -11,22 +11,23 @@ The sweep file (TOML)::
                             # on a cluster (pip install "mpfem[cluster]"); "" = local processes
     retry_failed = false    # rerun runs recorded as failed
 
-    [generate]              # optional: build each run's packing with `mpfem pack KIND` options
-    kind = "random"         # instead of the base scene's packing file. Keys are the option
-    n = 20                  # names of `mpfem pack KIND` (d-min or d_min alike); true gives a
-    diameter = 2.0          # flag (vibrate = true), tables and lists give LABEL=V,... and
-    seed = 1                # V1,V2,... (mix = {soft = 0.25, hard = 0.75}). The command's own
-    material = "Cu"         # parser and generator check and build the packing.
+    [generate]              # optional: build each run's packing with a packing recipe
+    kind = "random"         # (packings.recipes) instead of the base scene's packing file.
+    n = 20                  # Keys are the recipe's options, those of `mpfem pack KIND` (d-min
+    diameter = 2.0          # or d_min alike), values as TOML gives them: true/false for flags
+    seed = 1                # (vibrate = true), lists for bimodal and diameters, tables for mix
+    material = "Cu"         # and density (mix = {soft = 0.25, hard = 0.75}). The recipe checks
+                            # them and builds the packing, byte for byte as `mpfem pack` does.
 
     [vary]                  # dotted keys "<scene table>.<key>", "materials.<label>.<key>" or
     "contact.friction" = [0.0, 0.1, 0.2]    # "generate.<option>", each a non-empty list
     "generate.seed" = [1, 2]
 
 Unknown tables or keys, a vary key whose table is neither a scene table nor ``generate``, empty
-lists, unequal zip lengths, two runs with the same scene and an invalid base scene raise
-:class:`SweepError` before anything runs. A bad value of one run (a negative friction, an
-invalid ``mpfem pack`` option value) is not a sweep error: that run is recorded as failed with
-the message and the others go on.
+lists, unequal zip lengths, two runs with the same scene, a [generate] kind or option the
+recipes do not know and an invalid base scene raise :class:`SweepError` before anything runs.
+A bad value of one run (a negative friction, an invalid recipe option value) is not a sweep
+error: that run is recorded as failed with the message and the others go on.
 
 Each run gets the folder ``OUT/runs/<id>/`` holding what ``mpfem run`` writes: ``scene.toml``
 (the base scene data with the run's values, ``[packing] file = "packing.json"``),

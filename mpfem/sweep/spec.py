@@ -70,8 +70,9 @@ class SweepSpec:
     base : path-like
         The folder the base scene's packing file is relative to (the scene file's folder).
     generate : dict or None
-        ``mpfem pack KIND`` options (``kind`` plus option names) building each run's packing
-        instead of the base scene's packing file.
+        A packing recipe (:mod:`packings.recipes`): ``kind`` plus its options (those of
+        ``mpfem pack KIND``), building each run's packing instead of the base scene's packing
+        file.
     vary : dict of str to list
         Dotted keys ``"<scene table>.<key>"`` (``"materials.<label>.<key>"``) or
         ``"generate.<option>"`` to their values, each a non-empty list.
@@ -114,7 +115,7 @@ class PlannedRun:
     """One run of a sweep, ready to execute.
 
     ``scene`` is the run's scene data with ``[packing] file = "packing.json"``; ``packing`` the
-    bytes of the base packing file (None when ``generate``, the run's ``mpfem pack`` options,
+    bytes of the base packing file (None when ``generate``, the run's packing recipe options,
     builds it).
     """
 
@@ -203,7 +204,7 @@ def _check_settings(spec: SweepSpec) -> None:
 
 def _check_generate(generate: Any, kind_varied: bool) -> None:
     if not isinstance(generate, dict):
-        raise SweepError("[generate] must be a table of `mpfem pack KIND` options")
+        raise SweepError("[generate] must be a table of packing recipe (`mpfem pack KIND`) options")
     if "kind" not in generate and not kind_varied:
         raise SweepError(f"[generate] needs kind, one of {', '.join(GENERATORS)}")
     reserved = sorted(k for k in generate if option_name(k) in RESERVED_OPTIONS)
@@ -235,7 +236,7 @@ def _check_vary_key(key: str, spec: SweepSpec) -> None:
         if spec.generate is None:
             raise SweepError(f"[vary] {key!r} needs a [generate] table")
         if len(parts) != 2 or option_name(parts[1]) in RESERVED_OPTIONS:
-            raise SweepError(f"[vary] {key!r} must be generate.OPTION of `mpfem pack KIND`")
+            raise SweepError(f"[vary] {key!r} must be generate.OPTION of the packing recipe")
         return
     if table not in SCENE_KEYS:
         raise SweepError(
