@@ -17,6 +17,11 @@ quasi-static claim (warned above ``kinetic_ratio_limit``). A quasi-static run (t
 refused before its first step when the kinetic energy of its scaled mass at the punch speed
 would be a large share of the work of compaction, and fails when kinetic / internal energy at
 the end of the loading exceeds ``kinetic_ratio_stop`` (:mod:`mpfem.compaction.quasi_static`).
+
+The step is :func:`mpfem.solver.explicit.central_difference_step`; :class:`ExplicitStepper` is
+the explicit stepper of the loading driver (:mod:`mpfem.compaction.driver`), which owns the
+stages, rows, snapshots and checkpoints. Its own stage rules: the last load step is shortened
+to end at the target travel, and the release waits for the bottom punch to unload too.
 """
 
 from __future__ import annotations
@@ -25,6 +30,7 @@ import numpy as np
 
 from mpfem.assembly import assemble_vector
 from mpfem.compaction.bookkeeping import CompactionError, RunLog
+from mpfem.compaction.driver import Stage, Step, StepFailure, drive
 from mpfem.compaction.dynamics import (
     QuadCorners,
     bulk_viscosity_force,
@@ -33,8 +39,7 @@ from mpfem.compaction.dynamics import (
     scaled_density,
     stable_step,
 )
-from mpfem.compaction.loading import DONE, HOLD, LOAD, LoadingProgram
-from mpfem.compaction.measures import element_fields
+from mpfem.compaction.loading import LOAD, LoadingProgram
 from mpfem.compaction.model import CompactionModel, evaluate_contacts
 from mpfem.compaction.options import ExplicitOptions
 from mpfem.compaction.quasi_static import check_end_of_loading, check_quasi_static
@@ -47,7 +52,7 @@ from mpfem.element import (
     onepoint_quad_forces,
 )
 from mpfem.element.mass import lumped_mass
-from mpfem.solver.explicit import TimeStepError
+from mpfem.solver.explicit import TimeStepError, central_difference_step, kinetic_energy
 
 # explicit runs record every record_every x RECORD_STRIDE steps (scene [output] record_every)
 RECORD_STRIDE = 100
@@ -84,6 +89,9 @@ class ExplicitSetup:
         self.area0 = quad_areas(mesh.nodes, mesh.elements)
         self.modulus = p_wave_modulus(model.params)
         self.corners = QuadCorners(mesh.elements)
+        # velocity components held at zero: x of the cut faces of half discs (mirror planes)
+        self.held = np.zeros(mesh.nodes.shape, dtype=bool)
+        self.held[model.symmetry_nodes, 0] = True
         # the configuration whose signed areas were computed last, and those areas: a step's
         # current configuration is the next step's t_n (the solver never writes into it)
         self._areas_of: np.ndarray | None = None
@@ -158,28 +166,34 @@ def _internal_force(model, options, state: SolverState, nodes: np.ndarray, dt: f
     return f_int
 
 
-def _step(model, setup, options, program, state: SolverState, dt: float):
-    """One central-difference step; returns the contacts at t_{n+1}."""
-    mass = setup.mass[:, None]
-    acceleration = (state.contact_force - state.internal_force - state.viscous_force) / mass
-    v_half = state.velocity + 0.5 * dt * acceleration
-    v_half[model.symmetry_nodes, 0] = 0.0  # cut faces stay on their mirror planes
-    nodes = state.nodes + dt * v_half
+def _step(model, setup, options, stage: Stage, state: SolverState, dt: float):
+    """One central-difference step with the punch at its programmed travel at t_{n+1}; returns
+    the contacts at t_{n+1}."""
     time = state.time + dt
-    travel = program.punch_displacement(state.stage, time, state.stage_start, state.peak_travel)
-    if state.stage == LOAD:
-        travel = min(travel, program.target_displacement)
-    f_int = _internal_force(model, options, state, nodes, dt)
-    f_bv, areas = bulk_viscosity_force(
-        nodes, state.nodes, model.mesh.elements, setup.density, setup.area0, setup.modulus, dt,
-        options.bulk_viscosity_linear, options.bulk_viscosity_quadratic,
-        setup.areas_at(state.nodes), with_areas=True, corners=setup.corners,
-    )  # fmt: skip
-    setup.remember_areas(nodes, areas)
+    travel = stage.travel(time)
+    if stage.name == LOAD:
+        travel = min(travel, stage.target_travel)
     height = model.initial_height - travel
-    contacts = evaluate_contacts(model, nodes, state.nodes, height, state.contacts, dt, False)
-    velocity = v_half + 0.5 * dt * (contacts.force - f_int - f_bv) / mass
-    velocity[model.symmetry_nodes, 0] = 0.0
+
+    def force(nodes, nodes_n, solver_state):
+        """Net nodal force f_c - f_int - f_bv at ``nodes``; the material state goes into
+        ``solver_state``."""
+        f_int = _internal_force(model, options, solver_state, nodes, dt)
+        f_bv, areas = bulk_viscosity_force(
+            nodes, nodes_n, model.mesh.elements, setup.density, setup.area0, setup.modulus, dt,
+            options.bulk_viscosity_linear, options.bulk_viscosity_quadratic,
+            setup.areas_at(nodes_n), with_areas=True, corners=setup.corners,
+        )  # fmt: skip
+        setup.remember_areas(nodes, areas)
+        contacts = evaluate_contacts(
+            model, nodes, nodes_n, height, solver_state.contacts, dt, False
+        )
+        return contacts.force - f_int - f_bv, solver_state, (f_int, f_bv, contacts)
+
+    net_n = state.contact_force - state.internal_force - state.viscous_force
+    nodes, velocity, _, _, (f_int, f_bv, contacts) = central_difference_step(
+        force, state.nodes, state.velocity, net_n, setup.mass, dt, state, setup.held
+    )
     dx = nodes - state.nodes
     state.energy.advance(
         dx,
@@ -188,7 +202,7 @@ def _step(model, setup, options, program, state: SolverState, dt: float):
         (state.top_force, contacts.top_force),
         travel - state.travel,
         0.5 * float(np.sum((state.viscous_force + f_bv) * dx)),
-        0.5 * float(np.sum(mass * velocity * velocity)),
+        kinetic_energy(setup.mass, velocity),
         contacts.penalty_energy,
     )
     state.nodes, state.velocity, state.time, state.travel = nodes, velocity, time, travel
@@ -200,15 +214,15 @@ def _step(model, setup, options, program, state: SolverState, dt: float):
     return contacts
 
 
-def _last_load_step(state: SolverState, program, dt: float) -> float:
+def _last_load_step(state: SolverState, stage: Stage, dt: float) -> float:
     """The step (s) that ends the loading exactly at the target travel: shortened so that the
     punch and the nodes move together. Clamping the punch travel instead stops the punch within
     a full step while the nodes move on, relieving the penalty springs under it: that last
     step's recorded pressure fell by 10% (one Cu disc, 2000 mm/s)."""
-    if state.stage != LOAD:
+    if stage.name != LOAD:
         return dt
-    target = program.target_displacement
-    ahead = program.punch_displacement(LOAD, state.time + dt, state.stage_start, state.peak_travel)
+    target = stage.target_travel
+    ahead = stage.travel(state.time + dt)
     if ahead > target > state.travel:
         return dt * (target - state.travel) / (ahead - state.travel)
     return dt
@@ -250,29 +264,103 @@ def _check_energy(state: SolverState, options: ExplicitOptions, floor: float) ->
     )
 
 
-def _stage_over(state, program, contacts, log) -> bool:
-    if state.stage == LOAD:
-        return (
-            state.travel >= program.target_displacement
-            or state.time >= program.load_end_time()
-            or contacts.top_force / log.model.width >= program.target_pressure
-        )
-    if state.stage == HOLD:
-        return state.time >= state.stage_start + program.hold_time
-    # release: the punch has let go and the compact has unloaded. A punch that retracts faster
-    # than the compact springs back loses contact while the compact is still loaded; the stage
-    # goes on until the bottom punch too carries less than RELEASE_BOTTOM_FRACTION of the peak
-    # load (the compact is free, its residual stresses balanced within it and by the walls).
-    peak_force = log.stats.peak_pressure * log.model.width
-    if (
-        contacts.top_force <= 0.0
-        and abs(contacts.bottom_force) <= RELEASE_BOTTOM_FRACTION * peak_force
-    ):
-        return True
-    if state.travel <= 0.0:
-        log.warn("the punch went back to its initial position before the force vanished")
-        return True
-    return False
+class ExplicitStepper:
+    """Central-difference steps (the module docstring) behind the driver's
+    :class:`~mpfem.compaction.driver.Stepper` protocol. Construction checks the model
+    (penalty contact, densities) and derives the masses (:class:`ExplicitSetup`)."""
+
+    record_stride = RECORD_STRIDE
+    release_bottom_fraction = RELEASE_BOTTOM_FRACTION
+    penetration_remedy = "raise [contact] penalty_factor or lower the punch speed"
+
+    def __init__(self, model: CompactionModel, options: ExplicitOptions) -> None:
+        self.model = model
+        self.options = options
+        self.max_steps = options.max_steps
+        self.penetration_warning = options.penetration_warning
+        self.setup = ExplicitSetup(model, options)
+
+    def initial_state(self) -> SolverState:
+        """Virgin state at rest at t = 0 (see :func:`initial_explicit_state`)."""
+        return initial_explicit_state(self.model, self.options)
+
+    def begin(self, state: SolverState, program: LoadingProgram, log: RunLog) -> None:
+        """Refuse a run that cannot be quasi-static (when it claims to be); energy floors."""
+        model, setup = self.model, self.setup
+        if self.options.quasi_static:
+            check_quasi_static(model, setup, program)
+        self.floor = _balance_floor(model, setup, program.speed)
+        self.elastic_floor = _balance_floor(model, setup, 0.0)
+        travel = min(program.target_displacement, model.initial_height)
+        self.judge_from = KINETIC_RATIO_FROM_TRAVEL * travel
+
+    def advance(self, state: SolverState, stage: Stage, log: RunLog) -> Step:
+        """One step at the current stable step (updated every stable_step_every steps), the
+        last load step shortened to the target travel; StepFailure on a refused time step, an
+        inverted element or a broken energy balance."""
+        model, options, setup = self.model, self.options, self.setup
+        if state.step % options.stable_step_every == 0 or state.time_step == 0.0:
+            try:
+                state.time_step, _ = setup.time_step(model, state.nodes, options)
+            except TimeStepError as error:
+                raise StepFailure(f"explicit step {state.step}: {error}", state) from error
+        before = state.shallow_copy()
+        try:
+            dt = _last_load_step(state, stage, state.time_step)
+            contacts = _step(model, setup, options, stage, state, dt)
+            _check_energy(state, options, self.floor)
+        except ElementInversionError as error:
+            body = int(model.mesh.element_body[error.element])
+            raise StepFailure(
+                f"explicit step {state.step + 1}: element {error.element} of particle {body} "
+                f"inverted ({error}); lower safety_factor, raise hourglass_coefficient or "
+                "bulk_viscosity_linear, lower the punch speed or refine the mesh",
+                before,
+            ) from error
+        except CompactionError as error:
+            raise StepFailure(str(error), before) from error
+        return Step(contacts, stage.reached(state.time, state.travel), 0, state.time_step)
+
+    def stage_changed(self, state: SolverState) -> None:
+        """Nothing carries over between stages but the state itself."""
+
+    def monitor(self, state: SolverState, log: RunLog) -> None:
+        """Kinetic / internal energy, once the punch has done KINETIC_RATIO_FROM_TRAVEL of its
+        travel: its largest value, and a warning above kinetic_ratio_limit."""
+        if state.travel >= self.judge_from and state.energy.internal > 0.0:
+            ratio = state.energy.kinetic / state.energy.internal
+            log.stats.max_kinetic_ratio = max(log.stats.max_kinetic_ratio, ratio)
+            limit = self.options.kinetic_ratio_limit
+            if ratio > limit:
+                log.warn(
+                    f"kinetic / internal energy {ratio:.3f} above {limit} (step {state.step}): "
+                    "the run is not quasi-static; lower the punch speed or the mass scaling",
+                    "quasi-static",
+                )
+
+    def stage_done(self, state: SolverState, finished: str, log: RunLog) -> None:
+        """At the end of the loading of a quasi-static run: fail if the kinetic energy is too
+        large a share of the stored energy (:func:`check_end_of_loading`)."""
+        if self.options.quasi_static and finished == LOAD:
+            check_end_of_loading(state, self.options, self.elastic_floor)
+
+    def summary(self, state: SolverState, log: RunLog) -> dict[str, dict]:
+        """Time step, added mass, hourglass energy and the quasi-static verdict."""
+        energy = state.energy
+        hourglass = float(state.hourglass_work.sum())
+        return {
+            "statistics": {
+                "time_step_s": state.time_step,
+                "added_mass_fraction": self.setup.added_mass_fraction,
+                "quasi_static": log.stats.max_kinetic_ratio <= self.options.kinetic_ratio_limit,
+            },
+            "energies": {
+                "hourglass": hourglass,
+                "hourglass_to_internal": (
+                    hourglass / energy.internal if energy.internal > 0.0 else 0.0
+                ),
+            },
+        }
 
 
 def run_explicit(
@@ -281,103 +369,12 @@ def run_explicit(
     options: ExplicitOptions,
     log: RunLog,
     state: SolverState,
-    setup: ExplicitSetup,
+    stepper: ExplicitStepper | None = None,
 ) -> tuple[SolverState, str]:
     """Step the explicit solver from ``state`` to the end of the program ("completed") or to
-    max_steps steps of this call ("max_steps", checkpoint written). A step that inverts an
-    element or breaks the energy balance raises CompactionError after checkpointing the state
-    before it."""
-    stride = log.record_every * RECORD_STRIDE
-    steps_here = 0
-    if options.quasi_static:
-        check_quasi_static(model, setup, program)
-    floor = _balance_floor(model, setup, program.speed)
-    elastic_floor = _balance_floor(model, setup, 0.0)
-    judge_from = KINETIC_RATIO_FROM_TRAVEL * min(program.target_displacement, model.initial_height)
-    while state.stage != DONE:
-        if options.max_steps and steps_here >= options.max_steps:
-            log.checkpoint(state.to_checkpoint())
-            return state, "max_steps"
-        if state.step % options.stable_step_every == 0 or state.time_step == 0.0:
-            try:
-                state.time_step, _ = setup.time_step(model, state.nodes, options)
-            except TimeStepError as error:
-                log.checkpoint(state.to_checkpoint())
-                raise CompactionError(f"explicit step {state.step}: {error}") from error
-        before = state.shallow_copy()
-        try:
-            dt = _last_load_step(state, program, state.time_step)
-            contacts = _step(model, setup, options, program, state, dt)
-            _check_energy(state, options, floor)
-        except ElementInversionError as error:
-            log.checkpoint(before.to_checkpoint())
-            body = int(model.mesh.element_body[error.element])
-            raise CompactionError(
-                f"explicit step {state.step + 1}: element {error.element} of particle {body} "
-                f"inverted ({error}); lower safety_factor, raise hourglass_coefficient or "
-                "bulk_viscosity_linear, lower the punch speed or refine the mesh"
-            ) from error
-        except CompactionError:
-            log.checkpoint(before.to_checkpoint())
-            raise
-        steps_here += 1
-        log.stats.steps += 1
-        if contacts.max_penetration_fraction > options.penetration_warning:
-            log.warn(
-                f"penetration reached {contacts.max_penetration_fraction:.3f} of the element "
-                f"size (step {state.step}, above {options.penetration_warning}): raise [contact] "
-                "penalty_factor or lower the punch speed",
-                "penetration",
-            )
-        stage_before = state.stage
-        if _stage_over(state, program, contacts, log):
-            if state.stage == LOAD:
-                state.peak_travel = state.travel
-                log.stats.peak_compact_height = float(np.ptp(state.nodes[:, 1]))
-            state.stage = program.next_stage(state.stage)
-            state.stage_start = state.time
-        if state.stage == stage_before and state.step % stride != 0:
-            continue
-        if state.travel >= judge_from and state.energy.internal > 0.0:
-            ratio = state.energy.kinetic / state.energy.internal
-            log.stats.max_kinetic_ratio = max(log.stats.max_kinetic_ratio, ratio)
-            if ratio > options.kinetic_ratio_limit:
-                log.warn(
-                    f"kinetic / internal energy {ratio:.3f} above {options.kinetic_ratio_limit} "
-                    f"(step {state.step}): the run is not quasi-static; lower the punch speed or "
-                    "the mass scaling",
-                    "quasi-static",
-                )
-        snapshot_due = log.record(
-            log.row(
-                state.step,
-                state.time,
-                stage_before,
-                state.travel,
-                state.nodes,
-                contacts,
-                state.energy,
-                0,
-                state.time_step,
-            )
-        )
-        fields = element_fields(state.stress, state.plastic_strain)
-        if stage_before == LOAD and state.stage != LOAD:
-            log.snapshot(
-                state.step, state.time, state.nodes, fields, "peak load", state.contact_force
-            )
-        elif state.stage == DONE:
-            log.snapshot(state.step, state.time, state.nodes, fields, "end", state.contact_force)
-        elif snapshot_due:
-            log.snapshot(
-                state.step, state.time, state.nodes, fields, "periodic", state.contact_force
-            )
-        if options.quasi_static and stage_before == LOAD and state.stage != LOAD:
-            try:
-                check_end_of_loading(state, options, elastic_floor)
-            except CompactionError:
-                log.checkpoint(state.to_checkpoint())
-                raise
-        if log.checkpoint_due():
-            log.checkpoint(state.to_checkpoint())
-    return state, "completed"
+    max_steps steps of this call ("max_steps", checkpoint written): the driver
+    (:func:`mpfem.compaction.driver.drive`) with an :class:`ExplicitStepper` (``stepper``, or
+    a new one). A step that inverts an element or breaks the energy balance raises
+    CompactionError after checkpointing the state before it."""
+    stepper = ExplicitStepper(model, options) if stepper is None else stepper
+    return drive(stepper, program, log, state)

@@ -8,7 +8,10 @@ element) is retried at ``cutback`` times the size; after ``max_cutbacks`` consec
 or below ``min_increment`` the run writes a checkpoint and stops with a CompactionError saying
 what to change; a singular tangent (a particle that nothing holds, without stabilisation) stops
 it at once, as no increment size cures it. The predictor is the last increment's displacement
-scaled to the new size.
+scaled to the new size, reset at a stage change.
+
+:class:`ImplicitStepper` is the implicit stepper of the loading driver
+(:mod:`mpfem.compaction.driver`), which owns the stages, rows, snapshots and checkpoints.
 """
 
 from __future__ import annotations
@@ -16,14 +19,14 @@ from __future__ import annotations
 import numpy as np
 
 from mpfem.assembly import sparsity_pattern
-from mpfem.compaction.bookkeeping import CompactionError, RunLog
+from mpfem.compaction.bookkeeping import RunLog
+from mpfem.compaction.driver import Stage, Step, StepFailure, drive
 from mpfem.compaction.increment import (
     SingularTangentError,
     solve_increment,
     stabilisation_stiffness,
 )
-from mpfem.compaction.loading import DONE, HOLD, LOAD, RELEASE, LoadingProgram
-from mpfem.compaction.measures import element_fields
+from mpfem.compaction.loading import HOLD, LOAD, RELEASE, LoadingProgram
 from mpfem.compaction.model import CompactionModel, evaluate_contacts
 from mpfem.compaction.options import ImplicitOptions
 from mpfem.compaction.state import SolverState
@@ -33,6 +36,8 @@ from mpfem.solver.static import NewtonConvergenceError
 
 # a stage remainder below this fraction of an increment is merged into it
 MERGE_FRACTION = 0.01
+# stabilisation energy above this fraction of the internal energy is warned about
+STABILISATION_WARNING = 0.01
 
 
 def initial_implicit_state(model: CompactionModel, options: ImplicitOptions) -> SolverState:
@@ -49,29 +54,12 @@ def initial_implicit_state(model: CompactionModel, options: ImplicitOptions) -> 
     )
 
 
-def _plan(state: SolverState, program: LoadingProgram, release_dt: float):
-    """(dt, new punch travel, whether the increment ends its stage by time) of the next try."""
-    if state.stage == LOAD:
-        remaining = program.load_end_time() - state.time
-        dt = state.time_step
-        ends = remaining <= dt * (1.0 + MERGE_FRACTION)
-        dt = remaining if ends else dt
-        return dt, program.load_displacement(state.time + dt), ends
-    if state.stage == HOLD:
-        remaining = state.stage_start + program.hold_time - state.time
-        dt = state.time_step
-        ends = remaining <= dt * (1.0 + MERGE_FRACTION)
-        return (remaining if ends else dt), state.peak_travel, ends
-    dt = min(state.time_step, release_dt)
-    travel = state.peak_travel - program.speed * (state.time + dt - state.stage_start)
-    return dt, travel, False
-
-
 def _affine_predictor(model: CompactionModel, nodes: np.ndarray, travel: float) -> np.ndarray:
-    """u (2 n,) of a uniform vertical compression by the punch travel (mm): the first
-    increment's predictor, which has no previous increment to scale."""
+    """u (d n,) of a uniform compression along the punch axis (the last coordinate) by the
+    punch travel (mm): the first increment's predictor, which has no previous increment to
+    scale."""
     u = np.zeros_like(nodes)
-    u[:, 1] = -travel * nodes[:, 1] / model.initial_height
+    u[:, -1] = -travel * nodes[:, -1] / model.initial_height
     return u.ravel()
 
 
@@ -138,6 +126,106 @@ def _commit(state: SolverState, inc, dt: float, travel: float, height: float) ->
     state.step += 1
 
 
+class ImplicitStepper:
+    """Newton increments of the punch travel, with growth and cutbacks (the module docstring),
+    behind the driver's :class:`~mpfem.compaction.driver.Stepper` protocol."""
+
+    record_stride = 1
+    release_bottom_fraction = None
+    penetration_remedy = "raise [contact] penalty_factor or set augmented_lagrangian = true"
+
+    def __init__(self, model: CompactionModel, options: ImplicitOptions) -> None:
+        self.model = model
+        self.options = options
+        self.max_steps = options.max_steps
+        self.penetration_warning = options.penetration_warning
+        self.initial, self.largest, self.smallest = options.increments(model.initial_height)
+
+    def initial_state(self) -> SolverState:
+        """Virgin state at t = 0 (see :func:`initial_implicit_state`)."""
+        return initial_implicit_state(self.model, self.options)
+
+    def begin(self, state: SolverState, program: LoadingProgram, log: RunLog) -> None:
+        """Sparsity pattern, stabilisation and the increment sizes of the stages."""
+        model, options = self.model, self.options
+        self.pattern = sparsity_pattern(model.mesh.elements, model.mesh.n_nodes)
+        self.stabilisation = stabilisation_stiffness(model, options.stabilisation)
+        self.speed = program.speed
+        self.release_dt = self.initial / 4.0 / self.speed
+        self.hold_dt = program.hold_time / max(options.hold_increments, 1)
+
+    def advance(self, state: SolverState, stage: Stage, log: RunLog) -> Step:
+        """One converged increment, cut back until one converges (StepFailure after
+        max_cutbacks or below min_increment, or at once on a singular tangent)."""
+        model, options, speed = self.model, self.options, self.speed
+        consecutive = 0
+        while True:
+            dt, travel, ends = self._plan(state, stage)
+            height = model.initial_height - travel
+            scale = dt / state.previous_time_step if state.previous_time_step > 0.0 else 0.0
+            start = (scale * state.previous_increment).ravel()
+            if state.step == 0 and state.stage == LOAD:
+                start = _affine_predictor(model, state.nodes, travel - state.travel)
+            quad_state = QuadState(state.elastic_left_cauchy_green, state.plastic_strain)
+            try:
+                inc = solve_increment(
+                    model, state.nodes, quad_state, state.contacts, height, dt, start,
+                    self.stabilisation, self.pattern, options, state.step + 1,
+                )  # fmt: skip
+                break
+            except SingularTangentError as error:
+                message = _singular_message(model, state, height, options.stabilisation)
+                raise StepFailure(message, state) from error
+            except (NewtonConvergenceError, ElementInversionError, ContactParameterError) as error:
+                log.stats.cutbacks += 1
+                consecutive += 1
+                state.time_step = dt * options.cutback
+                if consecutive > options.max_cutbacks or state.time_step * speed < self.smallest:
+                    message = _failure_message(error, model, state, dt, speed)
+                    raise StepFailure(message, state) from error
+        _commit(state, inc, dt, travel, height)
+        if inc.iterations <= options.easy_iterations and not ends and state.stage != HOLD:
+            state.time_step = min(state.time_step * options.growth, self.largest / speed)
+        return Step(inc.contacts, ends, inc.iterations, dt)
+
+    def _plan(self, state: SolverState, stage: Stage) -> tuple[float, float, bool]:
+        """(dt, new punch travel, whether the increment ends its stage by time) of the next
+        try: the current size, the whole rest of the stage where it is within MERGE_FRACTION
+        of it; the release at most release_dt."""
+        if stage.name == RELEASE:
+            dt = min(state.time_step, self.release_dt)
+            return dt, stage.travel(state.time + dt), False
+        remaining = stage.end_time - state.time
+        dt = state.time_step
+        ends = remaining <= dt * (1.0 + MERGE_FRACTION)
+        dt = remaining if ends else dt
+        return dt, stage.travel(state.time + dt), ends
+
+    def stage_changed(self, state: SolverState) -> None:
+        """A new stage starts with no predictor, at the hold's or the initial size."""
+        state.previous_increment = np.zeros_like(state.previous_increment)
+        state.previous_time_step = 0.0
+        state.time_step = self.hold_dt if state.stage == HOLD else self.initial / self.speed
+
+    def monitor(self, state: SolverState, log: RunLog) -> None:
+        """Nothing beyond the driver's checks."""
+
+    def stage_done(self, state: SolverState, finished: str, log: RunLog) -> None:
+        """Nothing beyond the driver's checks."""
+
+    def summary(self, state: SolverState, log: RunLog) -> dict[str, dict]:
+        """No extra entries; warns when the stabilisation took more than
+        STABILISATION_WARNING of the internal energy."""
+        energy = state.energy
+        stabilisation = energy.numerical / energy.internal if energy.internal > 0.0 else 0.0
+        if stabilisation > STABILISATION_WARNING:
+            log.warn(
+                f"stabilisation energy is {stabilisation:.2%} of the internal energy (above "
+                f"{STABILISATION_WARNING:.0%}): lower [solver] stabilisation"
+            )
+        return {}
+
+
 def run_implicit(
     model: CompactionModel,
     program: LoadingProgram,
@@ -145,110 +233,10 @@ def run_implicit(
     log: RunLog,
     state: SolverState,
 ) -> tuple[SolverState, str]:
-    """Step the implicit solver from ``state`` to the end of the program.
+    """Step the implicit solver from ``state`` to the end of the program: the driver
+    (:func:`mpfem.compaction.driver.drive`) with an :class:`ImplicitStepper`.
 
     Returns the final state and how the run ended: "completed" or "max_steps" (a checkpoint is
     written then). Raises CompactionError after too many cutbacks (a checkpoint first).
     """
-    pattern = sparsity_pattern(model.mesh.elements, model.mesh.n_nodes)
-    stabilisation = stabilisation_stiffness(model, options.stabilisation)
-    initial, largest, smallest = options.increments(model.initial_height)
-    speed = program.speed
-    release_dt = initial / 4.0 / speed
-    consecutive = 0
-    steps_here = 0
-    while state.stage != DONE:
-        if options.max_steps and steps_here >= options.max_steps:
-            log.checkpoint(state.to_checkpoint())
-            return state, "max_steps"
-        dt, travel, ends = _plan(state, program, release_dt)
-        height = model.initial_height - travel
-        scale = dt / state.previous_time_step if state.previous_time_step > 0.0 else 0.0
-        start = (scale * state.previous_increment).ravel()
-        if state.step == 0 and state.stage == LOAD:
-            start = _affine_predictor(model, state.nodes, travel - state.travel)
-        quad_state = QuadState(state.elastic_left_cauchy_green, state.plastic_strain)
-        try:
-            inc = solve_increment(
-                model, state.nodes, quad_state, state.contacts, height, dt, start,
-                stabilisation, pattern, options, state.step + 1,
-            )  # fmt: skip
-        except SingularTangentError as error:
-            log.checkpoint(state.to_checkpoint())
-            message = _singular_message(model, state, height, options.stabilisation)
-            raise CompactionError(message) from error
-        except (NewtonConvergenceError, ElementInversionError, ContactParameterError) as error:
-            log.stats.cutbacks += 1
-            consecutive += 1
-            state.time_step = dt * options.cutback
-            if consecutive > options.max_cutbacks or state.time_step * speed < smallest:
-                log.checkpoint(state.to_checkpoint())
-                raise CompactionError(_failure_message(error, model, state, dt, speed)) from error
-            continue
-        consecutive = 0
-        steps_here += 1
-        log.stats.iterations += inc.iterations
-        log.stats.steps += 1
-        _commit(state, inc, dt, travel, height)
-        if inc.iterations <= options.easy_iterations and not ends and state.stage != HOLD:
-            state.time_step = min(state.time_step * options.growth, largest / speed)
-        if inc.contacts.max_penetration_fraction > options.penetration_warning:
-            log.warn(
-                f"penetration reached {inc.contacts.max_penetration_fraction:.3f} of the element "
-                f"size (step {state.step}, above {options.penetration_warning}): raise [contact] "
-                "penalty_factor or set augmented_lagrangian = true",
-                "penetration",
-            )
-        stage_before = state.stage
-        hold_dt = program.hold_time / max(options.hold_increments, 1)
-        _advance_stage(state, program, inc.contacts, ends, initial / speed, hold_dt, log)
-        finish_row = state.stage != stage_before
-        if finish_row or state.step % log.record_every == 0:
-            snapshot_due = log.record(
-                _row(log, state, stage_before, inc.contacts, inc.iterations, dt)
-            )
-            fields = element_fields(state.stress, state.plastic_strain)
-            if stage_before == LOAD and state.stage != LOAD:
-                log.snapshot(
-                    state.step, state.time, state.nodes, fields, "peak load", state.contact_force
-                )
-            elif state.stage == DONE:
-                log.snapshot(
-                    state.step, state.time, state.nodes, fields, "end", state.contact_force
-                )
-            elif snapshot_due:
-                log.snapshot(
-                    state.step, state.time, state.nodes, fields, "periodic", state.contact_force
-                )
-            if log.checkpoint_due():
-                log.checkpoint(state.to_checkpoint())
-    return state, "completed"
-
-
-def _row(log: RunLog, state: SolverState, stage: str, contacts, iterations: int, dt) -> dict:
-    return log.row(
-        state.step, state.time, stage, state.travel, state.nodes, contacts, state.energy,
-        iterations, dt,
-    )  # fmt: skip
-
-
-def _advance_stage(state, program, contacts, ends, initial_dt, hold_dt, log) -> None:
-    """Move to the next stage when this one is over."""
-    over = ends
-    if state.stage == LOAD:
-        over = ends or contacts.top_force / log.model.width >= program.target_pressure
-    elif state.stage == RELEASE:
-        over = contacts.top_force <= 0.0
-        if not over and state.travel <= 0.0:
-            log.warn("the punch went back to its initial position before the force vanished")
-            over = True
-    if not over:
-        return
-    if state.stage == LOAD:
-        state.peak_travel = state.travel
-        log.stats.peak_compact_height = float(state.nodes[:, 1].max() - state.nodes[:, 1].min())
-    state.stage = program.next_stage(state.stage)
-    state.stage_start = state.time
-    state.previous_increment = np.zeros_like(state.previous_increment)
-    state.previous_time_step = 0.0
-    state.time_step = hold_dt if state.stage == HOLD else initial_dt
+    return drive(ImplicitStepper(model, options), program, log, state)

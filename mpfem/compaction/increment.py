@@ -15,6 +15,7 @@ all contacts; its work 1/2 u . S u per increment is reported as numerical dissip
 
 from __future__ import annotations
 
+import math
 import warnings
 from dataclasses import dataclass
 
@@ -22,10 +23,11 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from mpfem.assembly import SparsityPattern, assemble_matrix, assemble_vector
+from mpfem.assembly import SparsityPattern, internal_force_and_tangent
 from mpfem.compaction.model import CompactionModel, Contacts, ContactStates, evaluate_contacts
 from mpfem.compaction.options import ImplicitOptions
-from mpfem.element import QuadResult, QuadState, fbar_quad_forces
+from mpfem.element import QuadResult, QuadState
+from mpfem.solver.augmented import augmented_lagrangian
 from mpfem.solver.static import newton_solve
 
 
@@ -94,37 +96,38 @@ def solve_increment(
 ) -> Increment:
     """Solve one increment with the top punch at ``height`` (mm) over dt (s).
 
-    ``start`` (2 n,) is the predictor u0 (mm). Augmented-Lagrangian contact repeats the solve
-    with updated multipliers until the penetration tolerance is met. Raises
+    ``start`` (d n,) is the predictor u0 (mm). Augmented-Lagrangian contact repeats the solve
+    with updated multipliers until the penetration tolerance is met
+    (:func:`mpfem.solver.augmented_lagrangian`; after ``max_updates`` the last solution is
+    taken); internal force and tangent: :func:`mpfem.assembly.internal_force_and_tangent`. Raises
     NewtonConvergenceError (its ``__cause__`` an ElementInversionError where one inverted), or
     SingularTangentError from the direct solver.
     """
     elements = model.mesh.elements
     krylov = options.linear_solver == "krylov"
     linear = krylov_solver(options.krylov_tolerance) if krylov else direct_solve
-    n = model.mesh.n_nodes
-    states = contact_states
+    n, dim = model.mesh.nodes.shape
     normal = model.settings.normal
-    updates = normal.max_updates if model.settings.augmented else 0
-    for update in range(updates + 1):
+    augmented = model.settings.augmented
+    predictor = [start]  # each multiplier update starts from the last solution
 
-        def residual(u, states=states):
-            x = nodes_n + u.reshape(n, 2)
-            quad = fbar_quad_forces(
-                x, nodes_n, elements, model.params, quad_state, dt, True, options.fbar
+    def solve(states: ContactStates):
+        def residual(u):
+            x = nodes_n + u.reshape(n, dim)
+            f_int, k_int, quad = internal_force_and_tangent(
+                x, nodes_n, elements, model.params, quad_state, dt, pattern, options.fbar
             )
             contacts = evaluate_contacts(model, x, nodes_n, height, states, dt, True)
-            f_int = assemble_vector(elements, quad.internal_force, n)
             r = f_int - contacts.force.ravel() + stabilisation * u
             k_contact = sp.csr_matrix(
-                (contacts.values, (contacts.rows, contacts.cols)), shape=(2 * n, 2 * n)
+                (contacts.values, (contacts.rows, contacts.cols)), shape=(dim * n, dim * n)
             )
-            k = assemble_matrix(pattern, quad.stiffness) + k_contact + sp.diags(stabilisation)
+            k = k_int + k_contact + sp.diags(stabilisation)
             return r, k, (quad, contacts, f_int)
 
         solution = newton_solve(
             residual,
-            start,
+            predictor[0],
             model.symmetry_dofs,
             np.zeros(len(model.symmetry_dofs)),
             residual_tolerance=options.residual_tolerance,
@@ -137,18 +140,23 @@ def solve_increment(
             ),
             linear_solver=linear,
         )
-        quad, contacts, f_int = solution.auxiliary
-        u = solution.displacement
-        if update == updates or contacts.max_penetration_fraction <= normal.penetration_tolerance:
-            break
-        start = u
-        states = states.with_multipliers(contacts)
+        predictor[0] = solution.displacement
+        return solution.auxiliary[1], solution
+
+    contacts, solution, _ = augmented_lagrangian(
+        solve,
+        contact_states,
+        normal.penetration_tolerance if augmented else math.inf,
+        normal.max_updates if augmented else 0,
+    )
+    quad, _, f_int = solution.auxiliary
+    u = solution.displacement
     return Increment(
-        nodes=nodes_n + u.reshape(n, 2),
+        nodes=nodes_n + u.reshape(n, dim),
         elements=quad,
-        internal_force=f_int.reshape(n, 2),
+        internal_force=f_int.reshape(n, dim),
         contacts=contacts,
         iterations=solution.iterations,
         stabilisation_work=0.5 * float(np.sum(stabilisation * u * u)),
-        contact_states=contacts.next_states(model.settings.augmented),
+        contact_states=contacts.next_states(augmented),
     )

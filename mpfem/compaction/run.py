@@ -1,9 +1,10 @@
 """Entry point of a compaction run: scene (+ packing) -> history, snapshots, summary.
 
 :func:`run_scene` loads the scene's packing and calls :func:`run_compaction`, which builds the
-model, picks the solver by ``[solver] kind``, records the start (row and snapshot), steps to the
-end (or continues a checkpoint given as ``resume``) and returns the summary it also hands to
-``recorder.finish``.
+model, picks the stepper by ``[solver] kind`` (:class:`~mpfem.compaction.implicit.ImplicitStepper`
+or :class:`~mpfem.compaction.explicit.ExplicitStepper`), records the start (row and snapshot),
+lets the loading driver (:mod:`mpfem.compaction.driver`) step it to the end (or continue a
+checkpoint given as ``resume``) and returns the summary it also hands to ``recorder.finish``.
 """
 
 from __future__ import annotations
@@ -16,20 +17,18 @@ import numpy as np
 
 import packings
 from mpfem.compaction.bookkeeping import CompactionError, RunLog
-from mpfem.compaction.explicit import ExplicitSetup, initial_explicit_state, run_explicit
-from mpfem.compaction.implicit import initial_implicit_state, run_implicit
+from mpfem.compaction.driver import drive, record_start
+from mpfem.compaction.explicit import ExplicitStepper
+from mpfem.compaction.implicit import ImplicitStepper, run_implicit
 from mpfem.compaction.loading import LoadingProgram
-from mpfem.compaction.measures import element_fields, von_mises
-from mpfem.compaction.model import CompactionModel, build_model, evaluate_contacts
+from mpfem.compaction.measures import von_mises
+from mpfem.compaction.model import build_model, evaluate_contacts
 from mpfem.compaction.options import ExplicitOptions, parse_options
 from mpfem.compaction.state import SolverState
 from mpfem.progress import ProgressSink
 from mpfem.results.files import ResumeError
 from mpfem.results.recorder import Recorder
 from mpfem.scene import Scene
-
-# stabilisation (implicit) energy above this fraction of the internal energy is warned about
-STABILISATION_WARNING = 0.01
 
 
 def run_scene(
@@ -90,8 +89,10 @@ def run_compaction(
         output.checkpoint_every,
         program=program,
     )
-    explicit = isinstance(options, ExplicitOptions)
-    setup = ExplicitSetup(model, options) if explicit else None
+    if isinstance(options, ExplicitOptions):
+        stepper = ExplicitStepper(model, options)
+    else:
+        stepper = ImplicitStepper(model, options)
     if resume is not None:
         try:
             state = SolverState.from_checkpoint(resume)
@@ -107,35 +108,25 @@ def run_compaction(
                 f"{model.mesh.n_nodes}: it belongs to another scene or mesh"
             )
     else:
-        if explicit:
-            state = initial_explicit_state(model, options)
-        else:
-            state = initial_implicit_state(model, options)
-        _record_start(model, state, log)
+        state = stepper.initial_state()
+        at_rest = evaluate_contacts(
+            model, state.nodes, state.nodes, model.initial_height, state.contacts, 1.0, False
+        )
+        record_start(log, state, at_rest)
     try:
-        if explicit:
-            state, status = run_explicit(model, program, options, log, state, setup)
-        else:
+        if isinstance(stepper, ImplicitStepper):
+            # by its name: tests interrupt a run by replacing run_implicit
             state, status = run_implicit(model, program, options, log, state)
+        else:
+            state, status = drive(stepper, program, log, state)
     except CompactionError as error:
-        summary = _summary(scene, model, state, log, "failed", setup)
+        summary = _summary(scene, model, state, log, "failed", stepper)
         summary["error"] = str(error)
         recorder.finish(summary)
         raise
-    if status == "completed":
-        log.checkpoint(state.to_checkpoint())
-    summary = _summary(scene, model, state, log, status, setup)
+    summary = _summary(scene, model, state, log, status, stepper)
     recorder.finish(summary)
     return summary
-
-
-def _record_start(model: CompactionModel, state: SolverState, log: RunLog) -> None:
-    contacts = evaluate_contacts(
-        model, state.nodes, state.nodes, model.initial_height, state.contacts, 1.0, False
-    )
-    log.record(log.row(0, 0.0, state.stage, 0.0, state.nodes, contacts, state.energy, 0, 0.0))
-    fields = element_fields(state.stress, state.plastic_strain)
-    log.snapshot(0, 0.0, state.nodes, fields, "start", state.contact_force)
 
 
 def _number(value: float) -> float | None:
@@ -154,17 +145,13 @@ def _finite_numbers(value):
     return value
 
 
-def _summary(scene, model, state: SolverState, log: RunLog, status: str, setup) -> dict:
+def _summary(scene, model, state: SolverState, log: RunLog, status: str, stepper) -> dict:
     height = model.initial_height - state.travel
     energy = state.energy
-    compact = float(np.ptp(state.nodes[:, 1]))
+    compact = float(np.ptp(state.nodes[:, -1]))
     peak_compact = log.stats.peak_compact_height
     stabilisation = energy.numerical / energy.internal if energy.internal > 0.0 else 0.0
-    if not isinstance(setup, ExplicitSetup) and stabilisation > STABILISATION_WARNING:
-        log.warn(
-            f"stabilisation energy is {stabilisation:.2%} of the internal energy (above "
-            f"{STABILISATION_WARNING:.0%}): lower [solver] stabilisation"
-        )
+    extras = stepper.summary(state, log)  # before the warnings are read: it may warn
     vm = von_mises(state.stress)
     unloaded = status == "completed" and scene.loading.unload and math.isfinite(peak_compact)
     summary = {
@@ -216,14 +203,6 @@ def _summary(scene, model, state: SolverState, log: RunLog, status: str, setup) 
         "statistics": log.statistics(),
         "warnings": list(log.warnings),
     }
-    if isinstance(setup, ExplicitSetup):
-        summary["statistics"]["time_step_s"] = state.time_step
-        summary["statistics"]["added_mass_fraction"] = setup.added_mass_fraction
-        hourglass = float(state.hourglass_work.sum())
-        summary["energies"]["hourglass"] = hourglass
-        summary["energies"]["hourglass_to_internal"] = (
-            hourglass / energy.internal if energy.internal > 0.0 else 0.0
-        )
-        limit = parse_options("explicit", scene.solver.options).kinetic_ratio_limit
-        summary["statistics"]["quasi_static"] = log.stats.max_kinetic_ratio <= limit
+    for section, entries in extras.items():
+        summary[section].update(entries)
     return _finite_numbers(summary)

@@ -8,6 +8,9 @@ second-order accurate and conditionally stable: dt <= 2 / omega_max. The element
 LS-DYNA 2D characteristic length, h / sqrt 2 for a square of side h) and the plane-strain
 dilatational wave speed c = sqrt((lambda + 2 mu) / rho); penalty springs k at nodes of mass m
 add k / m to omega_max^2.
+
+One step is :func:`central_difference_step` (the explicit compaction solver takes its steps
+there); :func:`central_difference` repeats it at a fixed dt.
 """
 
 from __future__ import annotations
@@ -131,16 +134,65 @@ def central_difference(
         raise ValueError(f"n_steps must be an integer >= 1, got {n_steps!r}")
     f, state, record = force(x, x, state)
     kinetic = np.empty(n_steps + 1)
-    kinetic[0] = 0.5 * float(np.sum(m[:, None] * v * v))
+    kinetic[0] = kinetic_energy(m, v)
     records = [record]
     dt = float(time_step)
     for step in range(1, n_steps + 1):
-        v += (0.5 * dt) * f / m[:, None]
-        x_new = x + dt * v
-        f, state, record = force(x_new, x, state)
-        x = x_new
-        v += (0.5 * dt) * f / m[:, None]
-        kinetic[step] = 0.5 * float(np.sum(m[:, None] * v * v))
+        x, v, f, state, record = central_difference_step(force, x, v, f, m, dt, state)
+        kinetic[step] = kinetic_energy(m, v)
         records.append(record)
     times = dt * np.arange(n_steps + 1)
     return ExplicitResult(x, v, state, times, kinetic, records)
+
+
+def central_difference_step(
+    force: ForceFunction,
+    positions: np.ndarray,
+    velocities: np.ndarray,
+    net_force: np.ndarray,
+    mass: np.ndarray,
+    time_step: float,
+    state: Any,
+    held: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, Any, Any]:
+    """One central-difference step from t_n to t_n + dt (the update of the module docstring).
+
+    The step of :func:`central_difference` and of the explicit compaction solver: both take
+    their steps here (the compaction solver varies dt between steps). No input array is written
+    into: the results are new arrays (a caller may keep the state before a step).
+
+    Parameters
+    ----------
+    force : ForceFunction
+        (x_{n+1}, x_n, state_n) -> (net force f_{n+1} (n, dim) N, state_{n+1}, record).
+    positions, velocities, net_force : (n, dim) x_n (mm), v_n (mm/s) and f_n (N) at t_n.
+    mass : (n,) lumped nodal masses, tonne (per mm thickness in 2D), > 0 (not checked here:
+        this runs every step; :func:`central_difference` checks).
+    time_step : dt, s.
+    state : handed to ``force``.
+    held : optional (n, dim) bool, the velocity components held at zero (a symmetry plane
+        through the nodes: their coordinate stays where it is).
+
+    Returns
+    -------
+    (x_{n+1}, v_{n+1}, f_{n+1}, state_{n+1}, record) : the new positions, velocities and net
+    force, and what ``force`` returned besides the force.
+    """
+    m = mass[:, None]
+    # the products in this order (a_n first; dt/2 f_{n+1} before the division) are the
+    # compaction runs' since before this function held their step: results stay bit for bit
+    v_half = velocities + 0.5 * time_step * (net_force / m)
+    if held is not None:
+        v_half[held] = 0.0
+    x_new = positions + time_step * v_half
+    f_new, state, record = force(x_new, positions, state)
+    v_new = v_half + 0.5 * time_step * f_new / m
+    if held is not None:
+        v_new[held] = 0.0
+    return x_new, v_new, f_new, state, record
+
+
+def kinetic_energy(mass: np.ndarray, velocities: np.ndarray) -> float:
+    """Kinetic energy 1/2 v . M v, N mm (per mm thickness in 2D), of (n,) masses (tonne) and
+    (n, dim) velocities (mm/s)."""
+    return 0.5 * float(np.sum(mass[:, None] * velocities * velocities))
