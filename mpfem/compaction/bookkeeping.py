@@ -1,4 +1,4 @@
-"""What both solvers share around their steps: history rows, snapshots, checkpoints, statistics.
+"""What the loading driver keeps around the steps: history rows, snapshots, checkpoints, statistics.
 
 A :class:`RunLog` holds the counters and peak values of one run (restored exactly on resume),
 builds the history row of a step, decides when a snapshot or checkpoint is due and reports each
@@ -124,7 +124,7 @@ class RunLog:
             "energy_balance_error": energy.balance_error,
             "kinetic_to_internal": energy.kinetic / internal if internal > 0.0 else 0.0,
             "wall_friction_force_N_per_mm": contacts.wall_friction_force,
-            "compact_height_mm": float(nodes[:, 1].max() - nodes[:, 1].min()),
+            "compact_height_mm": float(nodes[:, -1].max() - nodes[:, -1].min()),
         }
         row.update(extra or {})
         return row

@@ -30,7 +30,7 @@ import numpy as np
 
 from mpfem.assembly import assemble_vector
 from mpfem.compaction.bookkeeping import CompactionError, RunLog
-from mpfem.compaction.driver import Stage, Step, StepFailure, drive
+from mpfem.compaction.driver import Stage, Step, StepFailure
 from mpfem.compaction.dynamics import (
     QuadCorners,
     bulk_viscosity_force,
@@ -138,7 +138,7 @@ def initial_explicit_state(model: CompactionModel, options: ExplicitOptions) -> 
 
 
 def _internal_force(model, options, state: SolverState, nodes: np.ndarray, dt: float):
-    """Nodal internal force (n, 2) at ``nodes``; stores the new material state in ``state``."""
+    """Nodal internal force (n, d) at ``nodes``; stores the new material state in ``state``."""
     elements = model.mesh.elements
     if options.element == "fbar":
         quad_n = QuadState(state.elastic_left_cauchy_green, state.plastic_strain)
@@ -148,7 +148,7 @@ def _internal_force(model, options, state: SolverState, nodes: np.ndarray, dt: f
         state.elastic_left_cauchy_green = quad.state.elastic_left_cauchy_green
         state.plastic_strain = quad.state.equivalent_plastic_strain
         state.stress = quad.stress
-        return assemble_vector(elements, quad.internal_force, len(nodes)).reshape(-1, 2)
+        return assemble_vector(elements, quad.internal_force, len(nodes)).reshape(nodes.shape)
     onepoint_n = OnePointState(
         state.elastic_left_cauchy_green,
         state.plastic_strain,
@@ -361,20 +361,3 @@ class ExplicitStepper:
                 ),
             },
         }
-
-
-def run_explicit(
-    model: CompactionModel,
-    program: LoadingProgram,
-    options: ExplicitOptions,
-    log: RunLog,
-    state: SolverState,
-    stepper: ExplicitStepper | None = None,
-) -> tuple[SolverState, str]:
-    """Step the explicit solver from ``state`` to the end of the program ("completed") or to
-    max_steps steps of this call ("max_steps", checkpoint written): the driver
-    (:func:`mpfem.compaction.driver.drive`) with an :class:`ExplicitStepper` (``stepper``, or
-    a new one). A step that inverts an element or breaks the energy balance raises
-    CompactionError after checkpointing the state before it."""
-    stepper = ExplicitStepper(model, options) if stepper is None else stepper
-    return drive(stepper, program, log, state)

@@ -83,7 +83,7 @@ def _singular_message(model: CompactionModel, state: SolverState, height: float,
     """The error of a singular tangent, naming the particles that touch nothing at the start of
     the increment (their rigid-body motion is what nothing holds)."""
     contacts = evaluate_contacts(model, state.nodes, state.nodes, height, state.contacts, 1.0, True)
-    touched = np.unique(contacts.rows[contacts.values != 0.0] // 2)
+    touched = np.unique(contacts.rows[contacts.values != 0.0] // state.nodes.shape[1])
     free = np.setdiff1d(np.arange(model.mesh.n_bodies), model.mesh.node_body[touched])
     if free.size:
         what = f"particle(s) {', '.join(map(str, free))}, which touch nothing"

@@ -45,9 +45,9 @@ class Increment:
 
 
 def stabilisation_stiffness(model: CompactionModel, beta: float) -> np.ndarray:
-    """Diagonal S (2 n,) of the pseudo-viscous stabilisation, N/mm (see the module docstring)."""
+    """Diagonal S (d n,) of the pseudo-viscous stabilisation, N/mm (see the module docstring)."""
     mass = model.node_mass
-    return np.repeat(beta * model.largest_modulus * mass / mass.mean(), 2)
+    return np.repeat(beta * model.largest_modulus * mass / mass.mean(), model.mesh.nodes.shape[1])
 
 
 class SingularTangentError(RuntimeError):

@@ -14,6 +14,8 @@ increment; a target pressure is met by the first increment that reaches it. No t
 the punch beyond full density (rho = 1): plastic flow keeps the solid's volume, so beyond it the
 particles make room by passing through one another (their polygon edges cross, which
 node-to-segment contact does not see) and the run would go on without complaint.
+
+The loading driver (:mod:`mpfem.compaction.driver`) runs these stages for every solver.
 """
 
 from __future__ import annotations
