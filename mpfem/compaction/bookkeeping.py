@@ -73,6 +73,12 @@ class RunLog:
         """Wall time of the run so far, s (earlier runs before a resume included)."""
         return self.stats.wall_time_before + time.perf_counter() - self.started
 
+    @property
+    def punch_area(self) -> float:
+        """Area of the punch face, mm^2: per mm thickness in 2D, the die width W (mm); pressure
+        = force / punch_area (MPa)."""
+        return self.model.width
+
     def warn(self, message: str, kind: str | None = None) -> None:
         """Keep a warning and print it, once per ``kind`` (default: per message text)."""
         key = f"[{kind}] " if kind else ""
@@ -105,8 +111,8 @@ class RunLog:
             "punch_displacement_mm": travel,
             "cavity_height_mm": height,
             "relative_density": relative_density(model.solid_area, model.width, height),
-            "punch_pressure_MPa": contacts.top_force / model.width,
-            "bottom_pressure_MPa": contacts.bottom_force / model.width,
+            "punch_pressure_MPa": contacts.top_force / self.punch_area,
+            "bottom_pressure_MPa": contacts.bottom_force / self.punch_area,
             "wall_force_N_per_mm": contacts.wall_force,
             "true_strain": math.log(model.initial_height / height),
             "kinetic_energy": energy.kinetic,

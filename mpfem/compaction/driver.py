@@ -24,8 +24,8 @@ travel), ``release_bottom_fraction`` makes the release wait for the bottom punch
 and ``stage_changed`` resets what a new stage must not inherit (the implicit predictor).
 
 Dimension: nodes are (n, d) and the punch axis is the last coordinate; the model is read only
-through the run log (:class:`mpfem.compaction.bookkeeping.RunLog`) and the punch pressure
-``force / model.width``.
+through the run log (:class:`mpfem.compaction.bookkeeping.RunLog`: its history row, snapshots
+and ``punch_area``, which turns punch forces into pressures).
 """
 
 from __future__ import annotations
@@ -125,7 +125,13 @@ class StepFailure(CompactionError):
 
 
 class Stepper(Protocol):
-    """A time integrator the driver can run (implicit, explicit; implicit dynamics later).
+    """A time integrator the driver can run.
+
+    Implemented by ImplicitStepper and ExplicitStepper. A new one (implicit dynamics: Newmark or
+    HHT increments) is a class with these attributes and methods: its ``advance`` takes one
+    increment to the punch travel ``stage.travel(t + dt)`` (Newton with cutbacks inside, as
+    ImplicitStepper does, velocities and accelerations in the state), reports
+    ``stage.reached(...)`` or its own landing on the stage end, and the driver does the rest.
 
     Attributes
     ----------
@@ -248,7 +254,7 @@ def _stage_over(stepper: Stepper, state: SolverState, step: Step, program, log: 
     """Whether the step just taken ends its stage."""
     contacts = step.contacts
     if state.stage == LOAD:
-        return step.reached_end or contacts.top_force / log.model.width >= program.target_pressure
+        return step.reached_end or contacts.top_force / log.punch_area >= program.target_pressure
     if state.stage != RELEASE:
         return step.reached_end
     # release: the punch has let go (and, with release_bottom_fraction, the compact has
@@ -256,7 +262,7 @@ def _stage_over(stepper: Stepper, state: SolverState, step: Step, program, log: 
     # the compact is still loaded; the stage then goes on until the bottom punch carries at most
     # that fraction of the peak load)
     fraction = stepper.release_bottom_fraction
-    peak_force = log.stats.peak_pressure * log.model.width
+    peak_force = log.stats.peak_pressure * log.punch_area
     if contacts.top_force <= 0.0 and (
         fraction is None or abs(contacts.bottom_force) <= fraction * peak_force
     ):
