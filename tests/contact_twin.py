@@ -7,7 +7,7 @@ force over all boxes and all slave / segment combinations.
 
 import numpy as np
 
-from mpfem.contact import ContactBoundary
+from mpfem.contact import segment_surface
 
 
 def unit(v):
@@ -155,16 +155,16 @@ def sector_mesh(radius, inner, half_angle, h_min, growth):
 
 
 def single_body_boundary(n_nodes, loop, modulus):
-    """ContactBoundary of one body with the closed CCW loop of node ids."""
+    """Contact surface (segments) of one body with the closed CCW loop of node ids."""
     segments = np.stack([loop, np.roll(loop, -1)], axis=1)
     n = len(loop)
     index = np.arange(n)
-    return ContactBoundary(
-        n_nodes=n_nodes,
-        segments=segments,
-        segment_previous=(index - 1) % n,
-        segment_next=(index + 1) % n,
-        segment_body=np.zeros(n, dtype=np.int64),
-        body_segment_start=np.array([0, n]),
-        body_modulus=np.array([modulus]),
+    return segment_surface(
+        n_nodes,
+        segments,
+        (index - 1) % n,
+        (index + 1) % n,
+        np.zeros(n, dtype=np.int64),
+        np.array([0, n]),
+        np.array([modulus]),
     )

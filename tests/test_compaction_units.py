@@ -1,4 +1,4 @@
-"""Parts of the compaction driver: options, loading program, plane contact, bulk viscosity."""
+"""Parts of the compaction driver: options, loading program, die contact, bulk viscosity."""
 
 import numpy as np
 import pytest
@@ -7,11 +7,17 @@ from cu_material import CU_MATERIAL
 import packings
 from mpfem.compaction import LoadingProgram, build_model, parse_options
 from mpfem.compaction.dynamics import bulk_viscosity_force, element_time_steps, quad_areas
-from mpfem.compaction.plane_contact import plane_forces
+from mpfem.compaction.state import SolverState
 from mpfem.contact import (
     ArctanCoulomb,
+    ContactSettings,
+    ContactState,
     Frictionless,
     PenaltyNormal,
+    contact_forces,
+    die_planes,
+    segment_surface,
+    tributary_lengths,
 )
 from mpfem.element import QuadState, fbar_quad_forces
 from mpfem.material import PowerLaw
@@ -158,51 +164,60 @@ def test_displacement_curve_end_time_inverts_the_curve():
     assert program.load_displacement(expected) == pytest.approx(0.4, rel=1e-12)
 
 
-def _plane_twin(x, xn, slaves, lengths, modulus, planes, factor, mu, v_c, dt):
-    """NumPy twin of the plane contact: p = <-eps g>, eps = factor E* / L, arctan friction."""
+def _plane_twin(x, xn, slaves, lengths, modulus, planes, factor, laws, dt):
+    """NumPy twin of the plane contact: p = <-eps g>, eps = factor E* / L, arctan friction
+    (mu, v_c) per plane."""
     force = np.zeros_like(x)
     for i, s in enumerate(slaves):
-        for point, normal in zip(planes[:, :2], planes[:, 2:], strict=True):
-            gap = (x[s] - point) @ normal
-            eps = factor * modulus[i] / lengths[i]
+        for plane, (mu, v_c) in zip(planes, laws, strict=True):
+            gap = (x[s] - plane.point) @ plane.normal
+            eps = factor * modulus / lengths[i]
             p = max(-eps * gap, 0.0)
             if p == 0.0:
                 continue
-            t = np.array([-normal[1], normal[0]])
+            t = np.array([-plane.normal[1], plane.normal[0]])
             slip = t @ (x[s] - xn[s])
             traction = -mu * p * 2.0 / np.pi * np.arctan(slip / (dt * v_c))
-            force[s] += lengths[i] * (p * normal + traction * t)
+            force[s] += lengths[i] * (p * plane.normal + traction * t)
     return force
 
 
-def test_plane_contact_kernel_matches_numpy_twin_and_finite_differences():
-    """The plane kernel equals its NumPy twin to 1e-12 relative, and its COO tangent equals
-    central finite differences of the force (h = 1e-7 mm; truncation ~ h^2 |f'''| and
-    round-off ~ 1e-16 |f| / h: 1e-5 relative is a safe bound)."""
+def test_die_planes_carry_their_own_friction_in_one_contact_call():
+    """Walls and punches with different arctan laws in one contact_forces call: the force
+    equals the NumPy twin to 1e-12 relative; it equals, bit for bit, the walls alone plus the
+    punches alone (each pair sums into its own array, added in order); and the COO tangent
+    equals central finite differences (h = 1e-7 mm; truncation ~ h^2 times the third
+    derivative and round-off ~ 1e-16 |f| / h: 1e-5 relative is a safe bound)."""
     rng = np.random.default_rng(3)
-    n = 6
-    xn = rng.uniform(0.0, 1.0, (n, 2))
-    x = xn + rng.uniform(-0.05, 0.05, (n, 2))
-    slaves = np.array([0, 2, 3, 5])
-    lengths = rng.uniform(0.1, 0.2, 4)
-    modulus = np.full(4, 1.0e5)
-    planes = np.array([[0.0, 0.2, 0.0, 1.0], [0.0, 0.8, 0.0, -1.0]])
-    friction = ArctanCoulomb(0.2, 0.5).pack()
-    state = np.zeros((4, 2))
+    angles = np.linspace(0.0, 2.0 * np.pi, 8, endpoint=False)
+    xn = 0.5 + np.stack([0.52 * np.cos(angles), 0.52 * np.sin(angles)], axis=1)
+    x = xn + rng.uniform(-0.01, 0.01, xn.shape)
+    n = len(x)
+    index = np.arange(n)
+    surface = segment_surface(
+        n, np.stack([index, (index + 1) % n], axis=1), (index - 1) % n, (index + 1) % n,
+        np.zeros(n, dtype=np.int64), np.array([0, n]), np.array([1.0e5]),
+    )  # fmt: skip
+    walls, punches = ArctanCoulomb(0.1, 0.3), ArctanCoulomb(0.2, 0.5)
+    planes = die_planes(1.0, 1.0, wall_friction=walls, punch_friction=punches)
+    settings = ContactSettings(normal=PenaltyNormal(10.0))
 
-    def evaluate(nodes):
-        return plane_forces(
-            nodes, xn, slaves, lengths, modulus, planes, PenaltyNormal(10.0).pack(), friction,
-            0.1, state, state, True,
-        )  # fmt: skip
+    def evaluate(nodes, chosen=planes):
+        state = ContactState.initial(n, len(chosen))
+        return contact_forces(surface, nodes, xn, chosen, settings, state, 0.1)
 
     result = evaluate(x)
-    twin = _plane_twin(x, xn, slaves, lengths, modulus, planes, 10.0, 0.2, 0.5, 0.1)
-    assert np.abs(twin).max() > 0.0
+    lengths = tributary_lengths(surface, xn)
+    laws = [(0.1, 0.3)] * 2 + [(0.2, 0.5)] * 2
+    twin = _plane_twin(x, xn, index, lengths, 1.0e5, planes, 10.0, laws, 0.1)
+    assert np.count_nonzero(result.plane_pressure > 0.0) >= 4  # every plane touches
+    assert np.all(np.any(result.plane_pressure > 0.0, axis=0))
     np.testing.assert_allclose(result.force, twin, rtol=1e-12, atol=1e-12 * np.abs(twin).max())
-    np.testing.assert_allclose(result.reactions.sum(axis=0), -twin.sum(axis=0), rtol=1e-12)
-    tangent = np.zeros((2 * n, 2 * n))
-    np.add.at(tangent, (result.rows, result.cols), result.values)
+    np.testing.assert_allclose(result.plane_reactions.sum(axis=0), -twin.sum(axis=0), rtol=1e-12)
+    assert result.pair_names == ("wall", "punch")
+    separate = evaluate(x, planes[:2]).force + evaluate(x, planes[2:]).force
+    assert np.array_equal(result.force, separate)
+    tangent = result.stiffness_matrix().toarray()
     h = 1e-7
     numeric = np.zeros_like(tangent)
     for k in range(2 * n):
@@ -211,6 +226,30 @@ def test_plane_contact_kernel_matches_numpy_twin_and_finite_differences():
         minus.flat[k] -= h
         numeric[:, k] = -(evaluate(plus).force - evaluate(minus).force).ravel() / (2 * h)
     np.testing.assert_allclose(tangent, numeric, rtol=1e-5, atol=1e-5 * np.abs(numeric).max())
+
+
+def test_checkpoint_of_separate_wall_and_punch_history_is_read():
+    """A checkpoint with the walls' and punches' contact history in arrays of their own (as
+    written before the die planes shared one state) is read into the one state, columns in
+    DIE_PLANE_NAMES order; and a checkpoint round trip returns the same arrays exactly."""
+    state = SolverState.at_rest(
+        np.zeros((3, 2)), 3, (np.zeros((1, 4)), np.zeros(1)), np.zeros((1, 4)), 1e-3
+    )
+    multiplier = np.arange(12.0).reshape(3, 4)
+    state.contacts = ContactState(np.ones(3), np.zeros(3), multiplier, -multiplier)
+    checkpoint = state.to_checkpoint()
+    again = SolverState.from_checkpoint(checkpoint)
+    assert np.array_equal(again.contacts.plane_multiplier, multiplier)
+    assert np.array_equal(again.contacts.plane_traction, -multiplier)
+    legacy = {k: v for k, v in checkpoint.items() if not k.startswith("contacts.plane")}
+    legacy["contacts.wall_multiplier"] = multiplier[:, :2]
+    legacy["contacts.punch_multiplier"] = multiplier[:, 2:]
+    legacy["contacts.wall_traction"] = -multiplier[:, :2]
+    legacy["contacts.punch_traction"] = -multiplier[:, 2:]
+    old = SolverState.from_checkpoint(legacy)
+    assert np.array_equal(old.contacts.plane_multiplier, multiplier)
+    assert np.array_equal(old.contacts.plane_traction, -multiplier)
+    assert np.array_equal(old.contacts.body_multiplier, np.ones(3))
 
 
 def test_bulk_viscosity_of_uniform_compression():
@@ -259,9 +298,15 @@ def test_punch_friction_is_its_own_pair(tmp_path):
     smooth = parse_scene(base + "[contact]\nfriction = 0.3\npunch_friction = 0.0\n", tmp_path)
     packing = packings.load(tmp_path / "p.json")
     model = build_model(rough, packing)
-    assert np.array_equal(model.punch_friction, model.settings.particle_friction.pack())
+    assert model.punch_friction is model.settings.particle_friction
     model = build_model(smooth, packing)
     assert model.settings.particle_friction.pack()[1] == 0.3  # the particles stay rough
-    assert np.array_equal(model.punch_friction, Frictionless().pack())
+    assert isinstance(model.punch_friction, Frictionless)
+    # the packed die: walls take wall_friction (default 0), punches the punch law
+    die = model.packed_die(2.0)
+    assert np.array_equal(die.friction, np.stack([Frictionless().pack()] * 4))
+    names = [plane.name for plane in model.die_planes(2.0)]
+    assert names == ["left_wall", "right_wall", "bottom_punch", "top_punch"]
+    assert [die.pair_names[k] for k in die.pair] == ["wall", "wall", "punch", "punch"]
     with pytest.raises(SceneError, match="punch_friction"):
         parse_scene(base + "[contact]\npunch_friction = -0.1\n", tmp_path)

@@ -1,9 +1,14 @@
 """A scene and its packing turned into arrays: mesh, material parameters, masses, contact.
 
 The die spans x in [0, W]; the bottom punch is fixed at y = 0 and the top punch at y = h(t).
-Particle pairs go through :func:`mpfem.contact.contact_forces` (no planes), the die walls (wall
-friction) and the punches (particle friction, as cu-packings-2d prescribes for the
-particle-punch interface) through :mod:`mpfem.compaction.plane_contact`.
+Particles, die walls and punches go through one call of the contact package
+(:func:`mpfem.contact.assemble.unchecked_contact_forces`), each surface pair with its friction
+law from the scene's [contact] table: particle-particle ``friction``, particle-wall
+``wall_friction``, particle-punch ``punch_friction`` (default: ``friction``, as cu-packings-2d
+prescribes for the particle-punch interface). The die's planes are its named planes
+(:data:`mpfem.contact.DIE_PLANE_NAMES`, left_wall, right_wall, bottom_punch, top_punch), and
+the contact history is one :class:`mpfem.contact.ContactState` with a column per plane in
+that order.
 """
 
 from __future__ import annotations
@@ -13,27 +18,38 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mpfem.compaction.plane_contact import PlaneContact, plane_forces
 from mpfem.contact import (
+    DIE_PLANE_NAMES,
+    PUNCH_PAIR,
+    WALL_PAIR,
     ArctanCoulomb,
     AugmentedLagrangianNormal,
     ContactBoundary,
+    ContactResult,
     ContactSettings,
     ContactState,
     Frictionless,
+    PackedPlanes,
     PenaltyCoulomb,
     PenaltyNormal,
+    RigidPlane,
     contact_boundary,
+    die_planes,
     tributary_lengths,
 )
 from mpfem.contact.assemble import check_nodes, check_time_increment, unchecked_contact_forces
-from mpfem.contact.settings import ContactParameterError
+from mpfem.contact.settings import ContactParameterError, FrictionLaw
 from mpfem.element.mass import GRAM_PER_CUBIC_CENTIMETRE, lumped_mass
 from mpfem.mesh import MultiBodyMesh, mesh_packing
 from mpfem.scene import ContactSpec, Scene, SceneError
 
-# the particle pairs' contact has no planes (walls and punches go through plane_forces)
+# a contact evaluation without planes (packed 2D geometry)
 NO_PLANES = np.zeros((0, 4))
+# the die's planes in DIE_PLANE_NAMES order, and the index of each in the packed die
+LEFT_WALL, RIGHT_WALL, BOTTOM_PUNCH, TOP_PUNCH = range(4)
+# surface pair of each die plane: the walls first, then the punches (the order of the sums)
+DIE_PAIR_NAMES = (WALL_PAIR, PUNCH_PAIR)
+DIE_PAIRS = np.array([0, 0, 1, 1], dtype=np.int64)
 # Contact depth limit (master edge lengths; the contact default is 1). Penetrations stay near
 # 1e-3 element sizes, and the search radius (1 + depth_limit) edge lengths keeps far slaves out:
 # on flattened, non-convex particle faces the smoothed-normal projection of a slave about one
@@ -64,8 +80,8 @@ class CompactionModel:
     node_mass : (n,) lumped nodal mass, tonne per mm thickness.
     boundary : contact boundary of the mesh.
     settings : contact settings (normal law, particle and wall friction).
-    punch_friction : packed friction law of the punch faces ([contact] punch_friction, by
-        default the particle friction).
+    punch_friction : friction law of the punch faces ([contact] punch_friction, by default
+        the particle friction).
     width : die width W, mm.
     initial_height : cavity height h0 at the start, mm.
     solid_area : initial meshed particle area, mm^2 (per unit thickness).
@@ -83,7 +99,7 @@ class CompactionModel:
     node_mass: np.ndarray
     boundary: ContactBoundary
     settings: ContactSettings
-    punch_friction: np.ndarray
+    punch_friction: FrictionLaw
     width: float
     initial_height: float
     solid_area: float
@@ -121,6 +137,30 @@ class CompactionModel:
             raise ContactParameterError("plane 'top_punch': point and normal must match")
         return np.array([[0.0, 0.0, 0.0, 1.0], [0.0, float(height), 0.0, -1.0]])
 
+    @property
+    def plane_friction(self) -> np.ndarray:
+        """Packed (4, 3) friction laws of the die planes: wall_friction on the walls,
+        punch_friction on the punches (DIE_PLANE_NAMES order)."""
+        wall, punch = self.settings.wall_friction.pack(), self.punch_friction.pack()
+        return np.stack([wall, wall, punch, punch])
+
+    def packed_die(self, height: float) -> PackedPlanes:
+        """The die's four planes with the top punch at ``height`` (mm), packed for the contact
+        kernels: geometry (4, 4) in DIE_PLANE_NAMES order, each plane's friction law, pairs
+        "wall" (the walls) then "punch" (the punches)."""
+        geometry = np.concatenate([self.wall_planes, self.punch_planes(height)])
+        return PackedPlanes(geometry, self.plane_friction, DIE_PAIRS, DIE_PAIR_NAMES)
+
+    def die_planes(self, height: float) -> tuple[RigidPlane, ...]:
+        """The die's named RigidPlanes with their friction laws (top punch at ``height``, mm);
+        :meth:`packed_die` is the same die packed."""
+        return die_planes(
+            self.width,
+            height,
+            wall_friction=self.settings.wall_friction,
+            punch_friction=self.punch_friction,
+        )
+
 
 def nominal_speed(scene: Scene) -> float:
     """Punch speed of the scene (mm/s): punch_speed, the mean speed of its curve, or, where the
@@ -137,8 +177,10 @@ def nominal_speed(scene: Scene) -> float:
     return EXPLICIT_PUNCH_SPEED if scene.solver.kind == "explicit" else IMPLICIT_PUNCH_SPEED
 
 
-def contact_settings(spec: ContactSpec, speed: float) -> tuple[ContactSettings, np.ndarray]:
-    """Contact settings and the packed punch friction law of a scene's [contact] table."""
+def contact_settings(spec: ContactSpec, speed: float) -> tuple[ContactSettings, FrictionLaw]:
+    """Contact settings (normal law, particle-particle and particle-wall friction) and the
+    particle-punch friction law of a scene's [contact] table (``speed``: punch speed, mm/s,
+    which sets the arctan slip velocity where the scene gives none)."""
 
     def friction(mu: float):
         if mu == 0.0:
@@ -157,8 +199,8 @@ def contact_settings(spec: ContactSpec, speed: float) -> tuple[ContactSettings, 
         depth_limit=SEARCH_DEPTH_LIMIT,
     )
     if spec.punch_friction is None:
-        return settings, settings.particle_friction.pack()
-    return settings, friction(spec.punch_friction).pack()
+        return settings, settings.particle_friction
+    return settings, friction(spec.punch_friction)
 
 
 def build_model(scene: Scene, packing) -> CompactionModel:
@@ -204,35 +246,14 @@ def build_model(scene: Scene, packing) -> CompactionModel:
     )
 
 
-@dataclass(frozen=True, eq=False)
-class ContactStates:
-    """Contact history: particle pairs (ContactState without planes) and, per slave, the
-    multipliers and tangential tractions (n_slaves, 2) of the walls [left, right] and of the
-    punches [bottom, top]."""
+# the compaction's contact history is the contact package's state, one column per die plane
+# (increment.py still imports this name)
+ContactStates = ContactState
 
-    particles: ContactState
-    wall_multiplier: np.ndarray
-    wall_traction: np.ndarray
-    punch_multiplier: np.ndarray
-    punch_traction: np.ndarray
 
-    @classmethod
-    def initial(cls, n_slaves: int) -> ContactStates:
-        """No history."""
-        zeros = np.zeros((n_slaves, 2))
-        return cls(
-            ContactState.initial(n_slaves, 0), zeros, zeros.copy(), zeros.copy(), zeros.copy()
-        )
-
-    def with_multipliers(self, contacts: Contacts) -> ContactStates:
-        """The same tractions with every multiplier set to the pressures of ``contacts``."""
-        return ContactStates(
-            self.particles.with_multipliers(contacts.particle_result),
-            contacts.wall_result.pressure.copy(),
-            self.wall_traction,
-            contacts.punch_result.pressure.copy(),
-            self.punch_traction,
-        )
+def initial_contact_state(model: CompactionModel) -> ContactState:
+    """No contact history: a state for the model's slaves and the four die planes."""
+    return ContactState.initial(model.boundary.n_segments, len(DIE_PLANE_NAMES))
 
 
 @dataclass(frozen=True, eq=False)
@@ -248,9 +269,7 @@ class Contacts:
     wall_force : mean normal force on the two die walls, N/mm.
     wall_friction_force : total vertical force of the compact on the walls, N/mm.
     max_penetration_fraction, penalty_energy : over all contacts.
-    particle_result : ContactResult of the particle pairs.
-    wall_result, punch_result : PlaneContact of the walls and of the punches.
-    states_n : the contact history the evaluation started from.
+    result : the ContactResult of particles and die planes (planes in DIE_PLANE_NAMES order).
     """
 
     force: np.ndarray
@@ -263,26 +282,37 @@ class Contacts:
     wall_friction_force: float
     max_penetration_fraction: float
     penalty_energy: float
-    particle_result: object
-    wall_result: PlaneContact
-    punch_result: PlaneContact
-    states_n: ContactStates
+    result: ContactResult
 
-    def next_states(self, augmented: bool) -> ContactStates:
+    @property
+    def states_n(self) -> ContactState:
+        """The contact history the evaluation started from."""
+        return self.result.state_n
+
+    @property
+    def body_pressure(self) -> np.ndarray:
+        """(n_slaves,) particle contact pressure, MPa (read by ContactState.with_multipliers)."""
+        return self.result.body_pressure
+
+    @property
+    def plane_pressure(self) -> np.ndarray:
+        """(n_slaves, 4) die plane pressures, MPa (read by ContactState.with_multipliers)."""
+        return self.result.plane_pressure
+
+    def next_states(self, augmented: bool) -> ContactState:
         """History for the next increment: tractions become the history; the multipliers become
         the pressures (augmented Lagrangian) or stay as they were (pure penalty: zero)."""
         states = self.with_multipliers_if(augmented)
-        return ContactStates(
-            self.particle_result.next_state(),
-            states.wall_multiplier,
-            self.wall_result.traction.copy(),
-            states.punch_multiplier,
-            self.punch_result.traction.copy(),
+        return ContactState(
+            states.body_multiplier,
+            self.result.body_traction.copy(),
+            states.plane_multiplier,
+            self.result.plane_traction.copy(),
         )
 
-    def with_multipliers_if(self, augmented: bool) -> ContactStates:
+    def with_multipliers_if(self, augmented: bool) -> ContactState:
         """states_n with multipliers updated from this evaluation when ``augmented``."""
-        return self.states_n.with_multipliers(self) if augmented else self.states_n
+        return self.states_n.with_multipliers(self.result) if augmented else self.states_n
 
 
 def evaluate_contacts(
@@ -290,48 +320,39 @@ def evaluate_contacts(
     nodes: np.ndarray,
     nodes_n: np.ndarray,
     height: float,
-    states: ContactStates,
+    states: ContactState,
     dt: float,
     tangent: bool,
 ) -> Contacts:
-    """Contact forces of walls, punches and particles with the top punch at ``height`` (mm)."""
+    """Contact forces of particles, walls and punches with the top punch at ``height`` (mm).
+
+    ``nodes``, ``nodes_n`` (n, 2) mm: current coordinates and those at the start of the step;
+    ``states``: the history at t_n (:func:`initial_contact_state` at the start); ``dt`` (s): the
+    step duration; ``tangent``: also build the COO tangent. One contact evaluation serves all
+    three surface pairs; forces are summed particles + walls + punches.
+    """
     boundary = model.boundary
-    # validated once here (tributary_lengths checks nodes_n); the particle contact then takes
-    # the fast path, which computes the same numbers
+    # validated once here (tributary_lengths checks nodes_n); the contact then takes the fast
+    # path, which computes the same numbers
     lengths = tributary_lengths(boundary, nodes_n)
     nodes_n = np.ascontiguousarray(nodes_n, dtype=np.float64)
     nodes = check_nodes(boundary, nodes, "nodes")
     check_time_increment(dt)
-    particles = unchecked_contact_forces(
-        boundary, nodes, nodes_n, NO_PLANES, lengths, model.settings, states.particles, dt,
+    result = unchecked_contact_forces(
+        boundary, nodes, nodes_n, model.packed_die(height), lengths, model.settings, states, dt,
         tangent,
     )  # fmt: skip
-    slaves = boundary.slave_nodes
-    modulus = boundary.body_modulus[boundary.segment_body]
-    normal = model.settings.normal.pack()
-    walls = plane_forces(
-        nodes, nodes_n, slaves, lengths, modulus, model.wall_planes, normal,
-        model.settings.wall_friction.pack(), dt, states.wall_multiplier, states.wall_traction,
-        tangent,
-    )  # fmt: skip
-    punches = plane_forces(
-        nodes, nodes_n, slaves, lengths, modulus, model.punch_planes(height), normal,
-        model.punch_friction, dt, states.punch_multiplier, states.punch_traction, tangent,
-    )  # fmt: skip
-    parts = (particles, walls, punches)
+    reactions = result.plane_reactions
     return Contacts(
-        force=particles.force + walls.force + punches.force,
-        rows=np.concatenate([part.rows for part in parts]),
-        cols=np.concatenate([part.cols for part in parts]),
-        values=np.concatenate([part.values for part in parts]),
-        top_force=float(punches.reactions[1, 1]),
-        bottom_force=float(-punches.reactions[0, 1]),
-        wall_force=0.5 * float(walls.reactions[1, 0] - walls.reactions[0, 0]),
-        wall_friction_force=float(walls.reactions[:, 1].sum()),
-        max_penetration_fraction=max(part.max_penetration_fraction for part in parts),
-        penalty_energy=sum(part.penalty_energy for part in parts),
-        particle_result=particles,
-        wall_result=walls,
-        punch_result=punches,
-        states_n=states,
+        force=result.force,
+        rows=result.rows,
+        cols=result.cols,
+        values=result.values,
+        top_force=float(reactions[TOP_PUNCH, 1]),
+        bottom_force=float(-reactions[BOTTOM_PUNCH, 1]),
+        wall_force=0.5 * float(reactions[RIGHT_WALL, 0] - reactions[LEFT_WALL, 0]),
+        wall_friction_force=float(reactions[[LEFT_WALL, RIGHT_WALL], 1].sum()),
+        max_penetration_fraction=result.max_penetration_fraction,
+        penalty_energy=result.penalty_energy,
+        result=result,
     )

@@ -15,10 +15,17 @@ import numpy as np
 
 from mpfem.compaction.loading import LOAD
 from mpfem.compaction.measures import EnergyLedger
-from mpfem.compaction.model import ContactStates
-from mpfem.contact import ContactState
+from mpfem.contact import DIE_PLANE_NAMES, ContactState
 
-CONTACT_ARRAYS = ("wall_multiplier", "wall_traction", "punch_multiplier", "punch_traction")
+# the contact history's arrays in a checkpoint ("contacts.<name>"); the planes' columns are the
+# die planes in DIE_PLANE_NAMES order
+CONTACT_ARRAYS = ("body_multiplier", "body_traction", "plane_multiplier", "plane_traction")
+# checkpoints written before the die planes shared one state: walls [left, right] and punches
+# [bottom, top] in arrays of their own
+LEGACY_PLANE_ARRAYS = {
+    "plane_multiplier": ("wall_multiplier", "punch_multiplier"),
+    "plane_traction": ("wall_traction", "punch_traction"),
+}
 
 
 @dataclass
@@ -36,7 +43,7 @@ class SolverState:
     internal_force, contact_force : (n, 2) at the last step, N/mm.
     viscous_force : (n, 2) explicit bulk-viscosity nodal force at the last step (zeros implicit).
     top_force : vertical force on the top punch at the last step, N/mm.
-    contacts : contact history.
+    contacts : contact history (particle pairs and the die planes, DIE_PLANE_NAMES order).
     time, stage_start, travel, peak_travel : s, s, mm, mm.
     stage : "load", "hold", "release" or "done".
     step : steps done; time_step : current step / increment duration, s;
@@ -56,7 +63,7 @@ class SolverState:
     contact_force: np.ndarray
     viscous_force: np.ndarray
     top_force: float
-    contacts: ContactStates
+    contacts: ContactState
     time: float
     stage_start: float
     travel: float
@@ -94,7 +101,7 @@ class SolverState:
             contact_force=zeros.copy(),
             viscous_force=zeros.copy(),
             top_force=0.0,
-            contacts=ContactStates.initial(n_segments),
+            contacts=ContactState.initial(n_segments, len(DIE_PLANE_NAMES)),
             time=0.0,
             stage_start=0.0,
             travel=0.0,
@@ -120,8 +127,6 @@ class SolverState:
         for f in fields(self):
             value = getattr(self, f.name)
             if f.name == "contacts":
-                out["contacts.body_multiplier"] = value.particles.body_multiplier
-                out["contacts.body_traction"] = value.particles.body_traction
                 for key in CONTACT_ARRAYS:
                     out[f"contacts.{key}"] = getattr(value, key)
             elif f.name == "energy":
@@ -132,7 +137,8 @@ class SolverState:
 
     @classmethod
     def from_checkpoint(cls, state: dict) -> SolverState:
-        """Rebuild from :meth:`to_checkpoint` output (as stored, arrays or 0-d arrays)."""
+        """Rebuild from :meth:`to_checkpoint` output (as stored, arrays or 0-d arrays); also
+        reads checkpoints with the walls' and punches' contact history in arrays of their own."""
 
         def array(key):
             return np.array(state[key], dtype=float)
@@ -140,12 +146,15 @@ class SolverState:
         def number(key):
             return float(np.asarray(state[key]))
 
-        multiplier = array("contacts.body_multiplier")
-        no_planes = np.zeros((multiplier.size, 0))
-        particles = ContactState(
-            multiplier, array("contacts.body_traction"), no_planes, no_planes.copy()
-        )
-        contacts = ContactStates(particles, *(array(f"contacts.{key}") for key in CONTACT_ARRAYS))
+        def contact_array(key):
+            if f"contacts.{key}" in state or key not in LEGACY_PLANE_ARRAYS:
+                return array(f"contacts.{key}")
+            walls, punches = LEGACY_PLANE_ARRAYS[key]
+            return np.concatenate(
+                [array(f"contacts.{walls}"), array(f"contacts.{punches}")], axis=1
+            )
+
+        contacts = ContactState(*(contact_array(key) for key in CONTACT_ARRAYS))
         energy = EnergyLedger(**{f.name: number(f"energy.{f.name}") for f in fields(EnergyLedger)})
         scalars = {"top_force", "time", "stage_start", "travel", "peak_travel", "time_step"}
         scalars.add("previous_time_step")

@@ -1,15 +1,34 @@
-"""Contact: node-to-segment between deformable bodies (two-pass) and rigid analytic planes.
+"""Contact: node-to-segment between deformable bodies (two-pass, 2D) and node-to-plane against
+rigid analytic planes (2D and 3D), all in one call of :func:`contact_forces`.
 
-Composed of separate parts: geometry (smoothed normals, projection), search (cell-grid broad
-phase, projection narrow phase), normal law (penalty, augmented Lagrangian), friction law
-(arctan-regularised Coulomb, penalty stick / slip), assembly (forces and complex-step consistent
-tangent in COO form).
+Composed of separate parts: surface (slave nodes, master facets of one facet type, adjacency,
+bodies), geometry (facet types and their projection kernels; a new facet goes into
+``geometry.FACET_TYPES``), rigid planes (the die's named planes, each with its friction law and
+surface pair), search (cell-grid broad phase, projection narrow phase), normal law (penalty,
+augmented Lagrangian), friction law (arctan-regularised Coulomb, penalty stick / slip),
+assembly (forces and complex-step consistent tangent in COO form).
 """
 
 from mpfem.contact.assemble import contact_forces, tributary_lengths
-from mpfem.contact.boundary import ContactBoundary, contact_boundary
+from mpfem.contact.boundary import (
+    ContactBoundary,
+    ContactSurface,
+    contact_boundary,
+    quadrilateral_surface,
+    segment_surface,
+)
+from mpfem.contact.geometry import FACET_TYPES, FacetType
 from mpfem.contact.normal import uzawa_solve
-from mpfem.contact.rigid import DIE_PLANE_NAMES, RigidPlane, die_planes
+from mpfem.contact.rigid import (
+    DIE_PLANE_NAMES,
+    DIE_PLANE_NAMES_3D,
+    PUNCH_PAIR,
+    WALL_PAIR,
+    PackedPlanes,
+    RigidPlane,
+    die_planes,
+    pack_plane_set,
+)
 from mpfem.contact.search import body_boxes, candidate_pairs, find_contacts
 from mpfem.contact.settings import (
     DEFAULT_PENALTY_FACTOR,
@@ -30,6 +49,10 @@ __all__ = [
     "DEFAULT_SLIDING_VELOCITY",
     "DEFAULT_SLIDING_VELOCITY_FRACTION",
     "DIE_PLANE_NAMES",
+    "DIE_PLANE_NAMES_3D",
+    "FACET_TYPES",
+    "PUNCH_PAIR",
+    "WALL_PAIR",
     "ArctanCoulomb",
     "AugmentedLagrangianNormal",
     "ContactBoundary",
@@ -37,7 +60,10 @@ __all__ = [
     "ContactResult",
     "ContactSettings",
     "ContactState",
+    "ContactSurface",
+    "FacetType",
     "Frictionless",
+    "PackedPlanes",
     "PenaltyCoulomb",
     "PenaltyNormal",
     "RigidPlane",
@@ -47,6 +73,9 @@ __all__ = [
     "contact_forces",
     "die_planes",
     "find_contacts",
+    "pack_plane_set",
+    "quadrilateral_surface",
+    "segment_surface",
     "tributary_lengths",
     "uzawa_solve",
 ]

@@ -1,4 +1,5 @@
-"""Contact forces and consistent tangent: node-to-segment (two-pass) and node-to-plane.
+"""Contact forces and consistent tangent: node-to-segment (two-pass, 2D) and node-to-plane
+(2D and 3D), particles, walls and punches in one call.
 
 Per active slave s (tributary boundary length L from the start of the increment, pass weight w)
 with pressure p (:mod:`mpfem.contact.normal`) and tangential traction t_T
@@ -19,6 +20,19 @@ differentiation has no subtractive cancellation, so the tangent equals the analy
 linearisation (Wriggers, "Computational Contact Mechanics", sec. 4.2 and 5.2) to round-off,
 including the projection's dependence on the nodes, the smoothed normals, the stick / slip
 branches and the arctan law; tests check it against finite differences.
+
+3D node-to-plane (a slave of tributary area A, penalty element size h = sqrt(A)): f_s =
+A (p n + t_T), the slip increment is the tangential part (I - n n)(x_s - x_s,n) of the slave's
+motion and t_T the vector arctan law of :func:`mpfem.contact.friction.tangential_traction_3d`
+(penalty stick / slip is 2D only). Body-body contact in 3D waits for a quadrilateral facet
+kernel (see :data:`mpfem.contact.geometry.FACET_TYPES`); its residual would sit beside
+node_segment_residual and its pass beside segment_kernel.
+
+Order of the sums: the particle (node-to-segment) pass runs first into its own force array,
+then every surface pair of planes (:mod:`mpfem.contact.rigid`) in the order the pairs first
+appear, each into its own array, slave by slave and plane by plane within the pair; the total
+force is particles + pair 1 + pair 2 + ..., the COO entries and the penalty energies follow the
+same order.
 """
 
 from __future__ import annotations
@@ -28,13 +42,17 @@ from collections.abc import Sequence
 import numpy as np
 from numba import njit
 
-from mpfem.contact.boundary import ContactBoundary
-from mpfem.contact.friction import tangential_traction
-from mpfem.contact.geometry import project_on_segment, tributary_lengths_kernel
+from mpfem.contact.boundary import ContactSurface
+from mpfem.contact.friction import tangential_traction, tangential_traction_3d
+from mpfem.contact.geometry import (
+    project_on_segment,
+    tributary_areas_kernel,
+    tributary_lengths_kernel,
+)
 from mpfem.contact.normal import normal_pressure, penalty_stiffness
-from mpfem.contact.rigid import RigidPlane, pack_planes
+from mpfem.contact.rigid import DEFAULT_PAIR, PackedPlanes, RigidPlane, pack_plane_set
 from mpfem.contact.search import unchecked_find_contacts
-from mpfem.contact.settings import ContactParameterError, ContactSettings
+from mpfem.contact.settings import PENALTY_COULOMB, ContactParameterError, ContactSettings
 from mpfem.contact.state import ContactResult, ContactState
 
 COMPLEX_STEP = 1e-30
@@ -94,20 +112,52 @@ def node_plane_residual(x, xn, plane, data, friction, force):
 
 
 @njit(cache=True)
-def _emit_tangent(local_nodes, count, work, cursor, rows, cols, values):
-    """Append the local tangent work (2 count, 2 count) as COO entries in global dofs."""
-    n = 2 * count
+def node_plane_residual_3d(x, xn, plane, data, friction, force):
+    """Force (1, 3) of one slave-plane contact in 3D; returns (g, p, |t_T|).
+
+    x : (1, 3) current slave (float64 or complex128); xn : (1, 3) slave at t_n (float64);
+    plane : [point (3), unit normal (3)]; data as node_segment_residual with L the tributary
+    area A (mm^2); friction : packed Frictionless or arctan law.
+    """
+    nx = plane[3]
+    ny = plane[4]
+    nz = plane[5]
+    gap = (x[0, 0] - plane[0]) * nx + (x[0, 1] - plane[1]) * ny + (x[0, 2] - plane[2]) * nz
+    pressure = normal_pressure(gap, data[DATA_MULTIPLIER], data[DATA_STIFFNESS])
+    ux = x[0, 0] - xn[0, 0]
+    uy = x[0, 1] - xn[0, 1]
+    uz = x[0, 2] - xn[0, 2]
+    normal_motion = ux * nx + uy * ny + uz * nz
+    slip = np.empty(3, dtype=x.dtype)
+    slip[0] = ux - normal_motion * nx
+    slip[1] = uy - normal_motion * ny
+    slip[2] = uz - normal_motion * nz
+    traction = np.empty(3, dtype=x.dtype)
+    tangential_traction_3d(friction, pressure, slip, data[DATA_DT], traction)
+    scale = data[DATA_WEIGHT] * data[DATA_LENGTH]
+    force[0, 0] = scale * (pressure * nx + traction[0])
+    force[0, 1] = scale * (pressure * ny + traction[1])
+    force[0, 2] = scale * (pressure * nz + traction[2])
+    magnitude = np.sqrt(traction[0] * traction[0] + traction[1] * traction[1]
+                        + traction[2] * traction[2])  # fmt: skip
+    return gap, pressure, magnitude
+
+
+@njit(cache=True)
+def _emit_tangent(local_nodes, count, dim, work, cursor, rows, cols, values):
+    """Append the local tangent work (dim count, dim count) as COO entries in global dofs."""
+    n = dim * count
     for column in range(n):
         for row in range(n):
-            rows[cursor] = 2 * local_nodes[row // 2] + row % 2
-            cols[cursor] = 2 * local_nodes[column // 2] + column % 2
+            rows[cursor] = dim * local_nodes[row // dim] + row % dim
+            cols[cursor] = dim * local_nodes[column // dim] + column % dim
             values[cursor] = work[row, column]
             cursor += 1
     return cursor
 
 
 @njit(cache=True)
-def contact_kernel(
+def segment_kernel(
     nodes,
     nodes_n,
     segments,
@@ -116,32 +166,27 @@ def contact_kernel(
     segment_body,
     body_modulus,
     lengths,
-    planes,
     normal,
     particle_friction,
-    wall_friction,
     two_pass_weight,
     dt,
-    state,
+    multiplier,
+    traction_n,
     master,
     tangent,
     force,
     rows,
     cols,
     values,
-    reactions,
     slave_out,
-    plane_out,
 ):
-    """Forces (n_nodes, 2) and COO tangent of all body and plane contacts.
+    """Forces (n_nodes, 2) and COO tangent of the 2D body (node-to-segment) contacts.
 
-    state : (n_slaves, 2 + 2 n_planes) [body lambda, body t_T,n, plane lambdas, plane t_T,n].
+    multiplier, traction_n : (n_slaves,) lambda and t_T at t_n.
     master : (n_slaves,) master segment per slave or -1 (from the narrow phase).
     slave_out : (n_slaves, 4) [xi, g, p, t_T] of the body contact.
-    plane_out : (n_slaves, n_planes, 3) [g, p, t_T] of each plane.
     Returns (entries written to rows/cols/values, max penetration / L, penalty energy).
     """
-    n_planes = planes.shape[0]
     x = np.empty((5, 2))
     xn = np.empty((5, 2))
     xc = np.empty((5, 2), dtype=np.complex128)
@@ -154,45 +199,12 @@ def contact_kernel(
     worst = 0.0
     energy = 0.0
     for i in range(segments.shape[0]):
-        s = segments[i, 0]
-        body = segment_body[i]
-        length = lengths[i]
-        for k in range(n_planes):
-            data[DATA_STIFFNESS] = penalty_stiffness(normal, body_modulus[body], np.inf, length)
-            data[DATA_LENGTH] = length
-            data[DATA_WEIGHT] = 1.0
-            data[DATA_MULTIPLIER] = state[i, 2 + k]
-            data[DATA_TRACTION] = state[i, 2 + n_planes + k]
-            data[DATA_DT] = dt
-            x[0, 0] = nodes[s, 0]
-            x[0, 1] = nodes[s, 1]
-            xn[0, 0] = nodes_n[s, 0]
-            xn[0, 1] = nodes_n[s, 1]
-            g, p, t = node_plane_residual(x, xn, planes[k], data, wall_friction, local_force)
-            plane_out[i, k, 0] = g
-            plane_out[i, k, 1] = p
-            plane_out[i, k, 2] = t
-            if not p > 0.0:  # also rejects NaN
-                continue
-            worst = max(worst, -g / length)
-            energy += 0.5 * length * p * p / data[DATA_STIFFNESS]
-            force[s, 0] += local_force[0, 0]
-            force[s, 1] += local_force[0, 1]
-            reactions[k, 0] -= local_force[0, 0]
-            reactions[k, 1] -= local_force[0, 1]
-            if tangent:
-                local_nodes[0] = s
-                for column in range(2):
-                    xc[0, 0] = x[0, 0]
-                    xc[0, 1] = x[0, 1]
-                    xc[0, column] += 1j * COMPLEX_STEP
-                    node_plane_residual(xc, xn, planes[k], data, wall_friction, force_c)
-                    for row in range(2):
-                        work[row, column] = -force_c[0, row].imag / COMPLEX_STEP
-                cursor = _emit_tangent(local_nodes, 1, work, cursor, rows, cols, values)
         m = master[i]
         if m < 0:
             continue
+        s = segments[i, 0]
+        body = segment_body[i]
+        length = lengths[i]
         local_nodes[0] = s
         local_nodes[1] = segments[segment_previous[m], 0]
         local_nodes[2] = segments[m, 0]
@@ -207,8 +219,8 @@ def contact_kernel(
         )
         data[DATA_LENGTH] = length
         data[DATA_WEIGHT] = two_pass_weight
-        data[DATA_MULTIPLIER] = state[i, 0]
-        data[DATA_TRACTION] = state[i, 1]
+        data[DATA_MULTIPLIER] = multiplier[i]
+        data[DATA_TRACTION] = traction_n[i]
         data[DATA_DT] = dt
         xi, g, p, t = node_segment_residual(x, xn, data, particle_friction, local_force)
         slave_out[i, 0] = xi
@@ -231,53 +243,168 @@ def contact_kernel(
                 node_segment_residual(xc, xn, data, particle_friction, force_c)
                 for row in range(10):
                     work[row, column] = -force_c[row // 2, row % 2].imag / COMPLEX_STEP
-            cursor = _emit_tangent(local_nodes, 5, work, cursor, rows, cols, values)
+            cursor = _emit_tangent(local_nodes, 5, 2, work, cursor, rows, cols, values)
     return cursor, worst, energy
 
 
-def tributary_lengths(boundary: ContactBoundary, nodes: np.ndarray) -> np.ndarray:
-    """Tributary boundary length of every slave (half its two boundary edges), mm, (n_slaves,)."""
-    lengths = np.empty(boundary.n_segments)
-    tributary_lengths_kernel(
-        check_nodes(boundary, nodes, "nodes"), boundary.segments, boundary.segment_previous, lengths
-    )
-    return lengths
+@njit(cache=True)
+def plane_kernel(
+    nodes,
+    nodes_n,
+    slaves,
+    slave_modulus,
+    measure,
+    size,
+    planes,
+    plane_friction,
+    plane_pair,
+    normal,
+    dt,
+    multiplier,
+    traction_n,
+    tangent,
+    cursor,
+    rows,
+    cols,
+    values,
+    pair_force,
+    pair_energy,
+    reactions,
+    plane_out,
+):
+    """Forces, COO tangent and reactions of all slave-plane contacts in d = 2 or 3.
+
+    slaves : (n_slaves,) node ids; slave_modulus : (n_slaves,) E* of each slave's body, MPa.
+    measure : (n_slaves,) tributary length (2D, mm) or area (3D, mm^2) at t_n; size :
+    (n_slaves,) penalty element size, mm (2D: the length itself; 3D: sqrt of the area).
+    planes : (n_planes, 2 d) packed; plane_friction : (n_planes, 3) packed laws; plane_pair :
+    (n_planes,) pair index. multiplier, traction_n : (n_slaves, n_planes) lambda, t_T at t_n.
+    cursor : COO entries already written. pair_force : (n_pairs, n_nodes, d) zeros, filled pair
+    by pair; pair_energy : (n_pairs,) zeros; reactions : (n_planes, d) zeros.
+    plane_out : (n_slaves, n_planes, 3) [g, p, t_T] (3D: |t_T|).
+    Returns (entries written in all, max penetration / size).
+    """
+    dim = nodes.shape[1]
+    n_planes = planes.shape[0]
+    x = np.empty((1, dim))
+    xn = np.empty((1, dim))
+    xc = np.empty((1, dim), dtype=np.complex128)
+    local_force = np.empty((1, dim))
+    force_c = np.empty((1, dim), dtype=np.complex128)
+    work = np.empty((dim, dim))
+    data = np.empty(6)
+    local_nodes = np.empty(1, dtype=np.int64)
+    worst = 0.0
+    for g in range(pair_force.shape[0]):
+        force = pair_force[g]
+        energy = 0.0
+        for i in range(slaves.shape[0]):
+            s = slaves[i]
+            for k in range(n_planes):
+                if plane_pair[k] != g:
+                    continue
+                data[DATA_STIFFNESS] = penalty_stiffness(normal, slave_modulus[i], np.inf, size[i])
+                data[DATA_LENGTH] = measure[i]
+                data[DATA_WEIGHT] = 1.0
+                data[DATA_MULTIPLIER] = multiplier[i, k]
+                data[DATA_TRACTION] = traction_n[i, k]
+                data[DATA_DT] = dt
+                for c in range(dim):
+                    x[0, c] = nodes[s, c]
+                    xn[0, c] = nodes_n[s, c]
+                if dim == 2:
+                    gap, p, t = node_plane_residual(
+                        x, xn, planes[k], data, plane_friction[k], local_force
+                    )
+                else:
+                    gap, p, t = node_plane_residual_3d(
+                        x, xn, planes[k], data, plane_friction[k], local_force
+                    )
+                plane_out[i, k, 0] = gap
+                plane_out[i, k, 1] = p
+                plane_out[i, k, 2] = t
+                if not p > 0.0:  # also rejects NaN
+                    continue
+                worst = max(worst, -gap / size[i])
+                energy += 0.5 * measure[i] * p * p / data[DATA_STIFFNESS]
+                for c in range(dim):
+                    force[s, c] += local_force[0, c]
+                    reactions[k, c] -= local_force[0, c]
+                if tangent:
+                    local_nodes[0] = s
+                    for column in range(dim):
+                        for c in range(dim):
+                            xc[0, c] = x[0, c]
+                        xc[0, column] += 1j * COMPLEX_STEP
+                        if dim == 2:
+                            node_plane_residual(xc, xn, planes[k], data, plane_friction[k], force_c)
+                        else:
+                            node_plane_residual_3d(
+                                xc, xn, planes[k], data, plane_friction[k], force_c
+                            )
+                        for row in range(dim):
+                            work[row, column] = -force_c[0, row].imag / COMPLEX_STEP
+                    cursor = _emit_tangent(local_nodes, 1, dim, work, cursor, rows, cols, values)
+        pair_energy[g] = energy
+    return cursor, worst
+
+
+def tributary_lengths(boundary: ContactSurface, nodes: np.ndarray) -> np.ndarray:
+    """Tributary measure of every slave at ``nodes``: 2D the length (half its two boundary
+    edges, mm), 3D the area (a quarter of each quadrilateral facet at the slave, mm^2);
+    (n_slaves,)."""
+    nodes = check_nodes(boundary, nodes, "nodes")
+    measure = np.empty(boundary.n_slaves)
+    if boundary.facet_type == "segment":
+        tributary_lengths_kernel(nodes, boundary.segments, boundary.segment_previous, measure)
+    else:
+        slave_of_node = np.full(boundary.n_nodes, -1, dtype=np.int64)
+        slave_of_node[boundary.slave_nodes] = np.arange(boundary.n_slaves)
+        tributary_areas_kernel(nodes, boundary.facets, slave_of_node, measure)
+    return measure
 
 
 def contact_forces(
-    boundary: ContactBoundary,
+    boundary: ContactSurface,
     nodes: np.ndarray,
     nodes_n: np.ndarray,
-    planes: Sequence[RigidPlane],
+    planes: Sequence[RigidPlane] | PackedPlanes,
     settings: ContactSettings,
     state: ContactState,
     dt: float,
     tangent: bool = True,
 ) -> ContactResult:
-    """Search, then contact forces and (optionally) the consistent tangent of all contacts.
+    """Search, then contact forces and (optionally) the consistent tangent of all contacts:
+    body pairs (2D), and every rigid plane with its own friction law.
 
     Parameters
     ----------
-    boundary : ContactBoundary
-        Boundary segments and body moduli (:func:`mpfem.contact.contact_boundary`).
-    nodes : (n_nodes, 2) current coordinates x, mm.
-    nodes_n : (n_nodes, 2) coordinates at the start of the increment (explicit: of the step),
-        mm; they give the tributary lengths, the penalty element sizes and the slip increments.
-    planes : sequence of RigidPlane (die walls, punches), in the order of the state's columns.
-    settings : ContactSettings
+    boundary : ContactSurface
+        Slaves, facets and body moduli (:func:`mpfem.contact.contact_boundary` in 2D,
+        :func:`mpfem.contact.quadrilateral_surface` in 3D).
+    nodes : (n_nodes, d) current coordinates x, mm (d = boundary.dim).
+    nodes_n : (n_nodes, d) coordinates at the start of the increment (explicit: of the step),
+        mm; they give the tributary measures, the penalty element sizes and the slip increments.
+    planes : RigidPlanes (die walls, punches: :func:`mpfem.contact.die_planes`) in the order of
+        the state's columns, or a PackedPlanes. A plane without a friction law takes
+        ``settings.wall_friction``.
+    settings : ContactSettings (normal law; particle_friction for body pairs).
     state : ContactState at t_n (multipliers, penalty-friction tractions).
     dt : step duration, s, > 0 (arctan friction: v_r = slip increment / dt).
     tangent : also return the tangent entries.
 
     Returns
     -------
-    ContactResult
+    ContactResult (3D: forces in N, no body contact).
     """
     nodes = check_nodes(boundary, nodes, "nodes")
     nodes_n = check_nodes(boundary, nodes_n, "nodes_n")
     check_time_increment(dt)
-    packed_planes = pack_planes(list(planes), 2)
-    n_slaves, n_planes = boundary.n_segments, len(planes)
+    if not isinstance(planes, PackedPlanes):
+        planes = pack_plane_set(planes, boundary.dim, settings.wall_friction)
+    elif planes.geometry.shape[1:] != (2 * boundary.dim,):
+        raise ContactParameterError(f"planes must be packed for {boundary.dim}D")
+    n_slaves, n_planes = boundary.n_slaves, planes.n_planes
     if state.body_multiplier.shape != (n_slaves,) or state.plane_multiplier.shape != (
         n_slaves,
         n_planes,
@@ -288,7 +415,7 @@ def contact_forces(
         )
     lengths = tributary_lengths(boundary, nodes_n)
     return unchecked_contact_forces(
-        boundary, nodes, nodes_n, packed_planes, lengths, settings, state, dt, tangent
+        boundary, nodes, nodes_n, planes, lengths, settings, state, dt, tangent
     )
 
 
@@ -298,11 +425,26 @@ def check_time_increment(dt: float) -> None:
         raise ContactParameterError(f"dt must be a positive time increment in s, got {dt!r}")
 
 
+def check_3d_contact(boundary: ContactSurface, planes: PackedPlanes) -> None:
+    """Refuse what 3D contact does not implement: body-body contact (a surface of several
+    bodies) and the penalty stick / slip friction law."""
+    if boundary.n_bodies > 1:
+        raise ContactParameterError(
+            f"3D body-body contact needs a quadrilateral projection kernel (not implemented): "
+            f"the surface has {boundary.n_bodies} bodies, 3D contact takes one"
+        )
+    if np.any(planes.friction[:, 0] == PENALTY_COULOMB):
+        raise ContactParameterError(
+            "friction_law 'stick_slip' (penalty stick / slip) is implemented in 2D only: "
+            "3D plane contact takes the arctan law or no friction"
+        )
+
+
 def unchecked_contact_forces(
-    boundary: ContactBoundary,
+    boundary: ContactSurface,
     nodes: np.ndarray,
     nodes_n: np.ndarray,
-    packed_planes: np.ndarray,
+    planes: PackedPlanes | np.ndarray,
     lengths: np.ndarray,
     settings: ContactSettings,
     state: ContactState,
@@ -310,61 +452,97 @@ def unchecked_contact_forces(
     tangent: bool,
 ) -> ContactResult:
     """:func:`contact_forces` on inputs the caller has validated already (the solvers' fast
-    path, every step): ``nodes``, ``nodes_n`` finite contiguous float64 (n_nodes, 2) arrays,
-    ``packed_planes`` (n_planes, 4) from :func:`pack_planes`, ``lengths`` the
-    :func:`tributary_lengths` at ``nodes_n``, ``state`` shaped for them, ``dt`` > 0 s."""
-    n_slaves, n_planes = boundary.n_segments, packed_planes.shape[0]
+    path, every step): ``nodes``, ``nodes_n`` finite contiguous float64 (n_nodes, d) arrays,
+    ``planes`` a PackedPlanes (or a bare (n_planes, 2 d) geometry array: one pair, all with
+    ``settings.wall_friction``), ``lengths`` the :func:`tributary_lengths` at ``nodes_n``,
+    ``state`` shaped for them, ``dt`` > 0 s."""
+    if not isinstance(planes, PackedPlanes):
+        n = planes.shape[0]
+        planes = PackedPlanes(
+            planes,
+            np.tile(settings.wall_friction.pack(), (n, 1)),
+            np.zeros(n, dtype=np.int64),
+            (DEFAULT_PAIR,) if n else (),
+        )
+    dim = boundary.dim
+    n_slaves, n_planes = boundary.n_slaves, planes.n_planes
     normal = settings.normal.pack()
-    master, _, _ = unchecked_find_contacts(
-        boundary, nodes, lengths, state.body_multiplier, settings
-    )
-    packed_state = np.concatenate(
-        [
-            state.body_multiplier[:, None],
-            state.body_traction[:, None],
-            state.plane_multiplier,
-            state.plane_traction,
-        ],
-        axis=1,
-    )
+    slave_out = np.zeros((n_slaves, 4))
+    if dim == 2:
+        size = lengths
+        master, _, _ = unchecked_find_contacts(
+            boundary, nodes, lengths, state.body_multiplier, settings
+        )
+    else:
+        check_3d_contact(boundary, planes)
+        size = np.sqrt(lengths)
+        master = np.full(n_slaves, -1, dtype=np.int64)
     entries = 0
     if tangent:
-        entries = 100 * int(np.count_nonzero(master >= 0)) + 4 * _plane_contact_bound(
-            boundary, nodes, lengths, packed_planes, normal, state.plane_multiplier
+        entries = 100 * int(np.count_nonzero(master >= 0)) + dim * dim * _plane_contact_bound(
+            boundary, nodes, size, planes.geometry, normal, state.plane_multiplier
         )
-    force = np.zeros((boundary.n_nodes, 2))
     rows = np.empty(entries, dtype=np.int64)
     cols = np.empty(entries, dtype=np.int64)
     values = np.empty(entries)
-    reactions = np.zeros((n_planes, 2))
-    slave_out = np.zeros((n_slaves, 4))
+    force = np.zeros((boundary.n_nodes, dim))
+    written, worst, energy = 0, 0.0, 0.0
+    if dim == 2:
+        written, worst, energy = segment_kernel(
+            nodes,
+            nodes_n,
+            boundary.segments,
+            boundary.segment_previous,
+            boundary.segment_next,
+            boundary.segment_body,
+            boundary.body_modulus,
+            lengths,
+            normal,
+            settings.particle_friction.pack(),
+            float(settings.two_pass_weight),
+            float(dt),
+            state.body_multiplier,
+            state.body_traction,
+            master,
+            bool(tangent),
+            force,
+            rows,
+            cols,
+            values,
+            slave_out,
+        )
+    pair_force = np.zeros((planes.n_pairs, boundary.n_nodes, dim))
+    pair_energy = np.zeros(planes.n_pairs)
+    reactions = np.zeros((n_planes, dim))
     plane_out = np.zeros((n_slaves, n_planes, 3))
-    written, worst, energy = contact_kernel(
+    written, plane_worst = plane_kernel(
         nodes,
         nodes_n,
-        boundary.segments,
-        boundary.segment_previous,
-        boundary.segment_next,
-        boundary.segment_body,
-        boundary.body_modulus,
+        boundary.slave_nodes,
+        boundary.body_modulus[boundary.slave_body],
         lengths,
-        packed_planes,
+        size,
+        planes.geometry,
+        planes.friction,
+        planes.pair,
         normal,
-        settings.particle_friction.pack(),
-        settings.wall_friction.pack(),
-        float(settings.two_pass_weight),
         float(dt),
-        packed_state,
-        master,
+        state.plane_multiplier,
+        state.plane_traction,
         bool(tangent),
-        force,
+        written,
         rows,
         cols,
         values,
+        pair_force,
+        pair_energy,
         reactions,
-        slave_out,
         plane_out,
     )
+    # particles, then each pair in order: the order of the sums is part of the results
+    for g in range(planes.n_pairs):
+        force = force + pair_force[g]
+    energies = [float(energy), *(float(e) for e in pair_energy)]
     active = slave_out[:, 2] > 0.0
     return ContactResult(
         force=force,
@@ -380,32 +558,36 @@ def unchecked_contact_forces(
         plane_gap=plane_out[:, :, 0],
         plane_pressure=plane_out[:, :, 1],
         plane_traction=plane_out[:, :, 2],
-        max_penetration_fraction=float(worst),
-        penalty_energy=float(energy),
+        max_penetration_fraction=max(float(worst), float(plane_worst)),
+        penalty_energy=sum(energies),
         state_n=state,
         augmented=settings.augmented,
+        pair_names=planes.pair_names,
+        pair_energy=tuple(energies[1:]),
     )
 
 
-def _plane_contact_bound(boundary, nodes, lengths, planes, normal, multiplier) -> int:
+def _plane_contact_bound(boundary, nodes, size, planes, normal, multiplier) -> int:
     """Upper bound on active slave-plane contacts (a relative 1e-9 allowance for round-off)."""
+    dim = nodes.shape[1]
     x = nodes[boundary.slave_nodes]
-    gap = (x[:, None, :] - planes[None, :, :2]) * planes[None, :, 2:]
+    gap = (x[:, None, :] - planes[None, :, :dim]) * planes[None, :, dim:]
     gap = gap.sum(axis=2)
-    modulus = boundary.body_modulus[boundary.segment_body][:, None]
-    stiffness = normal[1] if normal[1] > 0.0 else normal[0] * modulus / lengths[:, None]
+    modulus = boundary.body_modulus[boundary.slave_body][:, None]
+    stiffness = normal[1] if normal[1] > 0.0 else normal[0] * modulus / size[:, None]
     pressure = multiplier - stiffness * gap
     return int(
-        np.count_nonzero(pressure > -1e-9 * (np.abs(multiplier) + stiffness * lengths[:, None]))
+        np.count_nonzero(pressure > -1e-9 * (np.abs(multiplier) + stiffness * size[:, None]))
     )
 
 
-def check_nodes(boundary: ContactBoundary, nodes: np.ndarray, name: str) -> np.ndarray:
+def check_nodes(boundary: ContactSurface, nodes: np.ndarray, name: str) -> np.ndarray:
     """``nodes`` as a contiguous float64 array after checking that it is a finite
-    (n_nodes, 2) array of coordinates (mm); ContactParameterError naming ``name`` otherwise."""
+    (n_nodes, dim) array of coordinates (mm); ContactParameterError naming ``name`` otherwise."""
     nodes = np.ascontiguousarray(nodes, dtype=np.float64)
-    if nodes.shape != (boundary.n_nodes, 2) or not np.all(np.isfinite(nodes)):
+    shape = (boundary.n_nodes, boundary.dim)
+    if nodes.shape != shape or not np.all(np.isfinite(nodes)):
         raise ContactParameterError(
-            f"{name} must be a finite ({boundary.n_nodes}, 2) array, got shape {nodes.shape}"
+            f"{name} must be a finite {shape} array, got shape {nodes.shape}"
         )
     return nodes

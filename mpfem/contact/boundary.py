@@ -1,7 +1,12 @@
-"""The contact boundary of a multi-body mesh: oriented segments, their neighbours, body moduli.
+"""Contact surfaces: slave nodes, master facets with their adjacency, the body of each facet and
+the body moduli.
 
-Every boundary node starts exactly one boundary segment, so slave node ``i`` of the contact
-arrays is ``segments[i, 0]`` and per-slave data (state, pressures) are indexed like segments.
+A surface has one facet type (:data:`mpfem.contact.geometry.FACET_TYPES`): "segment" in 2D,
+where every boundary node starts exactly one boundary segment, so slave node ``i`` is
+``facets[i, 0]`` and per-slave data (state, pressures) are indexed like the segments; and
+"quadrilateral" in 3D (the faces of Hex8 elements), where the slaves are the facets' nodes in
+increasing order and take part in node-to-plane contact only (body-body contact needs the
+quadrilateral projection kernel, not implemented).
 """
 
 from __future__ import annotations
@@ -12,6 +17,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from mpfem.contact.geometry import FACET_TYPES
 from mpfem.contact.settings import ContactParameterError
 
 if TYPE_CHECKING:
@@ -19,51 +25,122 @@ if TYPE_CHECKING:
 
 
 @dataclass(frozen=True, eq=False)
-class ContactBoundary:
-    """Boundary segments of all bodies and what contact needs to know about them.
+class ContactSurface:
+    """The boundary facets of all bodies and what contact needs to know about them.
 
     Attributes
     ----------
     n_nodes : int
-        Nodes of the whole mesh (the force vector has 2 n_nodes entries).
-    segments : (n_segments, 2) int
-        Node pairs, counter-clockwise around each body; slave ``i`` is node ``segments[i, 0]``.
-    segment_previous, segment_next : (n_segments,) int
-        Neighbouring segments on the same body loop.
-    segment_body : (n_segments,) int
-        Body of each segment.
-    body_segment_start : (n_bodies + 1,) int
-        Body ``b`` owns segments ``body_segment_start[b]:body_segment_start[b + 1]``.
+        Nodes of the whole mesh (the force array is (n_nodes, dim)).
+    facet_type : str
+        Key of FACET_TYPES: "segment" (2D) or "quadrilateral" (3D).
+    slave_nodes : (n_slaves,) int
+        Node id of every slave (2D: ``facets[:, 0]``).
+    slave_body : (n_slaves,) int
+        Body of every slave.
+    facets : (n_facets, nodes per facet) int
+        Master facets, oriented with the body inside (2D: counter-clockwise around each body).
+    facet_neighbours : (n_facets, neighbours per facet) int
+        Adjacent facet of the same body across each edge (2D: [previous, next] on the loop),
+        -1 where there is none.
+    facet_body : (n_facets,) int
+        Body of each facet.
+    body_facet_start : (n_bodies + 1,) int
+        Body ``b`` owns facets ``body_facet_start[b]:body_facet_start[b + 1]``.
     body_modulus : (n_bodies,) float
-        Plane-strain modulus E* = E / (1 - nu^2) of each body, MPa.
+        Contact modulus E* = E / (1 - nu^2) of each body, MPa.
     """
 
     n_nodes: int
-    segments: np.ndarray
-    segment_previous: np.ndarray
-    segment_next: np.ndarray
-    segment_body: np.ndarray
-    body_segment_start: np.ndarray
+    facet_type: str
+    slave_nodes: np.ndarray
+    slave_body: np.ndarray
+    facets: np.ndarray
+    facet_neighbours: np.ndarray
+    facet_body: np.ndarray
+    body_facet_start: np.ndarray
     body_modulus: np.ndarray
 
+    def __post_init__(self) -> None:
+        kind = FACET_TYPES.get(self.facet_type)
+        if kind is None:
+            raise ContactParameterError(
+                f"facet_type must be one of {sorted(FACET_TYPES)}, got {self.facet_type!r}"
+            )
+        n_facets = len(self.facets)
+        if self.facets.shape != (n_facets, kind.nodes) or self.facet_neighbours.shape != (
+            n_facets,
+            kind.neighbours,
+        ):
+            raise ContactParameterError(
+                f"{self.facet_type} facets need {kind.nodes} nodes and {kind.neighbours} "
+                f"neighbours each, got facets {self.facets.shape} and neighbours "
+                f"{self.facet_neighbours.shape}"
+            )
+        if self.slave_body.shape != self.slave_nodes.shape or self.facet_body.shape != (n_facets,):
+            raise ContactParameterError("slave_body and facet_body must match slaves and facets")
+        # the 2D kernels read the neighbour columns as contiguous arrays
+        columns = [np.ascontiguousarray(column) for column in self.facet_neighbours.T]
+        object.__setattr__(self, "_neighbour_columns", tuple(columns))
+
     @property
-    def n_segments(self) -> int:
-        """Number of boundary segments (= slave nodes)."""
-        return len(self.segments)
+    def dim(self) -> int:
+        """Dimension of the space (2 or 3)."""
+        return FACET_TYPES[self.facet_type].dim
+
+    @property
+    def n_slaves(self) -> int:
+        """Number of slave nodes."""
+        return len(self.slave_nodes)
+
+    @property
+    def n_facets(self) -> int:
+        """Number of master facets."""
+        return len(self.facets)
 
     @property
     def n_bodies(self) -> int:
         """Number of bodies."""
         return len(self.body_modulus)
 
+    # the 2D (segment) names the search and the particle kernels use
     @property
-    def slave_nodes(self) -> np.ndarray:
-        """Node id of every slave, shape (n_segments,)."""
-        return self.segments[:, 0]
+    def segments(self) -> np.ndarray:
+        """2D: the boundary segments (n_segments, 2), node pairs; slave i is segments[i, 0]."""
+        return self.facets
+
+    @property
+    def n_segments(self) -> int:
+        """2D: number of boundary segments (= slave nodes)."""
+        return len(self.facets)
+
+    @property
+    def segment_previous(self) -> np.ndarray:
+        """2D: the segment before each segment on its body loop, (n_segments,)."""
+        return self._neighbour_columns[0]
+
+    @property
+    def segment_next(self) -> np.ndarray:
+        """2D: the segment after each segment on its body loop, (n_segments,)."""
+        return self._neighbour_columns[1]
+
+    @property
+    def segment_body(self) -> np.ndarray:
+        """2D: body of each segment, (n_segments,)."""
+        return self.facet_body
+
+    @property
+    def body_segment_start(self) -> np.ndarray:
+        """2D: body b owns segments body_segment_start[b]:body_segment_start[b + 1]."""
+        return self.body_facet_start
 
 
-def contact_boundary(mesh: MultiBodyMesh, laws: Mapping[str, object] | Sequence) -> ContactBoundary:
-    """Contact boundary of a 2D multi-body mesh.
+# the name the 2D code has always used
+ContactBoundary = ContactSurface
+
+
+def contact_boundary(mesh: MultiBodyMesh, laws: Mapping[str, object] | Sequence) -> ContactSurface:
+    """Contact surface (facet type "segment") of a 2D multi-body mesh.
 
     Parameters
     ----------
@@ -74,7 +151,9 @@ def contact_boundary(mesh: MultiBodyMesh, laws: Mapping[str, object] | Sequence)
         laws of :mod:`mpfem.material`).
     """
     if mesh.dim != 2:
-        raise ContactParameterError("contact boundaries are implemented for 2D meshes only")
+        raise ContactParameterError(
+            "contact_boundary builds 2D segment surfaces; a 3D mesh takes quadrilateral_surface"
+        )
     if isinstance(laws, Mapping):
         missing = [m for m in mesh.materials if m not in laws]
         if missing:
@@ -101,12 +180,100 @@ def contact_boundary(mesh: MultiBodyMesh, laws: Mapping[str, object] | Sequence)
         and np.array_equal(segments[following, 0], segments[:, 1])
     ):
         raise ContactParameterError("boundary segments of a body do not form a closed loop")
-    return ContactBoundary(
-        n_nodes=mesh.n_nodes,
-        segments=segments,
-        segment_previous=previous,
-        segment_next=following,
-        segment_body=body,
-        body_segment_start=starts,
-        body_modulus=moduli[np.asarray(mesh.body_material)],
+    return segment_surface(
+        mesh.n_nodes, segments, previous, following, body, starts,
+        moduli[np.asarray(mesh.body_material)],
+    )  # fmt: skip
+
+
+def segment_surface(
+    n_nodes: int,
+    segments: np.ndarray,
+    segment_previous: np.ndarray,
+    segment_next: np.ndarray,
+    segment_body: np.ndarray,
+    body_segment_start: np.ndarray,
+    body_modulus: np.ndarray,
+) -> ContactSurface:
+    """Contact surface (facet type "segment") from 2D boundary loops given as arrays.
+
+    segments (n, 2) node pairs counter-clockwise around each body (slave i is segments[i, 0]),
+    segment_previous / segment_next (n,) the neighbouring segments on the loop, segment_body
+    (n,) the body of each, body_segment_start (n_bodies + 1,) each body's first segment, and
+    body_modulus (n_bodies,) E* = E / (1 - nu^2) in MPa.
+    """
+    segments = np.asarray(segments, dtype=np.int64)
+    body = np.asarray(segment_body, dtype=np.int64)
+    return ContactSurface(
+        n_nodes=int(n_nodes),
+        facet_type="segment",
+        slave_nodes=segments[:, 0].copy(),
+        slave_body=body,
+        facets=segments,
+        facet_neighbours=np.stack(
+            [np.asarray(segment_previous), np.asarray(segment_next)], axis=1
+        ).astype(np.int64),
+        facet_body=body,
+        body_facet_start=np.asarray(body_segment_start, dtype=np.int64),
+        body_modulus=np.asarray(body_modulus, dtype=float),
+    )
+
+
+def quadrilateral_surface(
+    n_nodes: int, faces: np.ndarray, face_body: np.ndarray, body_modulus: np.ndarray
+) -> ContactSurface:
+    """Contact surface (facet type "quadrilateral") of 3D bodies from their boundary faces.
+
+    Parameters
+    ----------
+    n_nodes : int
+        Nodes of the whole mesh.
+    faces : (n_faces, 4) int
+        Boundary faces (e.g. of Hex8 elements), corners counter-clockwise seen from outside,
+        sorted by body.
+    face_body : (n_faces,) int
+        Body of each face, non-decreasing, bodies 0 .. n_bodies - 1.
+    body_modulus : (n_bodies,) float
+        Contact modulus E / (1 - nu^2) of each body, MPa.
+
+    The slaves are the faces' nodes in increasing order; each takes the body of its first face.
+    """
+    faces = np.asarray(faces, dtype=np.int64)
+    face_body = np.asarray(face_body, dtype=np.int64)
+    body_modulus = np.asarray(body_modulus, dtype=float).ravel()
+    if faces.ndim != 2 or faces.shape[1] != 4 or face_body.shape != (len(faces),):
+        raise ContactParameterError(
+            f"faces must be (n_faces, 4) with one body each, got {faces.shape} and "
+            f"{face_body.shape}"
+        )
+    if faces.size and (faces.min() < 0 or faces.max() >= n_nodes):
+        raise ContactParameterError(f"face nodes must lie in 0 .. {n_nodes - 1}")
+    n_bodies = len(body_modulus)
+    if np.any(np.diff(face_body) < 0) or (
+        face_body.size and (face_body[0] < 0 or face_body[-1] >= n_bodies)
+    ):
+        raise ContactParameterError(
+            f"face_body must be non-decreasing in 0 .. {n_bodies - 1} (faces sorted by body)"
+        )
+    if not np.all(np.isfinite(body_modulus) & (body_modulus > 0.0)):
+        raise ContactParameterError("body_modulus must be positive moduli in MPa")
+    slaves, first = np.unique(faces.ravel(), return_index=True)
+    edges: dict[tuple[int, int], int] = {}
+    for f, face in enumerate(faces):
+        for k in range(4):
+            edges[(int(face[k]), int(face[(k + 1) % 4]))] = f
+    neighbours = np.full((len(faces), 4), -1, dtype=np.int64)
+    for f, face in enumerate(faces):
+        for k in range(4):
+            neighbours[f, k] = edges.get((int(face[(k + 1) % 4]), int(face[k])), -1)
+    return ContactSurface(
+        n_nodes=int(n_nodes),
+        facet_type="quadrilateral",
+        slave_nodes=slaves,
+        slave_body=face_body[first // 4],
+        facets=faces,
+        facet_neighbours=neighbours,
+        facet_body=face_body,
+        body_facet_start=np.searchsorted(face_body, np.arange(n_bodies + 1)).astype(np.int64),
+        body_modulus=body_modulus,
     )

@@ -45,3 +45,55 @@ def tangential_traction(friction, pressure, slip, dt, previous, normal_stiffness
             return limit
         return -limit
     return 0.0 * pressure
+
+
+# below this (|v| / v_c)^2 the arctan ratio is taken from its series (relative error < 1e-25)
+SERIES_LIMIT = 1e-6
+
+
+@njit(cache=True)
+def arctan_ratio(s, v_c):
+    """arctan(sqrt(s) / v_c) / sqrt(s) (1 / (mm/s)), with s = |v|^2 (mm^2/s^2) and v_c (mm/s).
+
+    An even analytic function of |v|, hence analytic in s: near s = 0 it is taken from its
+    series (1 / v_c)(1 - z / 3 + z^2 / 5 - z^3 / 7), z = s / v_c^2, so that complex steps
+    through v = 0 (a node that does not slip) differentiate it exactly."""
+    z = s / (v_c * v_c)
+    if abs(z.real) < SERIES_LIMIT:
+        return (1.0 - z / 3.0 + z * z / 5.0 - z * z * z / 7.0) / v_c
+    r = np.sqrt(s)
+    return np.arctan(r / v_c) / r
+
+
+@njit(cache=True)
+def tangential_traction_3d(friction, pressure, slip, dt, out):
+    """Tangential traction vector (MPa) on the slave: out[:] = t_T for a 3D slip vector.
+
+    Parameters
+    ----------
+    friction : (3,) packed law [id, mu, v_c (mm/s)]; Frictionless or arctan-regularised
+        Coulomb (the penalty stick / slip law is refused before a kernel runs).
+    pressure : normal pressure p >= 0, MPa.
+    slip : (3,) slip increment over the step in the tangent plane, mm.
+    dt : step duration, s (> 0).
+    out : (3,) result, t_T = -mu p (2 / pi) arctan(|v| / v_c) v / |v|, v = slip / dt; the
+        direct extension of the 2D law, whose traction is the signed scalar of the same formula.
+    """
+    law = int(friction[0])
+    if law == ARCTAN_COULOMB:
+        vx = slip[0] / dt
+        vy = slip[1] / dt
+        vz = slip[2] / dt
+        scale = (
+            -friction[1]
+            * pressure
+            * (2.0 / np.pi)
+            * arctan_ratio(vx * vx + vy * vy + vz * vz, friction[2])
+        )
+        out[0] = scale * vx
+        out[1] = scale * vy
+        out[2] = scale * vz
+        return
+    out[0] = 0.0 * pressure
+    out[1] = 0.0 * pressure
+    out[2] = 0.0 * pressure

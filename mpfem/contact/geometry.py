@@ -1,4 +1,9 @@
-"""2D node-to-segment geometry with a smooth (averaged) normal field.
+"""Facet geometry: the facet types of contact surfaces and their projection kernels.
+
+FACET_TYPES (end of the module) lists the facet types with their projection kernels: 2D
+segments (below) and 3D quadrilaterals (tributary areas only, no projection yet).
+
+2D node-to-segment geometry with a smooth (averaged) normal field.
 
 A boundary is a closed polyline oriented counter-clockwise, the body on the left of each segment
 (a -> b), so the outward normal of the segment is n = (t_y, -t_x), t = (b - a) / |b - a|.
@@ -20,6 +25,8 @@ the assembly can differentiate them by complex steps.
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import numpy as np
 from numba import njit
@@ -98,3 +105,61 @@ def tributary_lengths_kernel(nodes, segments, segment_previous, lengths):
             dy = nodes[segments[s, 1], 1] - nodes[segments[s, 0], 1]
             total += np.sqrt(dx * dx + dy * dy)
         lengths[i] = 0.5 * total
+
+
+@njit(cache=True)
+def tributary_areas_kernel(nodes, facets, slave_of_node, areas):
+    """Fill areas[i] (n_slaves,) with the tributary area (mm^2) of slave i: a quarter of the
+    area of every quadrilateral facet (n_facets, 4) it is a corner of. A facet's area is
+    |d1 x d2| / 2 from its diagonals (exact for a plane quadrilateral); slave_of_node maps a
+    node id to its slave index."""
+    areas[:] = 0.0
+    for f in range(facets.shape[0]):
+        a, b, c, d = facets[f, 0], facets[f, 1], facets[f, 2], facets[f, 3]
+        d1x = nodes[c, 0] - nodes[a, 0]
+        d1y = nodes[c, 1] - nodes[a, 1]
+        d1z = nodes[c, 2] - nodes[a, 2]
+        d2x = nodes[d, 0] - nodes[b, 0]
+        d2y = nodes[d, 1] - nodes[b, 1]
+        d2z = nodes[d, 2] - nodes[b, 2]
+        cx = d1y * d2z - d1z * d2y
+        cy = d1z * d2x - d1x * d2z
+        cz = d1x * d2y - d1y * d2x
+        quarter = 0.125 * np.sqrt(cx * cx + cy * cy + cz * cz)
+        for k in range(4):
+            areas[slave_of_node[facets[f, k]]] += quarter
+
+
+@dataclass(frozen=True)
+class FacetType:
+    """What the contact code needs to know about one kind of master facet.
+
+    Attributes
+    ----------
+    name : key in FACET_TYPES (the ``facet_type`` of a ContactSurface).
+    dim : dimension of the space (2: facets are segments of a boundary curve; 3: faces).
+    nodes : nodes per facet.
+    neighbours : facets adjacent to each facet (one per facet edge or vertex end): the columns
+        of a surface's ``facet_neighbours``; a smoothed normal field reads them.
+    projection : njit kernel projecting a slave on a facet (slave, facet nodes, neighbour nodes)
+        -> (local coordinates, gap, normal); None where it is not implemented yet.
+    """
+
+    name: str
+    dim: int
+    nodes: int
+    neighbours: int
+    projection: object | None
+
+
+FACET_TYPES = {
+    # 2D: segment a -> b, neighbours [previous, next] (the segment ending at a, the one starting
+    # at b); project_on_segment takes [slave, p, a, b, q]
+    "segment": FacetType("segment", 2, 2, 2, project_on_segment),
+    # 3D: bilinear quadrilateral a, b, c, d (counter-clockwise seen from outside), neighbours
+    # across its edges ab, bc, cd, da. Node-to-plane contact uses only its tributary areas;
+    # body-body contact needs a project_on_quadrilateral kernel here (Newton on the bilinear
+    # map along a smoothed normal field, written for complex steps like project_on_segment)
+    # and a node_quadrilateral_residual beside node_segment_residual in assemble.py
+    "quadrilateral": FacetType("quadrilateral", 3, 4, 4, None),
+}

@@ -18,7 +18,11 @@ class ContactState:
     body_traction : (n_slaves,) tangential traction of particle contact at t_n, MPa (penalty
         friction history; 0 when out of contact).
     plane_multiplier : (n_slaves, n_planes) multipliers of plane contact, MPa.
-    plane_traction : (n_slaves, n_planes) tangential tractions of plane contact at t_n, MPa.
+    plane_traction : (n_slaves, n_planes) tangential tractions of plane contact at t_n, MPa
+        (the penalty stick / slip history; 3D: |t_T|, for reports only).
+
+    One state serves the body pairs and all rigid planes (die walls and punches alike), the
+    plane columns in the order the planes are given to :func:`mpfem.contact.contact_forces`.
     """
 
     body_multiplier: np.ndarray
@@ -67,6 +71,11 @@ class ContactResult:
         (the stored penalty energy for lambda = 0).
     state_n : the state the result was computed from.
     augmented : whether the normal law is augmented-Lagrangian.
+    pair_names : the surface pairs of the planes, in the order their forces were summed.
+    pair_energy : penalty energy of each pair (the body pairs' share is penalty_energy less
+        their sum), N mm per mm thickness.
+
+    In 3D the forces are in N, the energies in N mm, and plane_traction holds |t_T|.
     """
 
     force: np.ndarray
@@ -86,6 +95,8 @@ class ContactResult:
     penalty_energy: float
     state_n: ContactState
     augmented: bool
+    pair_names: tuple[str, ...] = ()
+    pair_energy: tuple[float, ...] = ()
 
     def stiffness_matrix(self) -> sp.csr_matrix:
         """The contact stiffness as a (dim n_nodes, dim n_nodes) CSR matrix."""
