@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -137,7 +138,7 @@ class CompactionModel:
             raise ContactParameterError("plane 'top_punch': point and normal must match")
         return np.array([[0.0, 0.0, 0.0, 1.0], [0.0, float(height), 0.0, -1.0]])
 
-    @property
+    @cached_property
     def plane_friction(self) -> np.ndarray:
         """Packed (4, 3) friction laws of the die planes: wall_friction on the walls,
         punch_friction on the punches (DIE_PLANE_NAMES order)."""
@@ -146,9 +147,19 @@ class CompactionModel:
 
     def packed_die(self, height: float) -> PackedPlanes:
         """The die's four planes with the top punch at ``height`` (mm), packed for the contact
-        kernels: geometry (4, 4) in DIE_PLANE_NAMES order, each plane's friction law, pairs
-        "wall" (the walls) then "punch" (the punches)."""
-        geometry = np.concatenate([self.wall_planes, self.punch_planes(height)])
+        kernels: geometry (4, 4) in DIE_PLANE_NAMES order (the rows of :attr:`wall_planes`
+        and :meth:`punch_planes`), each plane's friction law, pairs "wall" (the walls) then
+        "punch" (the punches). Built directly: the solvers ask for it every step."""
+        if not math.isfinite(height):
+            raise ContactParameterError("plane 'top_punch': point and normal must match")
+        geometry = np.array(
+            [
+                [0.0, 0.0, 1.0, 0.0],
+                [float(self.width), 0.0, -1.0, 0.0],
+                [0.0, 0.0, 0.0, 1.0],
+                [0.0, float(height), 0.0, -1.0],
+            ]
+        )
         return PackedPlanes(geometry, self.plane_friction, DIE_PAIRS, DIE_PAIR_NAMES)
 
     def die_planes(self, height: float) -> tuple[RigidPlane, ...]:

@@ -56,6 +56,9 @@ from mpfem.contact.settings import PENALTY_COULOMB, ContactParameterError, Conta
 from mpfem.contact.state import ContactResult, ContactState
 
 COMPLEX_STEP = 1e-30
+# up to this many slave-plane pairs the tangent buffers hold an entry block for every pair (a few
+# MB, cheaper than counting the active ones); above it the active pairs are bounded first
+FULL_BOUND_PAIRS = 250_000
 # layout of the per-contact data vector of the local residuals
 DATA_STIFFNESS, DATA_LENGTH, DATA_WEIGHT, DATA_MULTIPLIER, DATA_TRACTION, DATA_DT = range(6)
 
@@ -479,9 +482,12 @@ def unchecked_contact_forces(
         master = np.full(n_slaves, -1, dtype=np.int64)
     entries = 0
     if tangent:
-        entries = 100 * int(np.count_nonzero(master >= 0)) + dim * dim * _plane_contact_bound(
-            boundary, nodes, size, planes.geometry, normal, state.plane_multiplier
-        )
+        plane_pairs = n_slaves * n_planes
+        if plane_pairs > FULL_BOUND_PAIRS:
+            plane_pairs = _plane_contact_bound(
+                boundary, nodes, size, planes.geometry, normal, state.plane_multiplier
+            )
+        entries = 100 * int(np.count_nonzero(master >= 0)) + dim * dim * plane_pairs
     rows = np.empty(entries, dtype=np.int64)
     cols = np.empty(entries, dtype=np.int64)
     values = np.empty(entries)
@@ -519,7 +525,7 @@ def unchecked_contact_forces(
         nodes,
         nodes_n,
         boundary.slave_nodes,
-        boundary.body_modulus[boundary.slave_body],
+        boundary.slave_modulus,
         lengths,
         size,
         planes.geometry,
@@ -573,7 +579,7 @@ def _plane_contact_bound(boundary, nodes, size, planes, normal, multiplier) -> i
     x = nodes[boundary.slave_nodes]
     gap = (x[:, None, :] - planes[None, :, :dim]) * planes[None, :, dim:]
     gap = gap.sum(axis=2)
-    modulus = boundary.body_modulus[boundary.slave_body][:, None]
+    modulus = boundary.slave_modulus[:, None]
     stiffness = normal[1] if normal[1] > 0.0 else normal[0] * modulus / size[:, None]
     pressure = multiplier - stiffness * gap
     return int(

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from functools import cached_property
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -82,6 +83,11 @@ class ContactSurface:
         # the 2D kernels read the neighbour columns as contiguous arrays
         columns = [np.ascontiguousarray(column) for column in self.facet_neighbours.T]
         object.__setattr__(self, "_neighbour_columns", tuple(columns))
+
+    @cached_property
+    def slave_modulus(self) -> np.ndarray:
+        """Contact modulus E* of every slave's body, MPa, (n_slaves,)."""
+        return self.body_modulus[self.slave_body]
 
     @property
     def dim(self) -> int:
