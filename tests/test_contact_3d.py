@@ -17,6 +17,7 @@ from mpfem.contact import (
     die_planes,
     quadrilateral_surface,
     tributary_lengths,
+    tributary_measures,
 )
 
 MODULUS = 1000.0  # contact modulus E* of the cube, MPa
@@ -98,7 +99,7 @@ def test_3d_plane_force_matches_twin_and_tangent_matches_finite_differences(fric
     state = ContactState.initial(surface.n_slaves, len(planes))
     x, xn = pressed_cube(slip)
     result = contact_forces(surface, x, xn, planes, settings, state, DT)
-    areas = tributary_lengths(surface, xn)
+    areas = tributary_measures(surface, xn)
     np.testing.assert_allclose(areas.sum(), sum(_face_areas(xn)), rtol=1e-12)
     twin = twin_forces(x, xn, areas, planes, mu, 0.05)
     assert np.count_nonzero(result.plane_pressure > 0.0) >= 4
@@ -186,5 +187,22 @@ def test_3d_refusals_name_the_problem():
     mixed = [low, RigidPlane("high", high.point, high.normal, ArctanCoulomb(0.1, 1.0), "punch")]
     with pytest.raises(ContactParameterError, match="pair 'punch'"):
         contact_forces(surface, x, xn, mixed, settings, state, DT)
+    with pytest.raises(ContactParameterError, match="tributary_measures"):
+        tributary_lengths(surface, x)
     with pytest.raises(ContactParameterError, match=r"\(8, 3\)"):
         contact_forces(surface, x[:, :2], xn, tilted_planes(Frictionless()), settings, state, DT)
+
+
+def test_cube_surface_adjacency_and_areas():
+    """The cube's quadrilateral surface: its 8 corners are the slaves, every face has a
+    neighbour across each of its 4 edges and the relation is symmetric (a closed surface), and
+    each corner's tributary area is 3/4 mm^2 (three unit faces, a quarter each; exact)."""
+    surface = cube_surface()
+    assert surface.dim == 3 and surface.facet_type == "quadrilateral"
+    assert np.array_equal(surface.slave_nodes, np.arange(8))
+    neighbours = surface.facet_neighbours
+    assert np.all(neighbours >= 0)
+    for f in range(6):
+        for g in neighbours[f]:
+            assert f in neighbours[g]
+    assert np.array_equal(tributary_measures(surface, CUBE), np.full(8, 0.75))

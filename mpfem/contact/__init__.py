@@ -9,7 +9,7 @@ augmented Lagrangian), friction law (arctan-regularised Coulomb, penalty stick /
 assembly (forces and complex-step consistent tangent in COO form).
 """
 
-from mpfem.contact.assemble import contact_forces, tributary_lengths
+from mpfem.contact.assemble import contact_forces, tributary_lengths, tributary_measures
 from mpfem.contact.boundary import (
     ContactBoundary,
     ContactSurface,
@@ -77,5 +77,6 @@ __all__ = [
     "quadrilateral_surface",
     "segment_surface",
     "tributary_lengths",
+    "tributary_measures",
     "uzawa_solve",
 ]

@@ -352,10 +352,10 @@ def plane_kernel(
     return cursor, worst
 
 
-def tributary_lengths(boundary: ContactSurface, nodes: np.ndarray) -> np.ndarray:
-    """Tributary measure of every slave at ``nodes``: 2D the length (half its two boundary
-    edges, mm), 3D the area (a quarter of each quadrilateral facet at the slave, mm^2);
-    (n_slaves,)."""
+def tributary_measures(boundary: ContactSurface, nodes: np.ndarray) -> np.ndarray:
+    """Tributary measure of every slave at ``nodes``, (n_slaves,): 2D its length (half its two
+    boundary edges, mm), 3D its area (a quarter of each quadrilateral facet at the slave,
+    mm^2)."""
     nodes = check_nodes(boundary, nodes, "nodes")
     measure = np.empty(boundary.n_slaves)
     if boundary.facet_type == "segment":
@@ -365,6 +365,17 @@ def tributary_lengths(boundary: ContactSurface, nodes: np.ndarray) -> np.ndarray
         slave_of_node[boundary.slave_nodes] = np.arange(boundary.n_slaves)
         tributary_areas_kernel(nodes, boundary.facets, slave_of_node, measure)
     return measure
+
+
+def tributary_lengths(boundary: ContactSurface, nodes: np.ndarray) -> np.ndarray:
+    """Tributary boundary length of every slave (half its two boundary edges), mm, (n_slaves,),
+    of a 2D (segment) surface; :func:`tributary_measures` serves 3D too."""
+    if boundary.facet_type != "segment":
+        raise ContactParameterError(
+            f"tributary lengths are those of segment surfaces, this one has "
+            f"{boundary.facet_type} facets: use tributary_measures"
+        )
+    return tributary_measures(boundary, nodes)
 
 
 def contact_forces(
@@ -416,7 +427,7 @@ def contact_forces(
             f"state is for {state.body_multiplier.shape} slaves and "
             f"{state.plane_multiplier.shape[1:]} planes, not {n_slaves} and {n_planes}"
         )
-    lengths = tributary_lengths(boundary, nodes_n)
+    lengths = tributary_measures(boundary, nodes_n)
     return unchecked_contact_forces(
         boundary, nodes, nodes_n, planes, lengths, settings, state, dt, tangent
     )
@@ -457,7 +468,7 @@ def unchecked_contact_forces(
     """:func:`contact_forces` on inputs the caller has validated already (the solvers' fast
     path, every step): ``nodes``, ``nodes_n`` finite contiguous float64 (n_nodes, d) arrays,
     ``planes`` a PackedPlanes (or a bare (n_planes, 2 d) geometry array: one pair, all with
-    ``settings.wall_friction``), ``lengths`` the :func:`tributary_lengths` at ``nodes_n``,
+    ``settings.wall_friction``), ``lengths`` the :func:`tributary_measures` at ``nodes_n``,
     ``state`` shaped for them, ``dt`` > 0 s."""
     if not isinstance(planes, PackedPlanes):
         n = planes.shape[0]
