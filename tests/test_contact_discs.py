@@ -1,22 +1,19 @@
 """Two equal elastic discs pressed together (implicit): two-pass symmetry, penetration bounds."""
 
 import numpy as np
-import pytest
 
 from mpfem.assembly import internal_force_and_tangent, sparsity_pattern
 from mpfem.contact import (
     AugmentedLagrangianNormal,
-    ContactParameterError,
     ContactSettings,
     ContactState,
     contact_boundary,
     contact_forces,
-    uzawa_solve,
 )
 from mpfem.element import QuadState
 from mpfem.material import LinearHardening
 from mpfem.mesh import mesh_packing
-from mpfem.solver import newton_solve
+from mpfem.solver import augmented_lagrangian, newton_solve
 from packings.model import Die, Packing
 
 E, NU = 1000.0, 0.3
@@ -123,15 +120,14 @@ def test_augmented_lagrangian_bounds_penetration():
     settings = ContactSettings(normal=normal)
     _, penalty, _, solve = press(mesh, left, right, 0.04, settings)
     assert penalty.max_penetration_fraction > 1e-3
-    result, _, updates = uzawa_solve(solve, penalty.state_n, normal)
+    result, _, updates = augmented_lagrangian(
+        solve, penalty.state_n, normal.penetration_tolerance, normal.max_updates
+    )
     assert result.max_penetration_fraction <= 1e-4
     assert 1 <= updates <= 20
     before = penalty.force[mesh.node_body == 0, 0].sum()
     after = result.force[mesh.node_body == 0, 0].sum()
     assert abs(after / before - 1) < 0.02
-    with pytest.raises(ContactParameterError, match="after 1 updates"):
-        uzawa_solve(
-            solve,
-            penalty.state_n,
-            AugmentedLagrangianNormal(penetration_tolerance=1e-12, max_updates=1),
-        )
+    # a tolerance out of reach: the runs accept the last solution after max_updates updates
+    stuck, _, updates = augmented_lagrangian(solve, penalty.state_n, 1e-12, 1)
+    assert updates == 1 and stuck.max_penetration_fraction > 1e-12

@@ -18,7 +18,6 @@ from mpfem.contact.boundary import (
     segment_surface,
 )
 from mpfem.contact.geometry import FACET_TYPES, FacetType
-from mpfem.contact.normal import uzawa_solve
 from mpfem.contact.rigid import (
     DIE_PLANE_NAMES,
     DIE_PLANE_NAMES_3D,
@@ -78,5 +77,4 @@ __all__ = [
     "segment_surface",
     "tributary_lengths",
     "tributary_measures",
-    "uzawa_solve",
 ]
