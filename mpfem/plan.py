@@ -32,7 +32,6 @@ import packings
 from mpfem.compaction.dynamics import quad_areas
 from mpfem.compaction.loading import LoadingProgram
 from mpfem.compaction.model import build_model, nominal_speed
-from mpfem.compaction.options import ExplicitOptions, ImplicitOptions, parse_options
 from mpfem.mesh.accuracy import (  # noqa: F401 (the accuracy figures are part of a plan)
     ACCURACY_TABLES,
     REFERENCE_FINENESS,
@@ -49,6 +48,7 @@ from mpfem.mesh.disc import (
 )
 from mpfem.mesh.multibody import half_disc
 from mpfem.scene import Scene, SceneError
+from mpfem.scene.solver import ExplicitOptions, ImplicitOptions
 
 # All constants measured with `python -u benchmarks/bench_speed_accuracy.py` (2026-12-13, the
 # 2-core shared machine; wall times there varied by up to 2.5x between two runs under other
@@ -307,7 +307,7 @@ def implicit_increment_seconds(elements: int) -> float:
 
 def plan_scene(scene: Scene, packing: packings.Packing) -> Plan:
     """Estimate the run of ``scene`` on ``packing`` without running it (see the module doc)."""
-    options = parse_options(scene.solver.kind, scene.solver.options)
+    options = scene.solver.options
     if packing.dim != 2:
         raise SceneError("only 2D packings can be compacted so far")
     sizes = mesh_sizes(scene, packing)

@@ -26,10 +26,10 @@ import os
 import packings
 from mpfem import plan
 from mpfem.compaction.model import EXPLICIT_PUNCH_SPEED, nominal_speed
-from mpfem.compaction.options import ExplicitOptions, parse_options
 from mpfem.compaction.quasi_static import QUASI_STATIC_ESTIMATE_LIMIT
 from mpfem.mesh.disc import MeshParameterError
 from mpfem.scene import Scene, SceneError
+from mpfem.scene.solver import ExplicitOptions
 from mpfem.solver.explicit import TimeStepError
 
 # Longest estimated wall time (s) a run may have without --force: one day. It is above every
@@ -82,7 +82,7 @@ def preflight(scene: Scene, packing: packings.Packing, *, force: bool = False) -
         Solver options, material labels, sizes, wall time or a quasi-static claim that the run
         would refuse or not survive.
     """
-    options = parse_options(scene.solver.kind, scene.solver.options)
+    options = scene.solver.options
     missing = sorted({str(m) for m in packing.material} - set(scene.materials))
     if missing:
         raise SceneError(

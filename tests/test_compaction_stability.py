@@ -22,11 +22,11 @@ import packings
 from mpfem.compaction import CompactionError, LoadingProgram, build_model, run_compaction
 from mpfem.compaction import explicit as explicit_solver
 from mpfem.compaction.implicit import MERGE_FRACTION
-from mpfem.compaction.options import ImplicitOptions
 from mpfem.element.mass import lumped_mass
 from mpfem.results import MemoryRecorder
 from mpfem.results.files import FileRecorder, open_for_resume, read_history
 from mpfem.scene import SceneError, parse_scene
+from mpfem.scene.solver import ImplicitOptions
 from packings.model import Die, Packing
 
 SCENE = (

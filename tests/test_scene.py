@@ -123,8 +123,9 @@ def test_mesh_defaults_follow_the_accuracy_charts():
 
 def test_accuracy_chooses_the_cheapest_charted_fineness():
     """[mesh] accuracy (instead of fineness) gives the smallest fineness of the charted table
-    of the scene's rotation whose error is within it (mpfem.mesh.accuracy); both keys, a target
-    no charted fineness meets, and a gmsh mesh are refused naming the problem."""
+    of the scene's rotation whose error is within it (mpfem.mesh.accuracy); both keys where they
+    disagree, a target no charted fineness meets, and a gmsh mesh are refused naming the
+    problem."""
     from mpfem.mesh.accuracy import ACCURACY_TABLES, cheapest_fineness
 
     table = ACCURACY_TABLES[0.0]
@@ -138,8 +139,12 @@ def test_accuracy_chooses_the_cheapest_charted_fineness():
     # without a rotation: the cheapest over the charted rotations (2%: only the turned mesh)
     best = parse_scene(BASE.replace("fineness = 12", "accuracy = 0.02", 1)).mesh
     assert (best.rotation, best.fineness) == (0.25, 20.0)
+    # both keys: accepted where they agree (as Scene.to_toml writes them), else refused
+    agreeing = f"fineness = {scene.mesh.fineness!r}\n{given}"
+    assert parse_scene(BASE.replace("fineness = 12", agreeing, 1)).mesh == scene.mesh
+    other = f"fineness = {scene.mesh.fineness + 4.0!r}\n{given}"
     with pytest.raises(SceneError, match="fineness or accuracy, not both"):
-        parse_scene(BASE.replace("fineness = 12", f"fineness = 12\naccuracy = {target!r}", 1))
+        parse_scene(BASE.replace("fineness = 12", other, 1))
     too_tight = 0.5 * min(table.values())
     with pytest.raises(SceneError, match="no charted fineness at rotation 0 .* rotation = 0.25"):
         parse_scene(BASE.replace("fineness = 12", f"accuracy = {too_tight!r}\nrotation = 0", 1))

@@ -6,8 +6,8 @@
 from mpfem.compaction.bookkeeping import CompactionError
 from mpfem.compaction.loading import LoadingProgram
 from mpfem.compaction.model import CompactionModel, build_model
-from mpfem.compaction.options import ExplicitOptions, ImplicitOptions, parse_options
 from mpfem.compaction.run import run_compaction, run_scene
+from mpfem.scene.solver import ExplicitOptions, ImplicitOptions, parse_options
 
 __all__ = [
     "CompactionError",

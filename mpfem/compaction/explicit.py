@@ -36,7 +36,6 @@ from mpfem.compaction.dynamics import (
 from mpfem.compaction.loading import DONE, HOLD, LOAD, LoadingProgram
 from mpfem.compaction.measures import element_fields
 from mpfem.compaction.model import CompactionModel, evaluate_contacts
-from mpfem.compaction.options import ExplicitOptions
 from mpfem.compaction.quasi_static import check_end_of_loading, check_quasi_static
 from mpfem.compaction.state import SolverState
 from mpfem.element import (
@@ -47,6 +46,7 @@ from mpfem.element import (
     onepoint_quad_forces,
 )
 from mpfem.element.mass import lumped_mass
+from mpfem.scene.solver import ExplicitOptions
 from mpfem.solver.explicit import TimeStepError
 
 # explicit runs record every record_every x RECORD_STRIDE steps (scene [output] record_every)

@@ -25,10 +25,10 @@ from mpfem.compaction.increment import (
 from mpfem.compaction.loading import DONE, HOLD, LOAD, RELEASE, LoadingProgram
 from mpfem.compaction.measures import element_fields
 from mpfem.compaction.model import CompactionModel, evaluate_contacts
-from mpfem.compaction.options import ImplicitOptions
 from mpfem.compaction.state import SolverState
 from mpfem.contact import ContactParameterError
 from mpfem.element import ElementInversionError, QuadState
+from mpfem.scene.solver import ImplicitOptions
 from mpfem.solver.static import NewtonConvergenceError
 
 # a stage remainder below this fraction of an increment is merged into it

@@ -24,8 +24,8 @@ import scipy.sparse.linalg as spla
 
 from mpfem.assembly import SparsityPattern, assemble_matrix, assemble_vector
 from mpfem.compaction.model import CompactionModel, Contacts, ContactStates, evaluate_contacts
-from mpfem.compaction.options import ImplicitOptions
 from mpfem.element import QuadResult, QuadState, fbar_quad_forces
+from mpfem.scene.solver import ImplicitOptions
 from mpfem.solver.static import newton_solve
 
 

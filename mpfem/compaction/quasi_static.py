@@ -16,9 +16,9 @@ import numpy as np
 
 from mpfem.compaction.bookkeeping import CompactionError
 from mpfem.compaction.model import CompactionModel
-from mpfem.compaction.options import ExplicitOptions
 from mpfem.compaction.state import SolverState
 from mpfem.material.flow_stress import flow_stress_kernel
+from mpfem.scene.solver import ExplicitOptions
 
 
 class ExplicitMasses(Protocol):

@@ -21,12 +21,12 @@ from mpfem.compaction.implicit import initial_implicit_state, run_implicit
 from mpfem.compaction.loading import LoadingProgram
 from mpfem.compaction.measures import element_fields, von_mises
 from mpfem.compaction.model import CompactionModel, build_model, evaluate_contacts
-from mpfem.compaction.options import ExplicitOptions, parse_options
 from mpfem.compaction.state import SolverState
 from mpfem.progress import ProgressSink
 from mpfem.results.files import ResumeError
 from mpfem.results.recorder import Recorder
 from mpfem.scene import Scene
+from mpfem.scene.solver import ExplicitOptions
 
 # stabilisation (implicit) energy above this fraction of the internal energy is warned about
 STABILISATION_WARNING = 0.01
@@ -75,7 +75,7 @@ def run_compaction(
     iterations, cutbacks, largest penetration), ``warnings`` and model sizes. A failed run
     (CompactionError) hands its summary to the recorder, then re-raises.
     """
-    options = parse_options(scene.solver.kind, scene.solver.options)
+    options = scene.solver.options
     model = build_model(scene, packing)
     program = LoadingProgram.from_scene(
         scene, model.initial_height, model.solid_area, model.width, model.nominal_speed
@@ -170,7 +170,7 @@ def _summary(scene, model, state: SolverState, log: RunLog, status: str, setup) 
     summary = {
         "status": status,
         "solver": scene.solver.kind,
-        "options": asdict(parse_options(scene.solver.kind, scene.solver.options)),
+        "options": asdict(scene.solver.options),
         "model": {
             "particles": int(model.mesh.n_bodies),
             "nodes": int(model.mesh.n_nodes),
@@ -224,6 +224,6 @@ def _summary(scene, model, state: SolverState, log: RunLog, status: str, setup) 
         summary["energies"]["hourglass_to_internal"] = (
             hourglass / energy.internal if energy.internal > 0.0 else 0.0
         )
-        limit = parse_options("explicit", scene.solver.options).kinetic_ratio_limit
+        limit = scene.solver.options.kinetic_ratio_limit
         summary["statistics"]["quasi_static"] = log.stats.max_kinetic_ratio <= limit
     return _finite_numbers(summary)

@@ -1,7 +1,24 @@
-"""The scene file (TOML): packing, materials, contact, mesh, loading, solver, output.
+"""The scene: packing, materials, contact, mesh, loading, solver, output, as typed objects.
 
-Parsed once into frozen dataclasses; unknown tables or keys and bad values raise
-:class:`SceneError` naming them. Units as everywhere at the boundary: mm, MPa, s, g/cm^3.
+One frozen dataclass per table (:mod:`mpfem.scene.specs`; the solver options in
+:mod:`mpfem.scene.solver`), each applying its own defaults and checks on construction. A scene
+is built in Python with :func:`build_scene` (each table as its spec or as the dict of its keys)
+or read from a scene file (TOML) by :func:`parse_scene` / :func:`load_scene`, which call the
+same builder; :meth:`Scene.to_toml` writes the text that reads back to an equal scene. Unknown
+tables or keys and bad values raise :class:`SceneError` naming them. The papers' material
+constants: :func:`paper_material` (``mpfem/data/materials.toml``). Units as everywhere at the
+boundary: mm, MPa, s, g/cm^3. For example::
+
+    scene = build_scene(
+        "t.json",
+        {"Cu": paper_material("cu-packings-2d", "Cu")},
+        contact=ContactSpec(friction=0.2),
+        mesh=MeshSpec(fineness=20),
+        loading=LoadingSpec(target_density=0.95),
+        solver=SolverSpec(options=ExplicitOptions(element="fbar")),
+    )
+
+The scene file::
 
     [packing]
     file = "t.json"                 # packing file, relative to the scene file (mm)
@@ -41,7 +58,8 @@ Parsed once into frozen dataclasses; unknown tables or keys and bad values raise
     unload = true                   # retract until the punch force vanishes
 
     [solver]
-    kind = "implicit"               # or "explicit"
+    kind = "implicit"               # or "explicit"; the solver's options besides it
+                                    # (mpfem.scene.solver), checked when the scene is read
 
     [output]
     record_every = 1                # history row every n steps (implicit) / n x 100 (explicit)
@@ -49,7 +67,10 @@ Parsed once into frozen dataclasses; unknown tables or keys and bad values raise
     checkpoint_every = 60.0         # wall-clock seconds between checkpoints
 """
 
-from mpfem.scene.parse import load_scene, parse_scene
+from mpfem.scene.errors import SceneError
+from mpfem.scene.papers import paper_material, paper_material_table, paper_materials
+from mpfem.scene.parse import build_scene, load_scene, parse_scene
+from mpfem.scene.solver import ExplicitOptions, ImplicitOptions, parse_options
 from mpfem.scene.specs import (
     LAWS,
     ContactSpec,
@@ -58,13 +79,14 @@ from mpfem.scene.specs import (
     MeshSpec,
     OutputSpec,
     Scene,
-    SceneError,
     SolverSpec,
 )
 
 __all__ = [
     "LAWS",
     "ContactSpec",
+    "ExplicitOptions",
+    "ImplicitOptions",
     "LoadingSpec",
     "MaterialSpec",
     "MeshSpec",
@@ -72,6 +94,11 @@ __all__ = [
     "Scene",
     "SceneError",
     "SolverSpec",
+    "build_scene",
     "load_scene",
+    "paper_material",
+    "paper_material_table",
+    "paper_materials",
+    "parse_options",
     "parse_scene",
 ]

@@ -19,7 +19,6 @@ from typing import Any
 
 import tomli_w
 
-from mpfem.compaction.options import ExplicitOptions, ImplicitOptions
 from mpfem.scene import (
     LAWS,
     ContactSpec,
@@ -29,6 +28,7 @@ from mpfem.scene import (
     SceneError,
     parse_scene,
 )
+from mpfem.scene.solver import ExplicitOptions, ImplicitOptions
 from mpfem.sweep.errors import SweepError
 from mpfem.sweep.generate import GENERATORS, RESERVED_OPTIONS, check_generate_options, option_name
 

@@ -1,7 +1,10 @@
 """Typed solver options of a scene's [solver] table (keys besides ``kind``).
 
-Parsed once from ``scene.solver.options``; an unknown key or a bad value raises
-:class:`mpfem.scene.SceneError` naming it. Lengths in mm, times in s.
+Checked when the scene is built or loaded (:class:`mpfem.scene.SolverSpec` holds them as
+``scene.solver.options``); an unknown key or a bad value raises
+:class:`mpfem.scene.SceneError` naming it. The dataclasses check their own values, so
+``ImplicitOptions(growth=0.5)`` is refused as the scene file's ``growth = 0.5`` is. Lengths in
+mm, times in s.
 
 Implicit (``kind = "implicit"``)::
 
@@ -52,7 +55,7 @@ import math
 from dataclasses import dataclass, fields
 from typing import Any
 
-from mpfem.scene import SceneError
+from mpfem.scene.errors import SceneError
 
 
 @dataclass(frozen=True)
@@ -76,6 +79,9 @@ class ImplicitOptions:
     max_steps: int = 0
     penetration_warning: float = 0.1
     fbar: bool = True
+
+    def __post_init__(self) -> None:
+        _check_fields(self)
 
     def increments(self, initial_height: float) -> tuple[float, float, float]:
         """(initial, largest, smallest) punch increments in mm for a cavity of height h0 mm."""
@@ -126,6 +132,12 @@ class ExplicitOptions:
     max_steps: int = 0
     penetration_warning: float = 0.1
 
+    def __post_init__(self) -> None:
+        _check_fields(self)
+
+
+OPTIONS: dict[str, type] = {"implicit": ImplicitOptions, "explicit": ExplicitOptions}
+
 
 # keys whose value must lie in a range: name -> (low, high, low open)
 _RANGES: dict[str, tuple[float, float, bool]] = {
@@ -154,22 +166,27 @@ _CHOICES: dict[str, tuple[str, ...]] = {
 
 
 def parse_options(kind: str, options: dict[str, Any]) -> ImplicitOptions | ExplicitOptions:
-    """Typed options of solver ``kind`` ("implicit" or "explicit") from the raw [solver] keys."""
-    cls = {"implicit": ImplicitOptions, "explicit": ExplicitOptions}.get(kind)
+    """Typed options of solver ``kind`` ("implicit" or "explicit") from the raw [solver] keys
+    (besides ``kind``); an unknown key is refused naming it and the known ones."""
+    cls = OPTIONS.get(kind)
     if cls is None:
-        raise SceneError(f"[solver] kind must be 'implicit' or 'explicit', got {kind!r}")
-    known = {f.name: f for f in fields(cls)}
-    unknown = sorted(set(options) - set(known))
+        raise SceneError(f"[solver] kind must be one of 'implicit', 'explicit', got {kind!r}")
+    known = {f.name for f in fields(cls)}
+    unknown = sorted(set(options) - known)
     if unknown:
         raise SceneError(
             f"unknown key(s) {', '.join(map(repr, unknown))} in [solver] for kind {kind!r}; "
             f"known: {', '.join(sorted(known))}"
         )
-    values = {}
-    for key, value in options.items():
-        default = known[key].default
-        values[key] = _typed(key, value, default)
-    return cls(**values)
+    return cls(**options)
+
+
+def _check_fields(options: ImplicitOptions | ExplicitOptions) -> None:
+    """Check every field of ``options`` against its default's type and its range; integers of
+    float fields become floats (the scene file's ``max_increment = 1`` is 1.0)."""
+    for f in fields(options):
+        value = _typed(f.name, getattr(options, f.name), f.default)
+        object.__setattr__(options, f.name, value)
 
 
 def _typed(key: str, value: Any, default: Any) -> Any:
