@@ -24,12 +24,17 @@ from mpfem.results import MemoryRecorder
 from packings.deposit import deposit
 from packings.sizes import monodisperse
 
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover - Python 3.10
+    import tomli as tomllib
+
 
 def main() -> None:
     fineness = float(sys.argv[1]) if len(sys.argv) > 1 else 8.0
     kind = sys.argv[2] if len(sys.argv) > 2 else "implicit"
     speed = float(sys.argv[3]) if len(sys.argv) > 3 else 1.0
-    options = sys.argv[4].replace(";", "\n") if len(sys.argv) > 4 else ""
+    options = tomllib.loads(sys.argv[4].replace(";", "\n")) if len(sys.argv) > 4 else {}
     start = time.perf_counter()
     packing = deposit(monodisperse(65, 2.0), materials=np.full(65, "Cu"), seed=1)
     packed = time.perf_counter() - start
@@ -40,9 +45,9 @@ def main() -> None:
     recorder = MemoryRecorder()
     scene = cu_scene(
         fineness,
-        f"target_density = 0.95\npunch_speed = {speed}",
-        f'kind = "{kind}"\n{options}',
-        "record_every = 1\nfields_every = 1000",
+        {"target_density": 0.95, "punch_speed": speed},
+        {"kind": kind, **options},
+        {"record_every": 1, "fields_every": 1000},
     )
     start = time.perf_counter()
     summary = run_compaction(scene, packing, recorder, progress=None)

@@ -27,7 +27,6 @@ import packings
 from mpfem.compaction import run_compaction
 from mpfem.results import MemoryRecorder
 
-LOADING = "target_density = 0.96\npunch_speed = {speed}\nunload = false"
 DENSITIES = (0.85, 0.90, 0.95)
 DIAMETER = 2.0
 
@@ -64,10 +63,15 @@ def symmetry(recorder: MemoryRecorder, width: float) -> tuple[float, float]:
     return mirror_misfit(centre, 0, 0.5 * width), mirror_misfit(centre, 1, mid_height)
 
 
-def pressures(kind: str, fineness: float, speed: float, options: str):
+def loading(speed: float) -> dict:
+    """The [loading] table at punch ``speed`` mm/s."""
+    return {"target_density": 0.96, "punch_speed": speed, "unload": False}
+
+
+def pressures(kind: str, fineness: float, speed: float, options: dict):
     """Punch pressures at DENSITIES (MPa, interpolated), the summary, recorder, wall time (s)."""
     packing = packings.tetragonal(n=16, diameter=DIAMETER, material="Cu")
-    scene = cu_scene(fineness, LOADING.format(speed=speed), f'kind = "{kind}"\n{options}')
+    scene = cu_scene(fineness, loading(speed), {"kind": kind, **options})
     recorder = MemoryRecorder()
     start = time.perf_counter()
     summary = run_compaction(scene, packing, recorder, progress=None)
@@ -83,7 +87,7 @@ def main() -> None:
     elements = (sys.argv[3] if len(sys.argv) > 3 else "fbar").split(",")
     width = float(packings.tetragonal(n=16, diameter=DIAMETER, material="Cu").die.width)
     implicit, _, implicit_run, implicit_wall = pressures(
-        "implicit", fineness, 1.0, "max_increment = 0.02"
+        "implicit", fineness, 1.0, {"max_increment": 0.02}
     )
     left_right, top_bottom = symmetry(implicit_run, width)
     print(f"4 x 4 tetragonal Cu, fineness {fineness:g}; implicit wall time {implicit_wall:.1f} s")
@@ -92,7 +96,7 @@ def main() -> None:
     for element in elements:
         for speed in speeds:
             explicit, summary, run, wall = pressures(
-                "explicit", fineness, speed, f'element = "{element}"'
+                "explicit", fineness, speed, {"element": element}
             )
             print(f"\nexplicit element {element!r}, punch speed {speed:g} mm/s")
             print("rho    implicit P (MPa)  explicit P (MPa)  (explicit - implicit) / implicit")

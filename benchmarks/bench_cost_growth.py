@@ -45,18 +45,20 @@ def one_case(n: int, fineness: float, steps: int, kind: str = "explicit") -> dic
 
     packing = packings.tetragonal(n=n, diameter=2.0, material="Cu")
     if kind == "explicit":
-        solver = f'kind = "explicit"\nelement = "fbar"\nmax_steps = {steps}'
+        solver = {"kind": "explicit", "element": "fbar", "max_steps": steps}
     else:
         increment = float(packing.die.height) / 400.0
-        solver = (
-            f'kind = "implicit"\nmax_steps = {steps}\ninitial_increment = {increment!r}\n'
-            f"max_increment = {increment!r}"
-        )
+        solver = {
+            "kind": "implicit",
+            "max_steps": steps,
+            "initial_increment": increment,
+            "max_increment": increment,
+        }
     scene = cu_scene(
         fineness,
-        "target_density = 0.95\npunch_speed = 2000.0\nunload = false",
+        {"target_density": 0.95, "punch_speed": 2000.0, "unload": False},
         solver,
-        "record_every = 1000000\nfields_every = 1000000\ncheckpoint_every = 1e9",
+        {"record_every": 1000000, "fields_every": 1000000, "checkpoint_every": 1e9},
     )
     start = time.perf_counter()
     summary = run_compaction(scene, packing, MemoryRecorder(), progress=None)

@@ -38,7 +38,7 @@ import time
 from dataclasses import replace
 
 import numpy as np
-from cu_scene import cu_scene
+from cu_scene import COPPER, cu_scene
 
 import packings
 from mpfem.compaction import run_compaction
@@ -53,16 +53,16 @@ from packings.sizes import monodisperse
 MPFEM_RUNS = {
     "tetragonal": (
         10,
-        "target_density = 0.96\npunch_speed = 1.0\nunload = false",
-        'kind = "implicit"\nmax_increment = 0.2',
+        {"target_density": 0.96, "punch_speed": 1.0, "unload": False},
+        {"kind": "implicit", "max_increment": 0.2},
     ),
     "random": (
         6,
-        "target_density = 0.97\npunch_speed = 2000.0\nunload = false",
-        'kind = "explicit"\nelement = "fbar"\ntarget_time_step = 6e-8',
+        {"target_density": 0.97, "punch_speed": 2000.0, "unload": False},
+        {"kind": "explicit", "element": "fbar", "target_time_step": 6e-8},
     ),
 }
-COPPER = {"E": 120000.0, "nu": 0.3, "C": 448.0, "n": 0.126}
+LAW = COPPER.law  # the power law of cu-packings-2d (mpfem/data/materials.toml)
 DIAMETER = 2.0  # mm
 RANDOM_DISCS = 24
 TABLE = np.round(np.arange(0.70, 0.951, 0.05), 2)
@@ -78,7 +78,7 @@ FRICTIONS = {"tetragonal": (0.2,), "random": (0.2, 0.0)}
 
 def copper_flow_stress(strain: float) -> float:
     """Flow stress of the cu-packings-2d power law at equivalent plastic strain ``strain``, MPa."""
-    c, n, e = COPPER["C"], COPPER["n"], COPPER["E"]
+    c, n, e = LAW.strength_coefficient, LAW.hardening_exponent, LAW.youngs_modulus
     eps0 = (c / e) ** (1.0 / (1.0 - n))
     return c * (eps0 + strain) ** n
 
@@ -204,7 +204,7 @@ def main() -> None:
     if unknown:
         parser.error(f"unknown packing(s) {', '.join(unknown)}: choose tetragonal, random")
     flow_stress = copper_flow_stress(REPRESENTATIVE_STRAIN)
-    law = PlasticDiscContact.from_flow_stress(COPPER["E"], COPPER["nu"], flow_stress)
+    law = PlasticDiscContact.from_flow_stress(LAW.youngs_modulus, LAW.poisson_ratio, flow_stress)
     print(f"DEM law: sigma_y = {flow_stress:.2f} MPa at strain {REPRESENTATIVE_STRAIN}, "
           f"H = {law.hardness:.2f} MPa, k_pair = {law.pair_stiffness:.0f} MPa, k_wall = "
           f"{law.wall_stiffness:.0f} MPa; frictionless")  # fmt: skip

@@ -67,7 +67,11 @@ from mpfem.results import MemoryRecorder
 
 GRID = np.round(np.arange(0.80, 0.951, 0.01), 2)
 SNAPSHOT_TRAVEL = 0.04  # mm of punch travel between rotation snapshots
-LOADING = "target_density = 0.95\npunch_speed = {speed}\nunload = false"
+
+
+def loading(speed: float) -> dict:
+    """The [loading] table at punch ``speed`` mm/s."""
+    return {"target_density": 0.95, "punch_speed": speed, "unload": False}
 
 
 def disc_rotations(mesh, nodes: np.ndarray) -> np.ndarray:
@@ -126,13 +130,13 @@ def run(kind: str, rotation: float, speed: float) -> None:
     packing = packings.tetragonal(n=16, diameter=2.0, material="Cu")
     increment = packing.die.height / 400.0
     if kind == "implicit":
-        solver = f'kind = "implicit"\ninitial_increment = {increment}\nmax_increment = {increment}'
+        solver = {"kind": "implicit", "initial_increment": increment, "max_increment": increment}
         every = max(1, round(SNAPSHOT_TRAVEL / increment))
-        output, speed = f"record_every = 1\nfields_every = {every}", 1.0
+        output, speed = {"record_every": 1, "fields_every": every}, 1.0
     else:
-        solver = 'kind = "explicit"\nelement = "fbar"'
-        output = "record_every = 1\nfields_every = 10"  # explicit rows every 100 steps
-    scene = cu_scene(12, LOADING.format(speed=speed), solver, output, rotation=rotation)
+        solver = {"kind": "explicit", "element": "fbar"}
+        output = {"record_every": 1, "fields_every": 10}  # explicit rows every 100 steps
+    scene = cu_scene(12, loading(speed), solver, output, rotation=rotation)
     recorder = MemoryRecorder()
     start = time.perf_counter()
     summary = run_compaction(scene, packing, recorder, progress=None)
@@ -171,13 +175,15 @@ def achiral_control() -> None:
     reference = None
     for speed in (None, 4000.0, 2000.0, 1000.0):
         if speed is None:
-            solver = (
-                f'kind = "implicit"\ninitial_increment = {increment}\nmax_increment = {increment}'
-            )
+            solver = {
+                "kind": "implicit",
+                "initial_increment": increment,
+                "max_increment": increment,
+            }
         else:
-            solver = 'kind = "explicit"\nelement = "fbar"'
-        loading = LOADING.format(speed=1.0 if speed is None else speed)
-        scene = cu_scene(10, loading, solver, "record_every = 1\nfields_every = 1000000")
+            solver = {"kind": "explicit", "element": "fbar"}
+        table = loading(1.0 if speed is None else speed)
+        scene = cu_scene(10, table, solver, {"record_every": 1, "fields_every": 1000000})
         recorder = MemoryRecorder()
         start = time.perf_counter()
         run_compaction(scene, column, recorder, progress=None)

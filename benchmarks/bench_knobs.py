@@ -75,7 +75,7 @@ import numpy as np
 from cu_scene import cu_scene
 
 import packings
-from mpfem.compaction import CompactionError, build_model, parse_options, run_compaction
+from mpfem.compaction import CompactionError, ExplicitOptions, build_model, run_compaction
 from mpfem.compaction.explicit import ExplicitSetup
 from mpfem.results import MemoryRecorder
 from packings.deposit import deposit
@@ -186,22 +186,27 @@ def table(title: str, rows: list[tuple[str, dict]], reference: dict) -> list[tup
     return points
 
 
-def implicit_scene(contact: str = "", divisor: int = 400):
-    """The tetragonal scene, implicit, largest increment h0 / divisor."""
+def implicit_scene(contact: dict | None = None, divisor: int = 400):
+    """The tetragonal scene, implicit, largest increment h0 / divisor; ``contact``: more
+    [contact] keys."""
     largest = H0 / divisor
-    solver = f'kind = "implicit"\nmax_increment = {largest!r}\n'
-    solver += f"initial_increment = {min(H0 / 400.0, largest)!r}"
-    loading = "target_density = 0.96\npunch_speed = 1.0\nunload = false"
+    solver = {
+        "kind": "implicit",
+        "max_increment": largest,
+        "initial_increment": min(H0 / 400.0, largest),
+    }
+    loading = {"target_density": 0.96, "punch_speed": 1.0, "unload": False}
     return cu_scene(IMPLICIT_FINENESS, loading, solver, contact=contact, rotation=ROTATION)
 
 
-def explicit_scene(speed: float, solver: str = "", contact: str = ""):
-    """The random-packing scene, explicit F-bar, at punch ``speed`` mm/s."""
-    loading = f"target_density = 0.95\npunch_speed = {speed!r}\nunload = false"
+def explicit_scene(speed: float, solver: dict | None = None, contact: dict | None = None):
+    """The random-packing scene, explicit F-bar, at punch ``speed`` mm/s; ``solver``: more
+    [solver] keys, ``contact``: more [contact] keys."""
+    loading = {"target_density": 0.95, "punch_speed": speed, "unload": False}
     return cu_scene(
         EXPLICIT_FINENESS,
         loading,
-        f'kind = "explicit"\nelement = "fbar"\n{solver}',
+        {"kind": "explicit", "element": "fbar", **(solver or {})},
         contact=contact,
     )
 
@@ -210,9 +215,9 @@ def implicit_knobs() -> list[tuple[str, list[tuple]]]:
     """Penalty and increment tables; returns the chart panels' points."""
     packing = tetragonal()
     run(implicit_scene(divisor=40), packing)  # numba loading outside the timings
-    augmented = run(implicit_scene("augmented_lagrangian = true"), packing)
+    augmented = run(implicit_scene({"augmented_lagrangian": True}), packing)
     rows = [
-        (f"factor {f:g}", run(implicit_scene(f"penalty_factor = {f!r}"), packing))
+        (f"factor {f:g}", run(implicit_scene({"penalty_factor": f}), packing))
         for f in PENALTY_FACTORS
     ]
     rows.append(("augmented", augmented))
@@ -239,7 +244,7 @@ def unscaled_step(scene, packing: packings.Packing) -> float:
     """The explicit stable step (s, safety factor included) of the unscaled ``scene`` at the
     start."""
     model = build_model(scene, packing)
-    options = parse_options("explicit", {"element": "fbar"})
+    options = ExplicitOptions(element="fbar")
     dt, _ = ExplicitSetup(model, options).time_step(model, model.mesh.nodes, options)
     return float(dt)
 
@@ -251,7 +256,7 @@ def mass_scaling_rows(scene_at, speed: float, packing: packings.Packing, by_spee
     dt = unscaled_step(scene_at(speed), packing)
     rows = [(f"{speed:g} mm/s x1", by_speed.get(f"{speed:g} mm/s"))]
     for factor in MASS_FACTORS:
-        result = run(scene_at(speed, f"target_time_step = {math.sqrt(factor) * dt!r}"), packing)
+        result = run(scene_at(speed, {"target_time_step": math.sqrt(factor) * dt}), packing)
         if "failed" not in result:
             label = f"mass x{1.0 + result['added_mass']:.0f}"
         else:
@@ -265,7 +270,7 @@ def penalty_rows(scene_at, packing: packings.Packing, by_speed: dict) -> list[tu
     ``by_speed``) and one run per EXPLICIT_PENALTIES; ``scene_at(speed, contact=)``."""
     rows = [("factor 10", by_speed[f"{KNOB_SPEED:g} mm/s"])]
     for factor in EXPLICIT_PENALTIES:
-        scene = scene_at(KNOB_SPEED, contact=f"penalty_factor = {factor!r}")
+        scene = scene_at(KNOB_SPEED, contact={"penalty_factor": factor})
         rows.append((f"factor {factor:g}", run(scene, packing)))
     return rows
 
@@ -274,7 +279,7 @@ def explicit_knobs() -> list[tuple[str, list[tuple]]]:
     """Speed, mass scaling, v_c and penalty tables; returns the chart panels' points."""
     packing = random24()
     print(f"\nrandom packing: 24 discs, rho0 = {packing.relative_density():.4f}")
-    run(explicit_scene(4000.0, "max_steps = 200"), packing)  # numba loading
+    run(explicit_scene(4000.0, {"max_steps": 200}), packing)  # numba loading
     reference = run(explicit_scene(REFERENCE_SPEED), packing)
     rows = [(f"{s:g} mm/s", run(explicit_scene(s), packing)) for s in SPEEDS]
     by_speed = dict(rows)
@@ -298,7 +303,7 @@ def explicit_knobs() -> list[tuple[str, list[tuple]]]:
             result = by_speed[f"{KNOB_SPEED:g} mm/s"]
         else:
             result = run(
-                explicit_scene(KNOB_SPEED, contact=f"slip_velocity = {fraction * KNOB_SPEED!r}"),
+                explicit_scene(KNOB_SPEED, contact={"slip_velocity": fraction * KNOB_SPEED}),
                 packing,
             )
         rows.append((f"v_c {100 * fraction:g}%", result))
@@ -323,13 +328,13 @@ def explicit_knobs() -> list[tuple[str, list[tuple]]]:
     ]
 
 
-def lattice_scene(speed: float, solver: str = "", contact: str = ""):
+def lattice_scene(speed: float, solver: dict | None = None, contact: dict | None = None):
     """The tetragonal scene, explicit F-bar at fineness 12, at punch ``speed`` mm/s."""
-    loading = f"target_density = 0.96\npunch_speed = {speed!r}\nunload = false"
+    loading = {"target_density": 0.96, "punch_speed": speed, "unload": False}
     return cu_scene(
         IMPLICIT_FINENESS,
         loading,
-        f'kind = "explicit"\nelement = "fbar"\n{solver}',
+        {"kind": "explicit", "element": "fbar", **(solver or {})},
         contact=contact,
         rotation=ROTATION,
     )
@@ -338,7 +343,7 @@ def lattice_scene(speed: float, solver: str = "", contact: str = ""):
 def lattice_knobs() -> list[tuple[str, list[tuple]]]:
     """Explicit knobs on the tetragonal compact against the implicit (quasi-static) run."""
     packing = tetragonal()
-    run(lattice_scene(4000.0, "max_steps = 200"), packing)  # numba loading
+    run(lattice_scene(4000.0, {"max_steps": 200}), packing)  # numba loading
     reference = run(implicit_scene(divisor=400), packing)
     rows = [(f"{s:g} mm/s", run(lattice_scene(s), packing)) for s in LATTICE_SPEEDS]
     by_speed = dict(rows)

@@ -30,16 +30,16 @@ def _peak(kind: str, n: int) -> tuple[int, float]:
     sys.path.insert(0, "benchmarks")
     from cu_scene import cu_scene
 
-    solver = f'kind = "{kind}"\n' + (
-        "max_steps = 3\nmax_iterations = 3\nmax_cutbacks = 0"
+    solver = {"kind": kind} | (
+        {"max_steps": 3, "max_iterations": 3, "max_cutbacks": 0}
         if kind == "implicit"
-        else "max_steps = 200"
+        else {"max_steps": 200}
     )
     scene = cu_scene(
         12,
-        "target_density = 0.95\npunch_speed = 2000.0\nunload = false",
+        {"target_density": 0.95, "punch_speed": 2000.0, "unload": False},
         solver,
-        output="record_every = 1000000\nfields_every = 1000000\ncheckpoint_every = 1e9",
+        output={"record_every": 1000000, "fields_every": 1000000, "checkpoint_every": 1e9},
     )
 
     class Keeper(MemoryRecorder):

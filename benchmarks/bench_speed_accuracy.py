@@ -37,17 +37,22 @@ import numpy as np
 from cu_scene import cu_scene
 
 import packings
-from mpfem.compaction import CompactionError, build_model, parse_options, run_compaction
+from mpfem.compaction import CompactionError, ExplicitOptions, build_model, run_compaction
 from mpfem.compaction.explicit import ExplicitSetup
 from mpfem.results import MemoryRecorder
 
-LOADING = "target_density = 0.96\npunch_speed = {speed}\nunload = false"
+
+def loading(speed: float) -> dict:
+    """The [loading] table of every run at punch ``speed`` mm/s."""
+    return {"target_density": 0.96, "punch_speed": speed, "unload": False}
+
+
 DENSITIES = (0.80, 0.85, 0.90, 0.95)
 FINENESSES = (6, 8, 10, 12, 16, 20)
 REFERENCE_FINENESS = 24
 CHECK_FINENESS = 32  # convergence check of the reference
 EXPLICIT_FINENESS = 12
-IMPLICIT_OPTIONS = "max_increment = 0.02"
+IMPLICIT_OPTIONS = {"max_increment": 0.02}
 SPEEDS = (1000.0, 2000.0, 4000.0)
 MASS_FACTORS = (10.0, 100.0)
 N_DISCS = 16
@@ -62,13 +67,13 @@ def packing() -> packings.Packing:
     return packings.tetragonal(n=N_DISCS, diameter=2.0, material="Cu")
 
 
-def scene(kind: str, fineness: float, speed: float, options: str):
-    """The benchmark scene of one run."""
-    solver = f'kind = "{kind}"\n{options}'
-    return cu_scene(fineness, LOADING.format(speed=speed), solver, rotation=ROTATION)
+def scene(kind: str, fineness: float, speed: float, options: dict):
+    """The benchmark scene of one run (``options``: [solver] keys besides kind)."""
+    solver = {"kind": kind, **options}
+    return cu_scene(fineness, loading(speed), solver, rotation=ROTATION)
 
 
-def run(kind: str, fineness: float, speed: float, options: str) -> dict:
+def run(kind: str, fineness: float, speed: float, options: dict) -> dict:
     """One run: pressures at DENSITIES (MPa), wall time (s), steps, iterations, sizes; or
     ``{"failed": message, "wall": s}`` when the solver stops with an error."""
     recorder = MemoryRecorder()
@@ -166,9 +171,9 @@ def implicit_table(png: str) -> dict | None:
 
 def stable_time_step(fineness: float) -> float:
     """The explicit step (s, safety factor included) of the unscaled model at the start."""
-    the_scene = scene("explicit", fineness, SPEEDS[0], "")
+    the_scene = scene("explicit", fineness, SPEEDS[0], {})
     model = build_model(the_scene, packing())
-    options = parse_options("explicit", {})
+    options = ExplicitOptions()
     dt, _ = ExplicitSetup(model, options).time_step(model, model.mesh.nodes, options)
     return float(dt)
 
@@ -176,9 +181,9 @@ def stable_time_step(fineness: float) -> float:
 def explicit_table(implicit: dict) -> None:
     """Explicit runs at fineness 12 against the implicit run at the same fineness."""
     dt = stable_time_step(EXPLICIT_FINENESS)
-    cases = [(speed, "", 1.0) for speed in SPEEDS]
+    cases = [(speed, {}, 1.0) for speed in SPEEDS]
     for factor in MASS_FACTORS:
-        cases.append((SPEEDS[0], f"target_time_step = {float(math.sqrt(factor) * dt)!r}", factor))
+        cases.append((SPEEDS[0], {"target_time_step": float(math.sqrt(factor) * dt)}, factor))
     print(f"\nexplicit, fineness {EXPLICIT_FINENESS}, against the implicit run at the same "
           f"fineness; unscaled step {dt:.4e} s")  # fmt: skip
     header = "  ".join(f"e@{rho:.2f}%" for rho in DENSITIES)
@@ -199,7 +204,7 @@ def explicit_cost() -> None:
     print(f"\nexplicit cost, {COST_STEPS} steps at {SPEEDS[0]:g} mm/s from the start:")
     print("fineness  elements  s per step  s per element-step")
     for fineness in COST_FINENESSES:
-        result = run("explicit", fineness, SPEEDS[0], f"max_steps = {COST_STEPS}")
+        result = run("explicit", fineness, SPEEDS[0], {"max_steps": COST_STEPS})
         per_step = result["wall"] / result["steps"]
         print(
             f"{fineness:8g}  {result['elements']:8d}  {per_step:10.3e}  "
@@ -218,10 +223,10 @@ def main() -> None:
     global ROTATION
     ROTATION = args.rotation
     print(f"mesh rotation {ROTATION:g} of the boundary node spacing")
-    run("implicit", 12, 1.0, "max_steps = 5")  # numba compilation outside the timings
+    run("implicit", 12, 1.0, {"max_steps": 5})  # numba compilation outside the timings
     implicit = implicit_table(args.output)
     if not args.no_explicit and implicit is not None:
-        run("explicit", 6, 4000.0, "")
+        run("explicit", 6, 4000.0, {})
         explicit_cost()
         explicit_table(implicit)
 

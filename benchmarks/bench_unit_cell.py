@@ -69,13 +69,16 @@ import packings
 from mpfem.compaction import run_compaction
 from mpfem.results import MemoryRecorder
 
-LOADING = "target_density = 0.95\npunch_speed = {speed}\nunload = false"
 DENSITIES = {"tetragonal": (0.80, 0.85, 0.90, 0.95), "hcp": (0.88, 0.90, 0.92, 0.95)}
 DIAMETER = 2.0
 
 
-IMPLICIT = 'kind = "implicit"\ninitial_increment = {increment}\nmax_increment = {increment}'
 EXPLICIT_SPEED = 2000.0  # mm/s, --explicit (F-bar, no mass scaling)
+
+
+def loading(speed: float) -> dict:
+    """The [loading] table at punch ``speed`` mm/s."""
+    return {"target_density": 0.95, "punch_speed": speed, "unload": False}
 
 
 def press(
@@ -88,11 +91,12 @@ def press(
 ):
     """Punch pressures at DENSITIES[kind] (MPa), wall time (s), steps and elements of one run
     (implicit increments of h0 / ``increments``, or explicit at EXPLICIT_SPEED)."""
-    solver = IMPLICIT.format(increment=packing.die.height / increments)
+    increment = packing.die.height / increments
+    solver = {"kind": "implicit", "initial_increment": increment, "max_increment": increment}
     if explicit:
-        solver = 'kind = "explicit"\nelement = "fbar"'
+        solver = {"kind": "explicit", "element": "fbar"}
     speed = EXPLICIT_SPEED if explicit else 1.0
-    scene = cu_scene(fineness, LOADING.format(speed=speed), solver, friction=friction)
+    scene = cu_scene(fineness, loading(speed), solver, friction=friction)
     recorder = MemoryRecorder()
     start = time.perf_counter()
     summary = run_compaction(scene, packing, recorder, progress=None)

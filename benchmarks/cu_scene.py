@@ -1,61 +1,43 @@
 """The benchmarks' scene: Cu discs of cu-packings-2d in a smooth die (shared by the scripts).
 
-E = 120 GPa, nu = 0.3, C = 448 MPa, n = 0.126, 8.96 g/cm^3; mu = 0.2 between particles and
-against the punches, smooth die wall. The scripts give the mesh fineness and the bodies of the
-[loading], [solver] and [output] tables (TOML lines); the packing is passed to the solver
-directly, so the [packing] file is never read.
+The material is ``paper_material("cu-packings-2d", "Cu")`` (mpfem/data/materials.toml: E = 120
+GPa, nu = 0.3, C = 448 MPa, n = 0.126, 8.96 g/cm^3); mu = 0.2 between particles and against
+the punches, smooth die wall. The scripts give the mesh fineness and the [loading], [solver]
+and [output] tables as dicts of their scene keys (:func:`mpfem.scene.build_scene`); the packing
+is passed to the solver directly, so the packing file is never read.
 """
 
 from __future__ import annotations
 
-from mpfem.scene import Scene, parse_scene
+from typing import Any
 
-TEMPLATE = """
-[packing]
-file = "unused.json"
-[materials.Cu]
-law = "power"
-E = 120000.0
-nu = 0.3
-C = 448.0
-n = 0.126
-density = 8.96
-[contact]
-friction = {friction}
-wall_friction = 0.0
-{contact}
-[mesh]
-fineness = {fineness}
-rotation = {rotation}
-[loading]
-{loading}
-[solver]
-{solver}
-[output]
-{output}
-"""
+from mpfem.scene import Scene, build_scene, paper_material
+
+COPPER = paper_material("cu-packings-2d", "Cu")
+# few history rows, no field snapshots: what most benchmarks need
+QUIET_OUTPUT = {"record_every": 1, "fields_every": 100000}
 
 
 def cu_scene(
     fineness: float,
-    loading: str,
-    solver: str,
-    output: str = "record_every = 1\nfields_every = 100000",
+    loading: dict[str, Any],
+    solver: dict[str, Any],
+    output: dict[str, Any] | None = None,
     rotation: float = 0.0,
-    contact: str = "",
+    contact: dict[str, Any] | None = None,
     friction: float = 0.2,
 ) -> Scene:
-    """The parsed scene at mesh ``fineness`` (diameter / element size) and mesh ``rotation``
-    (fraction of the boundary node spacing) with these table bodies; ``contact``: more lines
-    of the [contact] table (penalty_factor, slip_velocity, ...); ``friction``: the Coulomb
-    coefficient between particles and on the punches."""
-    text = TEMPLATE.format(
-        fineness=fineness,
-        rotation=rotation,
-        contact=contact,
-        friction=friction,
+    """The scene at mesh ``fineness`` (diameter / element size) and mesh ``rotation``
+    (fraction of the boundary node spacing) with these tables (dicts of scene keys; ``output``
+    None: :data:`QUIET_OUTPUT`); ``contact``: more keys of the [contact] table
+    (penalty_factor, slip_velocity, ...); ``friction``: the Coulomb coefficient between
+    particles and on the punches."""
+    return build_scene(
+        "unused.json",
+        {"Cu": COPPER},
+        contact={"friction": friction, "wall_friction": 0.0, **(contact or {})},
+        mesh={"fineness": fineness, "rotation": rotation},
         loading=loading,
         solver=solver,
-        output=output,
+        output=QUIET_OUTPUT if output is None else output,
     )
-    return parse_scene(text)

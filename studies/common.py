@@ -16,7 +16,6 @@ from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
-import tomli_w
 
 import packings
 import packings.io
@@ -26,46 +25,63 @@ from mpfem.fits import fit_double_log, fit_heckel
 from mpfem.fits.history import history_points
 from mpfem.results import folder as run_folder
 from mpfem.results.files import FileRecorder, open_for_resume, read_history
-from mpfem.scene import parse_scene
+from mpfem.scene import (
+    ContactSpec,
+    ExplicitOptions,
+    LoadingSpec,
+    MaterialSpec,
+    MeshSpec,
+    OutputSpec,
+    Scene,
+    SceneError,
+    SolverSpec,
+    build_scene,
+    parse_scene,
+)
 from packings.io import atomic_write_bytes
 
 COMPLETED = ("completed", "max_steps")
+PACKING_FILE = "packing.json"  # the packing of a run folder, beside its scene.toml
 
 
-def scene_toml(
-    materials: dict[str, dict],
+def study_scene(
+    materials: dict[str, MaterialSpec],
     *,
-    contact: dict,
-    mesh: dict,
-    loading: dict,
-    solver: dict,
-    output: dict,
-) -> str:
-    """Scene TOML text (see :mod:`mpfem.scene`) for the packing file ``packing.json`` beside it."""
-    data = {
-        "packing": {"file": "packing.json"},
-        "materials": materials,
-        "contact": contact,
-        "mesh": mesh,
-        "loading": loading,
-        "solver": solver,
-        "output": output,
-    }
-    return tomli_w.dumps(data)
+    contact: ContactSpec,
+    mesh: MeshSpec,
+    loading: LoadingSpec,
+    solver: SolverSpec,
+    output: OutputSpec,
+) -> Scene:
+    """A study's scene (:func:`mpfem.scene.build_scene`) for the packing file ``packing.json``
+    beside it (:func:`run_case` writes both into the run folder)."""
+    return build_scene(
+        PACKING_FILE,
+        materials,
+        contact=contact,
+        mesh=mesh,
+        loading=loading,
+        solver=solver,
+        output=output,
+    )
 
 
 def run_case(
     folder: str | os.PathLike,
-    scene_text: str,
+    scene: Scene | str,
     packing: packings.Packing,
     progress: Callable[[str], None] | None = print,
 ) -> dict:
     """Run one compaction into ``folder`` unless the same scene and packing already finished there.
 
-    A folder holding the same ``scene.toml`` and ``packing.json`` and a summary whose status is
-    completed is reused as it is; one with the same inputs and a checkpoint but no final summary
-    (an interrupted run) is resumed; anything else is replaced by a fresh run, if mpfem made it
-    (:func:`mpfem.results.folder.remove` refuses other folders, and one another process writes).
+    ``scene``: a :class:`~mpfem.scene.Scene` whose packing is the folder's ``packing.json``
+    (:func:`study_scene`), or its scene TOML text. A folder holding a ``scene.toml`` that reads
+    to an equal scene (whatever its formatting: a folder written from TOML text by an earlier
+    version is recognised) and the same ``packing.json``, with a summary whose status is
+    completed, is reused as it is; one with the same inputs and a checkpoint but no final
+    summary (an interrupted run) is resumed; anything else is replaced by a fresh run, if mpfem
+    made it (:func:`mpfem.results.folder.remove` refuses other folders, and one another
+    process writes).
 
     Returns
     -------
@@ -73,19 +89,24 @@ def run_case(
         The run's summary. A failed run raises its :class:`~mpfem.compaction.CompactionError`.
     """
     folder = Path(folder)
+    if isinstance(scene, str):
+        scene_text = scene
+        scene = parse_scene(scene_text, base=folder)
+    else:
+        scene = replace(scene, packing_file=folder / PACKING_FILE)
+        scene_text = scene.to_toml(base=folder)
+        scene = parse_scene(scene_text, base=folder)  # the run reads what the folder holds
     packing_bytes = packings.io.dumps(packing).encode()  # exactly what packings.save writes
     same_inputs = (
-        (folder / "scene.toml").is_file()
-        and (folder / "scene.toml").read_text() == scene_text
-        and (folder / "packing.json").is_file()
-        and (folder / "packing.json").read_bytes() == packing_bytes
+        _stored_scene(folder) == scene
+        and (folder / PACKING_FILE).is_file()
+        and (folder / PACKING_FILE).read_bytes() == packing_bytes
     )
     summary = _read_summary(folder) if same_inputs else None
     if summary is not None and summary.get("status") in COMPLETED:
         if progress is not None:
             progress(f"{folder.name}: reusing the finished run in {folder}")
         return summary
-    scene = parse_scene(scene_text, base=folder)
     prefixed = None if progress is None else (lambda line: progress(f"{folder.name}: {line}"))
     if same_inputs and (folder / "checkpoint.npz").is_file() and summary is None:
         if run_folder.read_marker(folder) is None:
@@ -98,10 +119,21 @@ def run_case(
     if folder.exists():
         run_folder.remove(folder)
     with run_folder.create(folder):
-        atomic_write_bytes(folder / "packing.json", packing_bytes)
+        atomic_write_bytes(folder / PACKING_FILE, packing_bytes)
         atomic_write_bytes(folder / "scene.toml", scene_text.encode())
         run_folder.seal(folder)
         return run_scene(scene, FileRecorder(folder), resume=None, progress=prefixed)
+
+
+def _stored_scene(folder: Path) -> Scene | None:
+    """The scene of ``folder/scene.toml``, None where there is none or it does not read."""
+    path = folder / "scene.toml"
+    if not path.is_file():
+        return None
+    try:
+        return parse_scene(path.read_text(), base=folder)
+    except SceneError:
+        return None
 
 
 def _read_summary(folder: Path) -> dict | None:
@@ -114,13 +146,10 @@ def _read_summary(folder: Path) -> dict | None:
         return None
 
 
-def explicit_solver(target_time_step: float) -> dict:
-    """The studies' [solver] table: explicit, F-bar quads, mass scaling to ``target_time_step``
-    s (0: none)."""
-    solver = {"kind": "explicit", "element": "fbar"}
-    if target_time_step > 0.0:
-        solver["target_time_step"] = target_time_step
-    return solver
+def explicit_solver(target_time_step: float) -> SolverSpec:
+    """The studies' solver: explicit, F-bar quads, mass scaling to ``target_time_step`` s (0:
+    none)."""
+    return SolverSpec(options=ExplicitOptions(element="fbar", target_time_step=target_time_step))
 
 
 def add_fineness_option(parser) -> None:

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import itertools
 import math
-from dataclasses import dataclass, field, fields
+from dataclasses import MISSING, dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
@@ -135,11 +135,15 @@ class MaterialSpec:
         return next(name for name, (cls, _) in LAWS.items() if type(self.law) is cls)
 
     def table(self) -> dict[str, Any]:
-        """The scene file's [materials.LABEL] table of this material (every parameter)."""
+        """The scene file's [materials.LABEL] table of this material: every parameter but the
+        optional ones at their defaults (the rate terms of a rate-insensitive power law)."""
         name = self.law_name
+        defaults = {f.name: f.default for f in fields(self.law) if f.default is not MISSING}
         out: dict[str, Any] = {"law": name}
         for key, argument in LAWS[name][1].items():
-            out[key] = getattr(self.law, argument)
+            value = getattr(self.law, argument)
+            if argument not in defaults or value != defaults[argument]:
+                out[key] = value
         if self.density is not None:
             out["density"] = self.density
         return out

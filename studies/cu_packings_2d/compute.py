@@ -11,9 +11,10 @@ round densities, double-log and Heckel fits, the steepening of P(rho), the parti
 non-affine displacement (sliding and rearrangement) and the coordination numbers at the paper's
 stage densities. A finished run is reused when the script is run again with the same settings.
 
-Material and friction: ../shared/reference/materials.toml [cu_packings_2d.Cu] (E = 120 GPa,
-nu = 0.30, C = 448 MPa, n = 0.126, mu = 0.2 between particles and against the punches, smooth
-die wall). The paper ran MSC Marc's explicit solver "under quasi-static conditions"; so do we.
+Material: ``paper_material("cu-packings-2d", "Cu")`` of mpfem/data/materials.toml (E = 120 GPa,
+nu = 0.30, C = 448 MPa, n = 0.126 as the paper gives them; 8.96 g/cm^3, a handbook value);
+friction as the paper's: mu = 0.2 between particles and against the punches, smooth die wall.
+The paper ran MSC Marc's explicit solver "under quasi-static conditions"; so do we.
 """
 
 from __future__ import annotations
@@ -27,12 +28,13 @@ import numpy as np
 
 import packings
 from mpfem.analysis import find_contacts
+from mpfem.scene import ContactSpec, LoadingSpec, MeshSpec, OutputSpec, Scene, paper_material
 from packings.deposit import deposit
 from packings.sizes import monodisperse
 from studies import common
 
 DIAMETER = 2.0  # mm
-COPPER = {"law": "power", "E": 120000.0, "nu": 0.3, "C": 448.0, "n": 0.126, "density": 8.96}
+COPPER = paper_material("cu-packings-2d", "Cu")
 LEVELS = (0.80, 0.85, 0.90, 0.95, 0.97, 0.99)
 # stage densities of the paper's Fig. 4 (the first is the initial packing)
 STAGES = {
@@ -90,20 +92,17 @@ def build_packing(kind: str, n: int) -> packings.Packing:
     return LATTICES[kind](n=n, diameter=DIAMETER, material="Cu")
 
 
-def scene_for(size: Size) -> str:
-    """The scene TOML shared by the four packings."""
-    return common.scene_toml(
+def scene_for(size: Size) -> Scene:
+    """The scene shared by the four packings."""
+    return common.study_scene(
         {"Cu": COPPER},
-        contact={"friction": 0.2, "wall_friction": 0.0},
-        mesh={"fineness": size.fineness}
-        | ({"rotation": size.rotation} if size.rotation is not None else {}),
-        loading={
-            "target_density": size.target_density,
-            "punch_speed": size.punch_speed,
-            "unload": False,
-        },
+        contact=ContactSpec(friction=0.2, wall_friction=0.0),
+        mesh=MeshSpec(fineness=size.fineness, rotation=size.rotation),
+        loading=LoadingSpec(
+            target_density=size.target_density, punch_speed=size.punch_speed, unload=False
+        ),
         solver=common.explicit_solver(size.target_time_step),
-        output={"record_every": size.record_every, "fields_every": size.fields_every},
+        output=OutputSpec(record_every=size.record_every, fields_every=size.fields_every),
     )
 
 

@@ -12,8 +12,9 @@ residual stress after release (particle surface layer against interior, per part
 height) and the springback. The paper does not state its number of particles; the full size
 uses 100.
 
-Material: ../shared/reference/materials.toml [cu_release_2d.Cu] (E = 128 GPa, nu = 0.33,
-C = 575.3 MPa, n = 0.237, mu = 0.2 between particles, smooth punch and die).
+Material: ``paper_material("cu-release-2d", "Cu")`` of mpfem/data/materials.toml, the paper's
+Table 1 (E = 128 GPa, nu = 0.33, C = 575.3 MPa, n = 0.237; 8.96 g/cm^3, a handbook value);
+mu = 0.2 between particles and on the punches, smooth die.
 """
 
 from __future__ import annotations
@@ -25,12 +26,13 @@ from pathlib import Path
 import numpy as np
 
 from mpfem.analysis import Snapshot, particle_statistics
+from mpfem.scene import ContactSpec, LoadingSpec, MeshSpec, OutputSpec, Scene, paper_material
 from packings.deposit import deposit
 from packings.sizes import monodisperse
 from studies import common
 
 DIAMETER = 1.0  # mm
-COPPER = {"law": "power", "E": 128000.0, "nu": 0.33, "C": 575.3, "n": 0.237, "density": 8.96}
+COPPER = paper_material("cu-release-2d", "Cu")
 LOAD_PRESSURES = (10.0, 200.0, 400.0, 600.0, 800.0)  # MPa, the paper's snapshots in loading
 RELEASE_PRESSURES = (500.0, 300.0, 100.0, 0.0)  # MPa, and in release
 PEAK_PRESSURE = 800.0
@@ -52,19 +54,17 @@ QUICK = Size(20, 6.0, 1000.0, 3e-8, 1, 4)
 FULL = Size(100, 16.0, 250.0, 0.0, 2, 10)  # fineness 16: 192 elements per disc (paper 132)
 
 
-def scene_for(size: Size) -> str:
-    """The scene TOML of the run."""
-    return common.scene_toml(
+def scene_for(size: Size) -> Scene:
+    """The scene of the run."""
+    return common.study_scene(
         {"Cu": COPPER},
-        contact={"friction": 0.2, "wall_friction": 0.0},
-        mesh={"fineness": size.fineness},
-        loading={
-            "target_pressure": PEAK_PRESSURE,
-            "punch_speed": size.punch_speed,
-            "unload": True,
-        },
+        contact=ContactSpec(friction=0.2, wall_friction=0.0),
+        mesh=MeshSpec(fineness=size.fineness),
+        loading=LoadingSpec(
+            target_pressure=PEAK_PRESSURE, punch_speed=size.punch_speed, unload=True
+        ),
         solver=common.explicit_solver(size.target_time_step),
-        output={"record_every": size.record_every, "fields_every": size.fields_every},
+        output=OutputSpec(record_every=size.record_every, fields_every=size.fields_every),
     )
 
 

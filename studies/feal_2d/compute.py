@@ -13,8 +13,9 @@ against hard statistics of von Mises stress and plastic strain at 200 MPa and af
 layer densities (bottom, middle, top) at 200 MPa, and residual stress next to the die wall
 against the interior.
 
-Materials: ../shared/reference/materials.toml [feal_3d.soft], [feal_3d.hard] (densities
-2.70 and 7.87 g/cm^3 are handbook values the paper does not give), mu = 0.2, smooth die wall.
+Materials: ``paper_material("feal-3d", "soft")`` and ``"hard"`` of mpfem/data/materials.toml,
+the paper's Table 1 (densities 2.70 and 7.87 g/cm^3 are handbook values the paper does not
+give), mu = 0.2, smooth die wall.
 The paper's vibration settings are not given; the shaking here is 60 Hz at a quarter of a
 diameter for 1 s during the fill.
 """
@@ -28,14 +29,15 @@ from pathlib import Path
 import numpy as np
 
 from mpfem.analysis import Snapshot, layer_densities, material_statistics, particle_statistics
+from mpfem.scene import ContactSpec, LoadingSpec, MeshSpec, OutputSpec, Scene, paper_material
 from packings import Vibration, assign_by_mass
 from packings.deposit import deposit
 from packings.sizes import monodisperse
 from studies import common
 
 DIAMETER = 1.0  # mm
-SOFT = {"law": "power", "E": 62590.0, "nu": 0.33, "C": 225.9, "n": 0.25, "density": 2.70}
-HARD = {"law": "power", "E": 120000.0, "nu": 0.25, "C": 575.3, "n": 0.237, "density": 7.87}
+SOFT = paper_material("feal-3d", "soft")
+HARD = paper_material("feal-3d", "hard")
 SOFT_MASS_FRACTION = 0.25
 PRESSURES = (7.0, 50.0, 100.0, 200.0)  # MPa, the paper's Fig. 3 stages
 PEAK_PRESSURE = 200.0
@@ -69,7 +71,7 @@ def build_packing(vibrated: bool, discs: int, seed: int = 1):
     mixture = assign_by_mass(
         diameters,
         {"soft": SOFT_MASS_FRACTION, "hard": 1.0 - SOFT_MASS_FRACTION},
-        {"soft": SOFT["density"], "hard": HARD["density"]},
+        {"soft": SOFT.density, "hard": HARD.density},
         rng,
     )
     packing = deposit(
@@ -83,20 +85,20 @@ def build_packing(vibrated: bool, discs: int, seed: int = 1):
     return packing
 
 
-def scene_for(size: Size) -> str:
-    """The scene TOML shared by both packings."""
-    return common.scene_toml(
+def scene_for(size: Size) -> Scene:
+    """The scene shared by both packings."""
+    return common.study_scene(
         {"soft": SOFT, "hard": HARD},
-        contact={"friction": 0.2, "wall_friction": 0.0},
-        mesh={"fineness": size.fineness},
-        loading={
-            "target_pressure": PEAK_PRESSURE,
-            "punch_speed": size.punch_speed,
-            "hold_time": size.hold_time,
-            "unload": True,
-        },
+        contact=ContactSpec(friction=0.2, wall_friction=0.0),
+        mesh=MeshSpec(fineness=size.fineness),
+        loading=LoadingSpec(
+            target_pressure=PEAK_PRESSURE,
+            punch_speed=size.punch_speed,
+            hold_time=size.hold_time,
+            unload=True,
+        ),
         solver=common.explicit_solver(size.target_time_step),
-        output={"record_every": size.record_every, "fields_every": size.fields_every},
+        output=OutputSpec(record_every=size.record_every, fields_every=size.fields_every),
     )
 
 

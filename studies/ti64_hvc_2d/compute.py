@@ -25,9 +25,9 @@ is kept too). Density is the library's box measure with the meshed solid area
 (``relative_density``); E_m is the punch work over the simulated (meshed, unscaled) particle
 mass, both per unit thickness (:func:`mpfem.analysis.energy.energy_per_mass`).
 
-Material: ../shared/reference/materials.toml [ti64_hvc_2d3d.Ti64], Johnson-Cook without
-temperature (E = 112 GPa, nu = 0.34, A = 870 MPa, B = 632 MPa, C = 0.032, n = 0.45,
-epdot0 = 1e-3 1/s, 4.42 g/cm^3).
+Material: ``paper_material("ti64-hvc-2d3d", "Ti64")`` of mpfem/data/materials.toml, the paper's
+Table 2, Johnson-Cook without temperature (E = 112 GPa, nu = 0.34, A = 870 MPa, B = 632 MPa,
+C = 0.032, n = 0.45, epdot0 = 1e-3 1/s), and its Table 1's theoretical density 4.42 g/cm^3.
 """
 
 from __future__ import annotations
@@ -46,21 +46,12 @@ from mpfem.analysis.energy import energy_per_mass
 from mpfem.fits import FitResult, fit_heckel
 from mpfem.mesh.disc import divisions_for_fineness, structured_unit_disc
 from mpfem.results.files import read_history
+from mpfem.scene import ContactSpec, LoadingSpec, MeshSpec, OutputSpec, Scene, paper_material
 from packings.deposit import deposit
 from packings.sizes import gaussian
 from studies import common
 
-TI64 = {
-    "law": "johnson_cook",
-    "E": 112000.0,
-    "nu": 0.34,
-    "A": 870.0,
-    "B": 632.0,
-    "C": 0.032,
-    "n": 0.45,
-    "epdot0": 1.0e-3,
-    "density": 4.42,
-}
+TI64 = paper_material("ti64-hvc-2d3d", "Ti64")
 QUANTILES_MM = (0.102, 0.152, 0.226)  # number-based D10, D50, D90
 PAPER_HEIGHT_MM = 2.440  # the paper's 2D box, 2000 x 2440 um
 PAPER_DISPLACEMENT_MM = 0.525
@@ -129,20 +120,20 @@ def punch_program(initial_height: float, true_strain: float) -> tuple[float, flo
     return travel, duration
 
 
-def scene_for(size: Size, friction: float, initial_height: float) -> str:
-    """The scene TOML of one friction coefficient."""
+def scene_for(size: Size, friction: float, initial_height: float) -> Scene:
+    """The scene of one friction coefficient."""
     travel, duration = punch_program(initial_height, size.true_strain)
-    return common.scene_toml(
+    return common.study_scene(
         {"Ti64": TI64},
-        contact={"friction": friction, "wall_friction": 0.0},
-        mesh={"fineness": size.fineness},
-        loading={
-            "punch_displacement": travel,
-            "displacement_curve": [[0.0, 0.0], [duration, travel]],
-            "unload": False,
-        },
+        contact=ContactSpec(friction=friction, wall_friction=0.0),
+        mesh=MeshSpec(fineness=size.fineness),
+        loading=LoadingSpec(
+            punch_displacement=travel,
+            displacement_curve=((0.0, 0.0), (duration, travel)),
+            unload=False,
+        ),
         solver=common.explicit_solver(size.target_time_step),
-        output={"record_every": size.record_every, "fields_every": size.fields_every},
+        output=OutputSpec(record_every=size.record_every, fields_every=size.fields_every),
     )
 
 
@@ -171,7 +162,7 @@ def two_stages(rho: np.ndarray, pressure: np.ndarray) -> dict:
     contacts a = 0.23 R wide carrying 1.5-3 A: P = 0.3-0.7 A), so density gained at nearly zero
     pressure is rearrangement.
     """
-    ceiling = REARRANGEMENT_PRESSURE * TI64["A"]
+    ceiling = REARRANGEMENT_PRESSURE * TI64.law.yield_stress
     above = np.flatnonzero(pressure > ceiling)
     first = int(above[0]) if above.size else len(rho) - 1
     return {
@@ -179,7 +170,7 @@ def two_stages(rho: np.ndarray, pressure: np.ndarray) -> dict:
         "density_at_ceiling": float(rho[first]),
         "rearrangement_gain": float(rho[first] - rho[0]),
         "total_gain": float(rho[-1] - rho[0]),
-        "final_pressure_to_yield_stress": float(pressure[-1] / TI64["A"]),
+        "final_pressure_to_yield_stress": float(pressure[-1] / TI64.law.yield_stress),
     }
 
 
@@ -197,7 +188,7 @@ def analyse(folder: Path, summary: dict) -> dict:
     """Derived numbers of one friction's run (see the module docstring)."""
     data = loading_rows(folder)
     rho, pressure, strain = data["relative_density"], data["pressure"], data["true_strain"]
-    mass = summary["model"]["solid_area_mm2"] * TI64["density"] * G_CM3_TO_TONNE_MM3
+    mass = summary["model"]["solid_area_mm2"] * TI64.density * G_CM3_TO_TONNE_MM3
     energy = energy_per_mass(data["external_work"], mass)
     quasi = common.quasi_static_start(folder)
     internal = np.maximum(data["internal_energy"], 1e-300)
