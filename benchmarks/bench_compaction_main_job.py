@@ -16,39 +16,22 @@ from pathlib import Path
 import packings
 from mpfem.compaction import run_scene
 from mpfem.results import MemoryRecorder
-from mpfem.scene import load_scene
+from mpfem.scene import Scene, build_scene, load_scene, paper_material
 
-SCENE = """[packing]
-file = "tetragonal16.json"
 
-[materials.Cu]                  # cu-packings-2d
-law = "power"
-E = 120000.0
-nu = 0.3
-C = 448.0
-n = 0.126
-density = 8.96
-
-[contact]
-friction = 0.2                  # particle-particle and particle-punch
-wall_friction = 0.0             # smooth die wall
-
-[mesh]
-fineness = {fineness}
-
-[loading]
-target_density = 0.95
-punch_speed = 1.0
-unload = true
-
-[solver]
-kind = "implicit"
-max_increment = 0.2             # mm (h0 / 40)
-
-[output]
-record_every = 1
-fields_every = 10
-"""
+def scene(fineness: float) -> Scene:
+    """The main job's scene at mesh ``fineness``: Cu of cu-packings-2d (mpfem/data/materials.toml),
+    mu = 0.2 particle-particle and particle-punch, smooth die wall, implicit, largest increment
+    0.2 mm (h0 / 40)."""
+    return build_scene(
+        "tetragonal16.json",
+        {"Cu": paper_material("cu-packings-2d", "Cu")},
+        contact={"friction": 0.2, "wall_friction": 0.0},
+        mesh={"fineness": fineness},
+        loading={"target_density": 0.95, "punch_speed": 1.0, "unload": True},
+        solver={"kind": "implicit", "max_increment": 0.2},
+        output={"record_every": 1, "fields_every": 10},
+    )
 
 
 def main() -> None:
@@ -58,7 +41,7 @@ def main() -> None:
             packings.tetragonal(n=16, diameter=2.0, material="Cu"),
             Path(folder) / "tetragonal16.json",
         )
-        text = SCENE.format(fineness=fineness)
+        text = scene(fineness).to_toml()
         (Path(folder) / "scene.toml").write_text(text)
         print(text)
         start = time.perf_counter()

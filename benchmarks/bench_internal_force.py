@@ -16,7 +16,8 @@ import numpy as np
 
 from mpfem.element import OnePointState, QuadState, fbar_quad_kernel, onepoint_quad_kernel
 from mpfem.material.kernels import update_points
-from mpfem.material.laws import LinearHardening, PowerLaw
+from mpfem.material.laws import LinearHardening
+from mpfem.scene import paper_material
 
 SIDE = 316
 DT = 1e-6
@@ -156,12 +157,7 @@ def run_regime(name, law, gradient, pre_strain, ebar_n):
 
 
 def main():
-    copper = PowerLaw(
-        youngs_modulus=128e3,
-        poisson_ratio=0.33,
-        strength_coefficient=575.3,
-        hardening_exponent=0.237,
-    )
+    copper = paper_material("cu-release-2d", "Cu").law
     linear = LinearHardening(
         youngs_modulus=128e3, poisson_ratio=0.33, yield_stress=300.0, hardening_modulus=1000.0
     )

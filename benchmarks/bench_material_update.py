@@ -22,17 +22,20 @@ wall times for the 1e6 points and the cost per point. Run:
 """
 
 import time
+from dataclasses import replace
 
 import numpy as np
 
-from mpfem.material import JohnsonCook, PowerLaw, update_points
+from mpfem.material import update_points
+from mpfem.scene import paper_material
 
 N_POINTS = 1_000_000
 REPEATS = 5
+CU = paper_material("cu-release-2d", "Cu").law  # mpfem/data/materials.toml
 LAWS = {
-    "Cu power law": PowerLaw(128e3, 0.33, 575.3, 0.237),
-    "Cu power law + D": PowerLaw(128e3, 0.33, 575.3, 0.237, 20.0, 0.2),
-    "Ti64 Johnson-Cook": JohnsonCook(112e3, 0.34, 870.0, 632.0, 0.45, 0.032, 1e-3),
+    "Cu power law": CU,
+    "Cu power law + D": replace(CU, rate_coefficient=20.0, rate_exponent=0.2),
+    "Ti64 Johnson-Cook": paper_material("ti64-hvc-2d3d", "Ti64").law,
 }
 # (yield ratio range, increment size, dt in s, outward loading?, rate at t_n / (increment / dt))
 POINT_SETS = {
