@@ -322,6 +322,11 @@ def test_spec_constructors_check_their_values():
         OutputSpec(record_every=0)
     with pytest.raises(SceneError, match=r"\[mesh\] fineness 2 \(structured\)"):
         MeshSpec(fineness=2)
+    import numpy as np
+
+    # NumPy numbers of a Python-built scene are stored as plain ones (TOML can write them)
+    output = OutputSpec(record_every=np.int64(2), checkpoint_every=np.float64(5.0))
+    assert type(output.record_every) is int and type(output.checkpoint_every) is float
 
 
 # --- the papers' material constants -------------------------------------------------------------

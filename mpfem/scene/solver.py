@@ -53,6 +53,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, fields
+from numbers import Integral
 from typing import Any
 
 from mpfem.scene.errors import SceneError
@@ -203,9 +204,9 @@ def _typed(key: str, value: Any, default: Any) -> Any:
         return value
     if isinstance(default, int):
         smallest = _SMALLEST_COUNT.get(key, 0)
-        if isinstance(value, bool) or not isinstance(value, int) or value < smallest:
+        if isinstance(value, bool) or not isinstance(value, Integral) or value < smallest:
             raise SceneError(f"{where} must be an integer >= {smallest}, got {value!r}")
-        return value
+        return int(value)  # a NumPy integer of a Python-built scene as a plain int
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
         raise SceneError(f"{where} must be a finite number, got {value!r}")
     value = float(value)

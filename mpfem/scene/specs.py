@@ -11,6 +11,7 @@ from __future__ import annotations
 import itertools
 import math
 from dataclasses import MISSING, dataclass, field, fields
+from numbers import Integral
 from pathlib import Path
 from typing import Any
 
@@ -392,8 +393,9 @@ class OutputSpec:
     def __post_init__(self) -> None:
         for name in ("record_every", "fields_every"):
             value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+            if isinstance(value, bool) or not isinstance(value, Integral) or value < 1:
                 raise SceneError(f"[output] {name} must be a positive integer, got {value!r}")
+            _set(self, name, int(value))
         _set(
             self,
             "checkpoint_every",
