@@ -25,8 +25,8 @@ import scipy.sparse.linalg as spla
 
 from mpfem.assembly import SparsityPattern, internal_force_and_tangent
 from mpfem.compaction.model import CompactionModel, Contacts, ContactStates, evaluate_contacts
-from mpfem.compaction.options import ImplicitOptions
 from mpfem.element import QuadResult, QuadState
+from mpfem.scene.solver import ImplicitOptions
 from mpfem.solver.augmented import augmented_lagrangian
 from mpfem.solver.static import newton_solve
 

@@ -23,12 +23,12 @@ from mpfem.compaction.implicit import ImplicitStepper, run_implicit
 from mpfem.compaction.loading import LoadingProgram
 from mpfem.compaction.measures import von_mises
 from mpfem.compaction.model import build_model, evaluate_contacts
-from mpfem.compaction.options import ExplicitOptions, parse_options
 from mpfem.compaction.state import SolverState
 from mpfem.progress import ProgressSink
 from mpfem.results.files import ResumeError
 from mpfem.results.recorder import Recorder
 from mpfem.scene import Scene
+from mpfem.scene.solver import ExplicitOptions
 
 
 def run_scene(
@@ -74,7 +74,7 @@ def run_compaction(
     iterations, cutbacks, largest penetration), ``warnings`` and model sizes. A failed run
     (CompactionError) hands its summary to the recorder, then re-raises.
     """
-    options = parse_options(scene.solver.kind, scene.solver.options)
+    options = scene.solver.options
     model = build_model(scene, packing)
     program = LoadingProgram.from_scene(
         scene, model.initial_height, model.solid_area, model.width, model.nominal_speed
@@ -157,7 +157,7 @@ def _summary(scene, model, state: SolverState, log: RunLog, status: str, stepper
     summary = {
         "status": status,
         "solver": scene.solver.kind,
-        "options": asdict(parse_options(scene.solver.kind, scene.solver.options)),
+        "options": asdict(scene.solver.options),
         "model": {
             "particles": int(model.mesh.n_bodies),
             "nodes": int(model.mesh.n_nodes),
