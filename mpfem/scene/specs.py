@@ -10,10 +10,12 @@ from __future__ import annotations
 
 import itertools
 import math
-from dataclasses import MISSING, dataclass, field, fields
+from dataclasses import MISSING, asdict, dataclass, field, fields
 from numbers import Integral
 from pathlib import Path
 from typing import Any
+
+import tomli_w
 
 from mpfem.material import JohnsonCook, LinearHardening, PerfectlyPlastic, PowerLaw
 from mpfem.mesh.accuracy import (
@@ -454,13 +456,39 @@ class Scene:
 
     def to_toml(self, base: str | Path | None = None) -> str:
         """The scene file text of this scene, which :func:`mpfem.scene.parse_scene` reads
-        back to an equal scene (every value written, defaults included). The packing path is
+        back to an equal scene (every value written, defaults included, floats as Python's
+        shortest repr, which reads back to the same double). The packing path is
         written relative to ``base`` (the folder the file will lie in) where given."""
-        from mpfem.scene.toml import scene_toml
-
-        return scene_toml(self, base)
+        return tomli_w.dumps(scene_tables(self, base))
 
 
 def spec_fields(cls: type) -> set[str]:
     """The field names of a spec dataclass (the keys of its scene table)."""
     return {f.name for f in fields(cls)}
+
+
+def scene_tables(scene: Scene, base: str | Path | None = None) -> dict[str, Any]:
+    """The scene's TOML data: one dict per table, as the scene file holds them; the packing
+    path relative to ``base`` where given (and below it)."""
+    packing = Path(scene.packing_file)
+    if base is not None:
+        try:
+            packing = packing.relative_to(Path(base))
+        except ValueError:
+            pass
+    mesh = {f.name: getattr(scene.mesh, f.name) for f in fields(scene.mesh)}
+    if mesh["accuracy"] is None:
+        del mesh["accuracy"]
+    loading = {k: v for k, v in asdict(scene.loading).items() if v is not None}
+    loading["displacement_curve"] = [list(point) for point in scene.loading.displacement_curve]
+    if not loading["displacement_curve"]:
+        del loading["displacement_curve"]
+    return {
+        "packing": {"file": packing.as_posix()},
+        "materials": {label: spec.table() for label, spec in scene.materials.items()},
+        "contact": asdict(scene.contact),
+        "mesh": mesh,
+        "loading": loading,
+        "solver": {"kind": scene.solver.kind, **asdict(scene.solver.options)},
+        "output": asdict(scene.output),
+    }
