@@ -14,8 +14,9 @@ Packed parameter vector ``params`` (float64, shape (9,)), written by ``law.pack(
 
 Read the fields by name: the index constants ``LAW_ID``, ``YOUNGS_MODULUS``, ``POISSON_RATIO``,
 ``FIRST_LAW_PARAMETER`` (kernels: ``params[YOUNGS_MODULUS]``), or the accessors
-:func:`youngs_modulus`, :func:`poisson_ratio`, :func:`shear_modulus`, :func:`bulk_modulus`, which
-take one packed vector (9,) or a stack (..., 9) and return a float or an array (...,).
+:func:`youngs_modulus`, :func:`poisson_ratio`, :func:`shear_modulus`, :func:`bulk_modulus`,
+:func:`p_wave_modulus`, which take one packed vector (9,) or a stack (..., 9) and return a float
+or an array (...,).
 """
 
 import math
@@ -66,6 +67,18 @@ def bulk_modulus(params: np.ndarray) -> np.ndarray:
     """K = E / (3 (1 - 2 nu)) in MPa of packed parameters (9,) or (..., 9) (the kernels' order)."""
     params = _packed(params)
     return params[..., YOUNGS_MODULUS] / (3.0 * (1.0 - 2.0 * params[..., POISSON_RATIO]))
+
+
+def p_wave_modulus(params: np.ndarray) -> np.ndarray:
+    """P-wave (constrained) modulus lambda + 2 mu = E (1 - nu) / ((1 + nu)(1 - 2 nu)), MPa.
+
+    Of packed parameters (9,) or (..., 9). The modulus of uniaxial strain, the same in plane
+    strain and in 3D; the explicit solvers' wave speed is sqrt(M / rho). Evaluated as
+    ``E * (1 - nu) / ((1 + nu) * (1 - 2 nu))`` in that order, the order of the time-step code.
+    """
+    params = _packed(params)
+    young, poisson = params[..., YOUNGS_MODULUS], params[..., POISSON_RATIO]
+    return young * (1.0 - poisson) / ((1.0 + poisson) * (1.0 - 2.0 * poisson))
 
 
 @njit(cache=True)
