@@ -132,6 +132,47 @@ def test_element_areas_agree_with_scikit_fem():
     assert np.allclose(per_element, mesh.element_areas(), rtol=1e-12, atol=0.0)
 
 
+def test_element_areas_are_the_shoelace_bits_in_2d_and_brick_volumes_in_3d():
+    """2D: element_areas holds the bits of the shoelace sum written out here (the code it
+    replaced, np.roll and sum over the corners; np.array_equal). 3D: a brick of two
+    undistorted Hex8 elements (a descriptor chosen from dim and element width) has the exact
+    volumes a b c and body volume their sum; rel 1e-14 is the rounding of a 2x2x2 Gauss sum
+    of det J (a few ulp), far below a wrong volume's error."""
+    mesh = mesh_packing(small_packing(), fineness=8.0)
+    x, y = mesh.nodes[mesh.elements, 0], mesh.nodes[mesh.elements, 1]
+    shoelace = 0.5 * (x * np.roll(y, -1, axis=1) - np.roll(x, -1, axis=1) * y).sum(axis=1)
+    assert np.array_equal(mesh.element_areas(), shoelace)
+
+    xs, ys, zs = (0.0, 0.7, 2.0), (0.0, 3.0), (0.0, 4.0)
+    nodes = np.array([[a, b, c] for c in zs for b in ys for a in xs])
+
+    def node(i: int, j: int, k: int) -> int:
+        return i + 3 * j + 6 * k
+
+    hexes = [
+        [node(i + di, j, k) for k in (0, 1) for (di, j) in ((0, 0), (1, 0), (1, 1), (0, 1))]
+        for i in (0, 1)
+    ]
+    brick = MultiBodyMesh(
+        nodes=nodes,
+        elements=np.array(hexes),
+        element_body=[0, 0],
+        element_material=[0, 0],
+        materials=("cu",),
+        node_body=np.zeros(len(nodes)),
+        boundary_segments=np.zeros((0, 4)),
+        segment_body=np.zeros(0),
+        body_node_start=[0, len(nodes)],
+        body_element_start=[0, 2],
+        body_segment_start=[0, 0],
+        body_centres=[[1.0, 1.5, 2.0]],
+        body_radii=[1.0],
+        body_material=[0],
+    )
+    np.testing.assert_allclose(brick.element_areas(), [0.7 * 12.0, 1.3 * 12.0], rtol=1e-14)
+    np.testing.assert_allclose(brick.body_areas(), [24.0], rtol=1e-14)
+
+
 def test_deterministic():
     """Same packing and settings give bit-identical arrays (both kinds)."""
     for kind in ("structured", "gmsh"):

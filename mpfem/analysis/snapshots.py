@@ -16,7 +16,8 @@ from pathlib import Path
 
 import numpy as np
 
-from mpfem.mesh.topology import quad_signed_areas
+from mpfem.element.measures import element_measures
+from mpfem.element.types import QUAD4
 from mpfem.results.files import HISTORY, read_history
 from mpfem.results.recorder import FieldSnapshot
 
@@ -166,8 +167,8 @@ class Snapshot:
     # ---- geometry ----------------------------------------------------------------------------
     @cached_property
     def element_areas(self) -> np.ndarray:
-        """Signed quad areas, mm^2, shape (n_elements,)."""
-        return quad_signed_areas(self.nodes, self.quads)
+        """Signed quad areas, mm^2, shape (n_elements,) (:func:`element_measures` of Quad4)."""
+        return element_measures(QUAD4, self.nodes, self.quads)
 
     @cached_property
     def element_centroids(self) -> np.ndarray:

@@ -15,6 +15,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from mpfem.element.measures import element_measures
+from mpfem.element.types import QUAD4, element_type_of
 from mpfem.mesh.disc import (
     DiscMesh,
     MeshParameterError,
@@ -24,7 +26,6 @@ from mpfem.mesh.disc import (
     half_unit_disc,
     structured_unit_disc,
 )
-from mpfem.mesh.topology import quad_signed_areas
 
 if TYPE_CHECKING:
     from packings.model import Packing
@@ -176,13 +177,16 @@ class MultiBodyMesh:
 
     # ---- derived geometry --------------------------------------------------------------------
     def element_areas(self) -> np.ndarray:
-        """Signed element areas (2D quads, exact for bilinear geometry), mm^2, (n_elements,)."""
-        if self.dim != 2:
-            raise NotImplementedError("element areas are implemented for 2D quads only")
-        return quad_signed_areas(self.nodes, self.elements)
+        """Signed element measures, (n_elements,): areas in 2D (mm^2), volumes in 3D (mm^3).
+
+        :func:`mpfem.element.measures.element_measures` of the descriptor of this mesh's
+        dimension and element width (Quad4 exact for bilinear quads, Hex8 for trilinear bricks).
+        """
+        element = element_type_of(self.dim, self.elements.shape[1])
+        return element_measures(element, self.nodes, self.elements)
 
     def body_areas(self) -> np.ndarray:
-        """Meshed area of each body, mm^2, shape (n_bodies,)."""
+        """Meshed area (2D, mm^2) or volume (3D, mm^3) of each body, shape (n_bodies,)."""
         return np.bincount(self.element_body, self.element_areas(), minlength=self.n_bodies)
 
     def body_reference_measures(self) -> np.ndarray:
@@ -299,7 +303,7 @@ def mesh_packing(
     ]
     for (key, side), unit in zip(unique_keys, units, strict=True):
         whole = np.pi * (0.5 if side else 1.0)
-        loss = 1.0 - float(quad_signed_areas(unit.nodes, unit.elements).sum()) / whole
+        loss = 1.0 - float(element_measures(QUAD4, unit.nodes, unit.elements).sum()) / whole
         check_area_loss(loss, len(unit.boundary), _setting_name(kind, key, fineness))
     which = np.array([lookup[key] for key in keys], dtype=np.int64)
     return _assemble(centres, radii, labels, units, which, sides)

@@ -4,6 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from mpfem.element.measures import element_measures
+from mpfem.element.types import QUAD4
+
 
 class MeshTopologyError(ValueError):
     """A mesh whose topology is not what a particle mesh must be (e.g. boundary not one loop)."""
@@ -11,6 +14,9 @@ class MeshTopologyError(ValueError):
 
 def quad_signed_areas(nodes: np.ndarray, quads: np.ndarray) -> np.ndarray:
     """Signed areas of straight-sided quads (shoelace), positive when counter-clockwise.
+
+    The Quad4 case of :func:`mpfem.element.measures.element_measures` (the one implementation),
+    under the name the mesh code and its users call.
 
     Parameters
     ----------
@@ -24,8 +30,7 @@ def quad_signed_areas(nodes: np.ndarray, quads: np.ndarray) -> np.ndarray:
     ndarray, shape (n_elements,)
         Signed areas, mm^2 (exact for bilinear quads).
     """
-    x, y = nodes[quads, 0], nodes[quads, 1]
-    return 0.5 * (x * np.roll(y, -1, axis=1) - np.roll(x, -1, axis=1) * y).sum(axis=1)
+    return element_measures(QUAD4, nodes, quads)
 
 
 def orient_counter_clockwise(nodes: np.ndarray, quads: np.ndarray) -> np.ndarray:
