@@ -157,23 +157,32 @@ def _run(
 
 
 def density_pressure_table(rows: list[dict]) -> str:
-    """Punch pressure (MPa) at round relative densities during loading, as text."""
+    """Punch pressure (MPa) and true strain at round relative densities during loading, as text.
+
+    The start and the end of loading are printed as recorded; between them, each level of
+    :data:`DENSITY_LEVELS` that the loading passes (above the first row, more than 1e-6 below
+    the last) at the first crossing, linear between rows
+    (:func:`mpfem.analysis.density.pressure_at_density`).
+    """
+    from mpfem.analysis.density import pressure_at_density
+
     loading = [r for r in rows if r.get("stage", "load") == "load"]
     if not loading:
         return "no loading rows recorded"
     rho = np.array([r["relative_density"] for r in loading], dtype=float)
     pressure = np.array([r["punch_pressure_MPa"] for r in loading], dtype=float)
     strain = np.array([r["true_strain"] for r in loading], dtype=float)
+    # the start and the last row are printed as such, not as levels
+    levels = [level for level in DENSITY_LEVELS if rho[0] < level <= rho[-1] - 1e-6]
     lines = ["relative density   punch pressure (MPa)   true strain", "-" * 54]
     lines.append(f"{rho[0]:16.4f}   {pressure[0]:20.2f}   {strain[0]:11.4f}   (start)")
-    for level in DENSITY_LEVELS:
-        k = np.flatnonzero(rho >= level)
-        if k.size == 0 or k[0] == 0 or level > rho[-1] - 1e-6:  # the last row is printed below
-            continue
-        i = k[0]
-        w = (level - rho[i - 1]) / (rho[i] - rho[i - 1])
-        p = pressure[i - 1] + w * (pressure[i] - pressure[i - 1])
-        e = strain[i - 1] + w * (strain[i] - strain[i - 1])
+    at_levels = zip(
+        levels,
+        pressure_at_density(rho, pressure, levels),
+        pressure_at_density(rho, strain, levels),
+        strict=True,
+    )
+    for level, p, e in at_levels:
         lines.append(f"{level:16.4f}   {p:20.2f}   {e:11.4f}")
     lines.append(f"{rho[-1]:16.4f}   {pressure[-1]:20.2f}   {strain[-1]:11.4f}   (end of loading)")
     return "\n".join(lines)

@@ -8,6 +8,7 @@ from mpfem.analysis import (
     AnalysisError,
     clipped_quad_areas,
     layer_densities,
+    pressure_at_density,
     solid_area_in_box,
     wall_zone_densities,
 )
@@ -73,3 +74,42 @@ def test_box_around_everything_holds_all_solid():
     assert total == pytest.approx(mesh.body_areas().sum(), rel=1e-12)
     with pytest.raises(AnalysisError, match="box"):
         solid_area_in_box(snapshot, (1.0, 0.0, 0.0, 1.0))
+
+
+def test_pressure_at_density_against_hand_interpolation():
+    """Values worked by hand on a four-row curve: rho 0.80 lies a quarter of the way from
+    0.78 to 0.86 (P 30 -> 90: 45 MPa), rho 0.90 four sevenths from 0.86 to 0.93 (P 90 -> 200:
+    90 + 440/7 MPa); a level at the first row gives its pressure, one below the first row None
+    (or the first row's value with started_above="first"), one above the last None. rel 1e-12
+    covers the few roundings of the interpolation (1e-16 each)."""
+    rho = np.array([0.70, 0.78, 0.86, 0.93])
+    pressure = np.array([10.0, 30.0, 90.0, 200.0])
+    p080, p090, p070, p065, p095 = pressure_at_density(
+        rho, pressure, [0.80, 0.90, 0.70, 0.65, 0.95]
+    )
+    assert p080 == pytest.approx(45.0, rel=1e-12)
+    assert p090 == pytest.approx(90.0 + 440.0 / 7.0, rel=1e-12)
+    assert (p070, p065, p095) == (10.0, None, None)
+    assert pressure_at_density(rho, pressure, [0.65], started_above="first") == [10.0]
+    # another quantity on the same rows: true strain 0, 0.1, 0.2, 0.3 reads 0.125 at rho 0.80
+    strain = pressure_at_density(rho, np.array([0.0, 0.1, 0.2, 0.3]), [0.80])[0]
+    assert strain == pytest.approx(0.125, rel=1e-12)
+
+
+def test_pressure_at_density_takes_the_first_crossing_and_the_tolerance():
+    """A curve that falls back (0.85 -> 0.82, an unloading wiggle) is read at its first
+    crossing of 0.84: 14/15 of the way from row 0 to 1 (P 0 -> 150: 140 MPa), not later. A last
+    row 1e-12 short of the level counts as reaching it within tolerance 1e-9 (its pressure, the
+    weight capped at 1), and is None without. Bad arrays and options are refused by name."""
+    rho = np.array([0.70, 0.85, 0.82, 0.90])
+    pressure = np.array([0.0, 150.0, 100.0, 400.0])
+    assert pressure_at_density(rho, pressure, [0.84])[0] == pytest.approx(140.0, rel=1e-12)
+    short = np.array([0.80, 0.95 - 1e-12])
+    assert pressure_at_density(short, np.array([1.0, 2.0]), [0.95], tolerance=1e-9) == [2.0]
+    assert pressure_at_density(short, np.array([1.0, 2.0]), [0.95]) == [None]
+    with pytest.raises(ValueError, match="one length"):
+        pressure_at_density(rho, pressure[:3], [0.8])
+    with pytest.raises(ValueError, match="started_above"):
+        pressure_at_density(rho, pressure, [0.8], started_above="last")
+    with pytest.raises(ValueError, match="tolerance"):
+        pressure_at_density(rho, pressure, [0.8], tolerance=-1.0)

@@ -30,7 +30,7 @@ from mpfem.sweep import (
     run_sweep,
 )
 from mpfem.sweep.generate import generate_packing, pack_arguments
-from mpfem.sweep.table import draw_figures, pressure_at_density
+from mpfem.sweep.table import DENSITY_LEVELS, draw_figures, level_pressures
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -387,18 +387,22 @@ def test_scheduler_without_distributed(folder, tmp_path, monkeypatch):
         run_sweep(spec, tmp_path / "out", progress=None)
 
 
-def test_pressure_at_density():
-    """Linear interpolation between loading rows (exact for points on a line, to 1e-12), the
-    end point counted within 1e-9, None when never reached or when loading starts above."""
+def test_level_pressures():
+    """summary.csv's pressures at DENSITY_LEVELS (0.85, 0.90, 0.95): linear between loading
+    rows (exact for points on a line, to 1e-12), the end point counted within 1e-9, None when
+    never reached or when loading starts above."""
+    assert DENSITY_LEVELS == (0.85, 0.90, 0.95)
     rows = [
         {"relative_density": 0.80, "punch_pressure_MPa": 100.0},
         {"relative_density": 0.90, "punch_pressure_MPa": 300.0},
         {"relative_density": 0.95 - 1e-12, "punch_pressure_MPa": 500.0},
     ]
-    assert pressure_at_density(rows, 0.85) == pytest.approx(200.0, rel=1e-12)
-    assert pressure_at_density(rows, 0.95) == 500.0
-    assert pressure_at_density(rows, 0.97) is None
-    assert pressure_at_density(rows[1:], 0.85) is None
+    p085, p090, p095 = level_pressures(rows)
+    assert p085 == pytest.approx(200.0, rel=1e-12)
+    assert p090 == 300.0 and p095 == 500.0
+    assert level_pressures(rows[:2])[2] is None
+    assert level_pressures(rows[1:])[0] is None
+    assert level_pressures([]) == [None, None, None]
 
 
 def test_format_table_lists_failures():

@@ -11,6 +11,7 @@ from mpfem.analysis.density import (
     WallZoneDensities,
     clipped_quad_areas,
     layer_densities,
+    pressure_at_density,
     solid_area_in_box,
     wall_zone_densities,
 )
@@ -65,6 +66,7 @@ __all__ = [
     "material_statistics",
     "nodal_pressure",
     "particle_statistics",
+    "pressure_at_density",
     "read_run",
     "read_series",
     "read_snapshot",

@@ -1,4 +1,9 @@
-"""Local relative density of a deformed compact: horizontal layers, near vs far from the die wall.
+"""Relative density: the pressure at a density along a run's curve; local density of a compact.
+
+:func:`pressure_at_density` reads a loading curve (history rows as arrays) at given relative
+densities, the one implementation that ``mpfem run``'s table, the sweeps' summary.csv and the
+studies use. The rest measures the local relative density of a deformed compact: horizontal
+layers, near vs far from the die wall.
 
 The solid area in a rectangle of the die is the exact area of the quads clipped to it
 (Sutherland-Hodgman clipping of each quad, then the shoelace formula), so a density is exact for
@@ -8,7 +13,9 @@ the order of the contact penetration.
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass
+from typing import Literal
 
 import numba
 import numpy as np
@@ -16,6 +23,69 @@ import numpy as np
 from mpfem.analysis.snapshots import AnalysisError, Snapshot
 
 LAYER_NAMES_3 = ("bottom", "middle", "top")
+
+
+def pressure_at_density(
+    rho: np.ndarray,
+    pressure: np.ndarray,
+    levels: Iterable[float],
+    *,
+    tolerance: float = 0.0,
+    started_above: Literal["none", "first"] = "none",
+) -> list[float | None]:
+    """Punch pressure (MPa) where a loading curve first reaches each relative density level.
+
+    The first row ``i`` with ``rho[i] >= level - tolerance`` is the first crossing; the value
+    there is linear between rows ``i - 1`` and ``i``:
+    ``p = p[i-1] + w (p[i] - p[i-1])``, ``w = min((level - rho[i-1]) / (rho[i] - rho[i-1]), 1)``
+    (the min only acts within ``tolerance`` below the level; without a tolerance w <= 1 anyway).
+    ``pressure`` may be any quantity recorded along the curve (true strain, energies, MPa or
+    their own units): the same rows and weight give its value at the same density.
+
+    Parameters
+    ----------
+    rho : (n,) relative density of the rows, dimensionless (the caller picks the rows, e.g.
+        the loading stage).
+    pressure : (n,) the quantity to read at the levels, e.g. punch pressure in MPa.
+    levels : relative densities, dimensionless.
+    tolerance : a row this close below a level counts as reaching it (a run stopped at its
+        target density reaches it to rounding), dimensionless; 0: exact.
+    started_above : a curve whose first row is already past a level (by more than
+        ``tolerance``): ``"none"`` gives None there (the pressure that reached it is not on
+        the curve), ``"first"`` gives the first row's value. A first row within
+        ``tolerance`` of the level gives the first row's value in both cases.
+
+    Returns
+    -------
+    list of float or None
+        One value per level; None where the curve never reaches the level (and see
+        ``started_above``).
+    """
+    rho = np.asarray(rho, dtype=float)
+    pressure = np.asarray(pressure, dtype=float)
+    if rho.ndim != 1 or pressure.shape != rho.shape:
+        raise ValueError(
+            f"rho and pressure must be two 1D arrays of one length, got {rho.shape} and "
+            f"{pressure.shape}"
+        )
+    if started_above not in ("none", "first"):
+        raise ValueError(f"started_above must be 'none' or 'first', got {started_above!r}")
+    if not (np.isfinite(tolerance) and tolerance >= 0.0):
+        raise ValueError(f"tolerance must be finite and >= 0, got {tolerance}")
+    out: list[float | None] = []
+    for level in levels:
+        reached = np.flatnonzero(rho >= level - tolerance)
+        if reached.size == 0:
+            out.append(None)
+            continue
+        i = int(reached[0])
+        if i == 0:
+            within = abs(rho[0] - level) <= tolerance
+            out.append(float(pressure[0]) if within or started_above == "first" else None)
+            continue
+        weight = min((level - rho[i - 1]) / (rho[i] - rho[i - 1]), 1.0)
+        out.append(float(pressure[i - 1] + weight * (pressure[i] - pressure[i - 1])))
+    return out
 
 
 @dataclass(frozen=True)

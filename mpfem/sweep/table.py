@@ -12,6 +12,7 @@ from typing import Any
 
 import numpy as np
 
+from mpfem.analysis.density import pressure_at_density
 from mpfem.fits import DOUBLE_LOG, FitError, fit_history
 from mpfem.results.files import HISTORY, read_history
 from mpfem.sweep.runs import SweepResult
@@ -47,24 +48,19 @@ def loading_rows(result: SweepResult) -> list[dict]:
     return [row for row in read_history(path) if row.get("stage") == "load"]
 
 
-def pressure_at_density(rows: list[dict], level: float) -> float | None:
-    """Punch pressure (MPa) at relative density ``level``, linear between loading rows.
+def level_pressures(rows: list[dict]) -> list[float | None]:
+    """Punch pressure (MPa) at each of :data:`DENSITY_LEVELS`, linear between loading rows.
 
-    None if the loading never reaches ``level`` (within :data:`DENSITY_TOLERANCE`) or starts
-    above it.
+    :func:`mpfem.analysis.density.pressure_at_density` with :data:`DENSITY_TOLERANCE`: None
+    where the loading never reaches a level or starts above it.
     """
     if not rows:
-        return None
+        return [None] * len(DENSITY_LEVELS)
     rho = np.array([row["relative_density"] for row in rows], dtype=float)
     pressure = np.array([row["punch_pressure_MPa"] for row in rows], dtype=float)
-    reached = np.flatnonzero(rho >= level - DENSITY_TOLERANCE)
-    if reached.size == 0:
-        return None
-    i = int(reached[0])
-    if i == 0:
-        return float(pressure[0]) if abs(rho[0] - level) <= DENSITY_TOLERANCE else None
-    weight = min((level - rho[i - 1]) / (rho[i] - rho[i - 1]), 1.0)
-    return float(pressure[i - 1] + weight * (pressure[i] - pressure[i - 1]))
+    return pressure_at_density(
+        rho, pressure, DENSITY_LEVELS, tolerance=DENSITY_TOLERANCE, started_above="none"
+    )
 
 
 def _double_log_r_squared(rows: list[dict]) -> float | None:
@@ -84,8 +80,8 @@ def result_row(result: SweepResult) -> dict[str, Any]:
     row["initial_relative_density"] = summary.get("model", {}).get("initial_relative_density")
     row["final_relative_density"] = summary.get("final", {}).get("relative_density")
     row["peak_punch_pressure_MPa"] = summary.get("peak", {}).get("punch_pressure_MPa")
-    for level in DENSITY_LEVELS:
-        row[level_column(level)] = pressure_at_density(rows, level)
+    for level, pressure in zip(DENSITY_LEVELS, level_pressures(rows), strict=True):
+        row[level_column(level)] = pressure
     row["doublelog_r_squared"] = _double_log_r_squared(rows) if rows else None
     row["wall_time_s"] = statistics.get("wall_time_s")
     row["steps"] = statistics.get("steps")
