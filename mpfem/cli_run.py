@@ -13,9 +13,8 @@ import packings
 import packings.io
 from mpfem.preflight import preflight
 from mpfem.progress import RunProgress
-from mpfem.results import folder as run_folder
-from mpfem.results.files import FileRecorder, open_for_resume
-from mpfem.results.replace import NewRun
+from mpfem.results.files import FileRecorder
+from mpfem.results.run_folder import open_run_folder
 from mpfem.scene import Scene, SceneError, load_scene
 
 DENSITY_LEVELS = (0.80, 0.85, 0.90, 0.95, 0.97, 0.99)
@@ -69,8 +68,8 @@ def run_command(args: argparse.Namespace) -> None:
     """Run or resume, then print the rho-P table and save the plot.
 
     Nothing is written before the scene, its packing and the preflight checks pass; the output
-    folder's rules (marker, lock, atomic replacement, checked resume) are those of
-    :mod:`mpfem.results.folder`.
+    folder is opened by :func:`mpfem.results.run_folder.open_run_folder` (marker, lock, atomic
+    replacement, checked resume: the rules of :mod:`mpfem.results.folder`).
     """
     if args.resume:
         if args.scene or args.output:
@@ -83,35 +82,30 @@ def run_command(args: argparse.Namespace) -> None:
     packing = packings.load(scene.packing_file)
     plan = preflight(scene, packing, force=args.force)
     protected = {"the scene file": Path(args.scene), "the packing file": scene.packing_file}
-    with NewRun(args.output, overwrite=args.overwrite, protected=protected) as run:
+    with open_run_folder(args.output, overwrite=args.overwrite, protected=protected) as run:
         run.write_inputs(scene.source, packings.io.dumps(packing).encode())
         _say(plan, args)
         if run.replaces and not args.quiet:
             print(f"writing beside {run.target} until the first checkpoint ({run.folder.name})")
-        recorder = run.recorder()
         try:
-            _run(scene, packing, recorder, None, args)
+            _run(scene, packing, run.recorder, None, args)
         except KeyboardInterrupt:
-            if run.saved:
-                recorder.flush()
             print(run.interrupted(), file=sys.stderr)
             raise
 
 
 def _resume(folder: Path, args: argparse.Namespace) -> None:
-    with run_folder.lock_for_resume(folder):
+    with open_run_folder(folder, resume=True) as run:
         scene = load_scene(folder / "scene.toml")
         scene = dataclasses.replace(scene, packing_file=folder / "packing.json")
         packing = packings.load(scene.packing_file)
         plan = preflight(scene, packing, force=args.force)
-        recorder, state = open_for_resume(folder)
         _say(plan, args)
-        print(f"resuming {folder} from step {int(state.get('step', -1))}")
+        print(f"resuming {folder} from step {int(run.state.get('step', -1))}")
         try:
-            _run(scene, packing, recorder, state, args)
+            _run(scene, packing, run.recorder, run.state, args)
         except KeyboardInterrupt:
-            recorder.flush()
-            print(f"interrupted; continue with: mpfem run --resume {folder}", file=sys.stderr)
+            print(run.interrupted(), file=sys.stderr)
             raise
 
 

@@ -66,3 +66,34 @@ def test_refuses_a_used_folder_and_bad_scene(run_folder, tmp_path, capsys):
     assert main(["run", str(bad), "-o", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "unknown key(s) 'finesse' in [mesh]" in err
+
+
+def test_density_pressure_table_against_hand_interpolation():
+    """The printed table on made-up loading rows, worked by hand: 0.80 halfway between 0.78
+    and 0.82 (P 50, strain 0.02), 0.85 halfway between 0.82 and 0.88 (P 175, 0.07), 0.90 two
+    fifths from 0.88 to 0.93 (P 250 + 0.4 * 150 = 310, strain 0.12); 0.95 is the last loading
+    row, printed once as the end; 0.97 and 0.99 are never reached; release rows are ignored.
+    The text is compared exactly (the format rounds far above the interpolation's 1e-16)."""
+    from mpfem.cli_run import density_pressure_table
+
+    def row(rho, p, e, stage="load"):
+        return {"relative_density": rho, "punch_pressure_MPa": p, "true_strain": e, "stage": stage}
+
+    rows = [row(0.78, 0.0, 0.0), row(0.82, 100.0, 0.04), row(0.88, 250.0, 0.10)]
+    rows += [row(0.93, 400.0, 0.15), row(0.95, 450.0, 0.17), row(0.94, 0.0, 0.17, "release")]
+    expected = [
+        "relative density   punch pressure (MPa)   true strain",
+        "-" * 54,
+        "          0.7800                   0.00        0.0000   (start)",
+        "          0.8000                  50.00        0.0200",
+        "          0.8500                 175.00        0.0700",
+        "          0.9000                 310.00        0.1200",
+        "          0.9500                 450.00        0.1700   (end of loading)",
+    ]
+    assert density_pressure_table(rows).splitlines() == expected
+    # a curve starting past a level (0.82 > 0.80) leaves that level out
+    assert density_pressure_table(rows[1:]).splitlines()[2:4] == [
+        "          0.8200                 100.00        0.0400   (start)",
+        "          0.8500                 175.00        0.0700",
+    ]
+    assert density_pressure_table(rows[-1:]) == "no loading rows recorded"

@@ -19,6 +19,7 @@ except ModuleNotFoundError:  # Python 3.10
     import tomli as tomllib
 from mpfem.cli import main
 from mpfem.results.files import read_history
+from mpfem.results.folder import INPUTS
 from tests.cu_material import CU_MATERIAL
 
 SCENE = (
@@ -300,6 +301,87 @@ def test_sweeps_and_studies_remove_only_run_folders(tmp_path):
     with pytest.raises(FolderError, match="no .mpfem-run marker"):
         run_case(user, SCENE.replace('"p.json"', '"packing.json"'), packing, progress=None)
     assert _tree(user) == before
+
+
+def test_a_sweep_replaces_an_earlier_run_as_mpfem_run_does(old_run, tmp_path, monkeypatch):
+    """A sweep's run into a folder an earlier ``mpfem run`` left opens it as the command does
+    (open_run_folder): Ctrl-C before the new run's first checkpoint leaves the earlier run byte
+    for byte, with nothing beside it; after its first checkpoint the new run has replaced it
+    and resumes to completed; a run failing before its first checkpoint (a bad scene) replaces
+    it with its own scene and error.txt, the record of the failure (the sweep's rule)."""
+    import mpfem.compaction.run as run_module
+    from mpfem.sweep import SweepSpec, plan_runs
+    from mpfem.sweep.runs import execute_run
+
+    old, scene = old_run
+
+    def planned(friction):
+        spec = SweepSpec(
+            scene=tomllib.loads(scene.read_text()),
+            base=scene.parent,
+            vary={"contact.friction": [friction]},
+            workers=1,
+        )
+        return plan_runs(spec)[0]
+
+    def interrupted(model, program, options, log, state):
+        raise KeyboardInterrupt
+
+    def checkpoint_then_interrupt(model, program, options, log, state):
+        log.checkpoint(state.to_checkpoint())
+        raise KeyboardInterrupt
+
+    run = planned(0.3)
+    before = _tree(old)
+    monkeypatch.setattr(run_module, "run_implicit", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        execute_run(run, str(old), False, None)
+    assert _tree(old) == before
+    assert sorted(p.name for p in old.parent.iterdir()) == ["old"]
+
+    monkeypatch.setattr(run_module, "run_implicit", checkpoint_then_interrupt)
+    with pytest.raises(KeyboardInterrupt):
+        execute_run(run, str(old), False, None)
+    assert tomllib.loads((old / "scene.toml").read_text())["contact"]["friction"] == 0.3
+    assert not (old / "summary.json").exists()
+    assert sorted(p.name for p in old.parent.iterdir()) == ["old"]
+    monkeypatch.undo()
+    assert execute_run(run, str(old), True, None).status == "completed"
+
+    failed = execute_run(planned(-1.0), str(old), False, None)
+    assert failed.status == "failed" and "friction" in failed.error
+    assert (old / "error.txt").read_text().strip() == failed.error
+    assert tomllib.loads((old / "scene.toml").read_text())["contact"]["friction"] == -1.0
+    assert not (old / "history.csv").exists()
+    assert sorted(p.name for p in old.parent.iterdir()) == ["old"]
+
+
+def test_open_run_folder_wants_sealed_inputs_and_cleans_up_a_failed_start(tmp_path):
+    """open_run_folder refuses a recorder before the inputs are sealed and a seal without
+    packing.json (FolderError naming it); a new run failing before its first save leaves no
+    folder it made (keep_failed=False, mpfem run's rule) or keeps its files (keep_failed=True,
+    the sweeps' and studies' rule: the folder records the failure)."""
+    from mpfem.results.folder import FolderError
+    from mpfem.results.run_folder import open_run_folder
+
+    target = tmp_path / "new"
+    with pytest.raises(RuntimeError, match="solver broke"):
+        with open_run_folder(target) as run:
+            with pytest.raises(FolderError, match="before the run"):
+                run.recorder  # noqa: B018 (the property refuses)
+            (run.folder / "scene.toml").write_text(SCENE)
+            with pytest.raises(FolderError, match="no packing.json to seal"):
+                run.seal()
+            run.write_inputs(SCENE, b"{}")
+            assert run.recorder.folder == target and not run.saved and not run.resumed
+            raise RuntimeError("solver broke")
+    assert not target.exists()
+    with pytest.raises(RuntimeError, match="solver broke"):
+        with open_run_folder(target, keep_failed=True) as run:
+            run.write_inputs(SCENE, b"{}")
+            raise RuntimeError("solver broke")
+    kept = sorted(p.name for p in target.iterdir())
+    assert kept == sorted([".mpfem-lock", ".mpfem-run", *INPUTS])
 
 
 def test_two_runs_started_at_once_into_one_folder(tmp_path):

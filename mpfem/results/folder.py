@@ -1,5 +1,8 @@
 """A run's output folder as one unit: made by mpfem, one writer at a time, replaced atomically.
 
+These are the building blocks; every caller (``mpfem run``, sweeps, studies) opens its run
+folders with the one sequence of :func:`mpfem.results.run_folder.open_run_folder`.
+
 Every run folder that mpfem creates (``mpfem run``, sweeps, studies) holds two files of its own
 beside the outputs of :mod:`mpfem.results.files`:
 

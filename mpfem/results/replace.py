@@ -69,6 +69,10 @@ class NewRun:
         Replace an earlier run there (:func:`check_removable` decides whether it may go).
     protected : dict of str -> Path, optional
         Paths the replaced folder must not hold, by description (the scene and packing files).
+    keep_failed : bool
+        On an Exception (not a Ctrl-C) before the first save, keep what the new run wrote, in
+        the target (a replacement is swapped in): the folder then documents the failure (a
+        sweep adds its error.txt). False: remove it and keep the earlier run (``mpfem run``).
     """
 
     def __init__(
@@ -77,10 +81,12 @@ class NewRun:
         *,
         overwrite: bool = False,
         protected: dict[str, Path] | None = None,
+        keep_failed: bool = False,
     ) -> None:
         self.target = Path(target)
         self.overwrite = overwrite
         self.protected = dict(protected or {})
+        self.keep_failed = keep_failed
         self.folder = self.target
         self.saved = False
         self.replaces = False
@@ -137,18 +143,25 @@ class NewRun:
         if self.saved:
             return
         self.saved = True
-        if not self.replaces:
+        self._swap_in()
+        recorder.folder = self.folder
+
+    def _swap_in(self) -> None:
+        """Exchange the new run's hidden sibling with the target (a replacement only)."""
+        if not self.replaces or self.folder == self.target:
             return
         staging = self.folder
         exchange(staging, self.target)
-        self.folder = recorder.folder = self.target
+        self.folder = self.target
         shutil.rmtree(staging, ignore_errors=True)  # the earlier run, now under the hidden name
         self._locks.pop(0).release()
 
     def __exit__(self, exc_type, exc, traceback) -> None:
         try:
             if exc_type is not None and not self.saved:
-                if self.replaces:
+                if self.keep_failed and issubclass(exc_type, Exception):
+                    self._swap_in()
+                elif self.replaces:
                     shutil.rmtree(self.folder, ignore_errors=True)
                 else:
                     remove_run_files(self.target, self._created)

@@ -9,10 +9,11 @@ A run folder ``OUT/runs/<id>/`` is in one of these states (:func:`folder_state`)
   the checkpoint (:func:`mpfem.results.files.open_for_resume`);
 - anything else (absent, or stopped before its first checkpoint): run from scratch.
 
-A run folder is made, locked while a run writes into it, removed and resumed by
-:mod:`mpfem.results.folder`: only a folder carrying its marker is removed, a folder another
-process is writing is refused (and gets no error.txt), a resumed folder's inputs must be
-those it started with.
+A run folder is opened by :func:`mpfem.results.run_folder.open_run_folder`, as ``mpfem run``
+opens its own (the rules of :mod:`mpfem.results.folder`): only a folder carrying its marker is
+replaced (atomically, at the new run's first checkpoint), a folder another process is writing
+is refused (and gets no error.txt), a resumed folder's inputs must be those it started with.
+A run that fails before its first checkpoint leaves its inputs and error.txt in the folder.
 """
 
 from __future__ import annotations
@@ -27,8 +28,9 @@ from typing import Any
 
 import tomli_w
 
-from mpfem.results import folder as run_folder
-from mpfem.results.files import CHECKPOINT, FileRecorder, open_for_resume
+from mpfem.results.files import CHECKPOINT
+from mpfem.results.folder import FolderError
+from mpfem.results.run_folder import open_run_folder
 from mpfem.scene import load_scene
 from mpfem.sweep.errors import SweepError
 from mpfem.sweep.generate import generate_packing
@@ -121,7 +123,7 @@ def execute_run(
         summary = _run(run, folder_path, resume, say)
     except Exception as error:
         message = f"{type(error).__name__}: {error}"
-        if not isinstance(error, run_folder.FolderError):
+        if not isinstance(error, FolderError):
             atomic_write_bytes(folder_path / ERROR_FILE, (message + "\n").encode())
         say(f"failed: {message}")
         return SweepResult(
@@ -144,24 +146,21 @@ def _run(run: PlannedRun, folder: Path, resume: bool, say: Callable[[str], None]
     from mpfem.compaction import run_scene
 
     if resume:
-        if run_folder.read_marker(folder) is None and _holds_planned_inputs(run, folder):
-            run_folder.adopt(folder)  # a folder of an mpfem before markers: inputs as planned
-        with run_folder.lock_for_resume(folder):
+        # a folder of an mpfem before markers is adopted if its inputs are as planned
+        adopt = _holds_planned_inputs(run, folder)
+        with open_run_folder(folder, resume=True, adopt_unmarked=adopt) as opened:
             scene = load_scene(folder / "scene.toml")
-            recorder, state = open_for_resume(folder)
-            say(f"resuming from step {int(state.get('step', -1))}")
-            return run_scene(scene, recorder, resume=state, progress=say)
-    if folder.exists():
-        run_folder.remove(folder)
-    with run_folder.create(folder):
-        atomic_write_bytes(folder / "scene.toml", tomli_w.dumps(run.scene).encode())
-        scene = load_scene(folder / "scene.toml")
+            say(f"resuming from step {int(opened.state.get('step', -1))}")
+            return run_scene(scene, opened.recorder, resume=opened.state, progress=say)
+    with open_run_folder(folder, overwrite=True, keep_failed=True) as opened:
+        atomic_write_bytes(opened.folder / "scene.toml", tomli_w.dumps(run.scene).encode())
+        scene = load_scene(opened.folder / "scene.toml")
         if run.packing is not None:
-            atomic_write_bytes(folder / PACKING_FILE, run.packing)
+            atomic_write_bytes(opened.folder / PACKING_FILE, run.packing)
         else:
-            generate_packing(run.generate, folder / PACKING_FILE, say)
-        run_folder.seal(folder)
-        return run_scene(scene, FileRecorder(folder), resume=None, progress=say)
+            generate_packing(run.generate, opened.folder / PACKING_FILE, say)
+        opened.seal()
+        return run_scene(scene, opened.recorder, resume=None, progress=say)
 
 
 def _holds_planned_inputs(run: PlannedRun, folder: Path) -> bool:
