@@ -13,9 +13,8 @@ import packings
 import packings.io
 from mpfem.preflight import preflight
 from mpfem.progress import RunProgress
-from mpfem.results import folder as run_folder
-from mpfem.results.files import FileRecorder, open_for_resume
-from mpfem.results.replace import NewRun
+from mpfem.results.files import FileRecorder
+from mpfem.results.run_folder import open_run_folder
 from mpfem.scene import Scene, SceneError, load_scene
 
 DENSITY_LEVELS = (0.80, 0.85, 0.90, 0.95, 0.97, 0.99)
@@ -69,8 +68,8 @@ def run_command(args: argparse.Namespace) -> None:
     """Run or resume, then print the rho-P table and save the plot.
 
     Nothing is written before the scene, its packing and the preflight checks pass; the output
-    folder's rules (marker, lock, atomic replacement, checked resume) are those of
-    :mod:`mpfem.results.folder`.
+    folder is opened by :func:`mpfem.results.run_folder.open_run_folder` (marker, lock, atomic
+    replacement, checked resume: the rules of :mod:`mpfem.results.folder`).
     """
     if args.resume:
         if args.scene or args.output:
@@ -83,35 +82,30 @@ def run_command(args: argparse.Namespace) -> None:
     packing = packings.load(scene.packing_file)
     plan = preflight(scene, packing, force=args.force)
     protected = {"the scene file": Path(args.scene), "the packing file": scene.packing_file}
-    with NewRun(args.output, overwrite=args.overwrite, protected=protected) as run:
+    with open_run_folder(args.output, overwrite=args.overwrite, protected=protected) as run:
         run.write_inputs(scene.source, packings.io.dumps(packing).encode())
         _say(plan, args)
         if run.replaces and not args.quiet:
             print(f"writing beside {run.target} until the first checkpoint ({run.folder.name})")
-        recorder = run.recorder()
         try:
-            _run(scene, packing, recorder, None, args)
+            _run(scene, packing, run.recorder, None, args)
         except KeyboardInterrupt:
-            if run.saved:
-                recorder.flush()
             print(run.interrupted(), file=sys.stderr)
             raise
 
 
 def _resume(folder: Path, args: argparse.Namespace) -> None:
-    with run_folder.lock_for_resume(folder):
+    with open_run_folder(folder, resume=True) as run:
         scene = load_scene(folder / "scene.toml")
         scene = dataclasses.replace(scene, packing_file=folder / "packing.json")
         packing = packings.load(scene.packing_file)
         plan = preflight(scene, packing, force=args.force)
-        recorder, state = open_for_resume(folder)
         _say(plan, args)
-        print(f"resuming {folder} from step {int(state.get('step', -1))}")
+        print(f"resuming {folder} from step {int(run.state.get('step', -1))}")
         try:
-            _run(scene, packing, recorder, state, args)
+            _run(scene, packing, run.recorder, run.state, args)
         except KeyboardInterrupt:
-            recorder.flush()
-            print(f"interrupted; continue with: mpfem run --resume {folder}", file=sys.stderr)
+            print(run.interrupted(), file=sys.stderr)
             raise
 
 
@@ -157,23 +151,32 @@ def _run(
 
 
 def density_pressure_table(rows: list[dict]) -> str:
-    """Punch pressure (MPa) at round relative densities during loading, as text."""
+    """Punch pressure (MPa) and true strain at round relative densities during loading, as text.
+
+    The start and the end of loading are printed as recorded; between them, each level of
+    :data:`DENSITY_LEVELS` that the loading passes (above the first row, more than 1e-6 below
+    the last) at the first crossing, linear between rows
+    (:func:`mpfem.analysis.density.pressure_at_density`).
+    """
+    from mpfem.analysis.density import pressure_at_density
+
     loading = [r for r in rows if r.get("stage", "load") == "load"]
     if not loading:
         return "no loading rows recorded"
     rho = np.array([r["relative_density"] for r in loading], dtype=float)
     pressure = np.array([r["punch_pressure_MPa"] for r in loading], dtype=float)
     strain = np.array([r["true_strain"] for r in loading], dtype=float)
+    # the start and the last row are printed as such, not as levels
+    levels = [level for level in DENSITY_LEVELS if rho[0] < level <= rho[-1] - 1e-6]
     lines = ["relative density   punch pressure (MPa)   true strain", "-" * 54]
     lines.append(f"{rho[0]:16.4f}   {pressure[0]:20.2f}   {strain[0]:11.4f}   (start)")
-    for level in DENSITY_LEVELS:
-        k = np.flatnonzero(rho >= level)
-        if k.size == 0 or k[0] == 0 or level > rho[-1] - 1e-6:  # the last row is printed below
-            continue
-        i = k[0]
-        w = (level - rho[i - 1]) / (rho[i] - rho[i - 1])
-        p = pressure[i - 1] + w * (pressure[i] - pressure[i - 1])
-        e = strain[i - 1] + w * (strain[i] - strain[i - 1])
+    at_levels = zip(
+        levels,
+        pressure_at_density(rho, pressure, levels),
+        pressure_at_density(rho, strain, levels),
+        strict=True,
+    )
+    for level, p, e in at_levels:
         lines.append(f"{level:16.4f}   {p:20.2f}   {e:11.4f}")
     lines.append(f"{rho[-1]:16.4f}   {pressure[-1]:20.2f}   {strain[-1]:11.4f}   (end of loading)")
     return "\n".join(lines)
