@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from cu_material import CU_MATERIAL
+from cu_material import CU, cu_scene
 
 import packings
 from mpfem.compaction import LoadingProgram, build_model, parse_options
@@ -20,23 +20,7 @@ from mpfem.contact import (
     tributary_lengths,
 )
 from mpfem.element import QuadState, fbar_quad_forces
-from mpfem.material import PowerLaw
-from mpfem.scene import SceneError, parse_scene
-
-CU = PowerLaw(120000.0, 0.3, 448.0, 0.126)
-
-SCENE = (
-    """
-[packing]
-file = "p.json"
-"""
-    + CU_MATERIAL
-    + """[loading]
-{loading}
-[solver]
-kind = "implicit"
-"""
-)
+from mpfem.scene import SceneError
 
 
 def test_unknown_solver_option_is_refused_by_name():
@@ -92,7 +76,7 @@ def test_fbar_element_frequency_is_below_the_stable_step_bound():
     element's small-strain tangent) stays below (2 / dt_e)^2, the central-difference limit. By
     the element eigenvalue inequality the assembled mesh's largest frequency is then below the
     largest element bound. A bound, no tolerance (the worst ratio seen is about 0.97)."""
-    law = PowerLaw(120000.0, 0.3, 448.0, 0.126)
+    law = CU.law
     params = law.pack()[None, :]
     elements = np.array([[0, 1, 2, 3]])
     density = 8.96e-9
@@ -115,7 +99,7 @@ def test_fbar_element_frequency_is_below_the_stable_step_bound():
 def test_target_density_is_an_exact_punch_travel():
     """rho = A_s / (W h) is the box measure, so rho_target gives h = A_s / (W rho) exactly
     (to round-off, 1e-12 relative)."""
-    scene = parse_scene(SCENE.format(loading="target_density = 0.9\npunch_speed = 2.0"))
+    scene = cu_scene(loading={"target_density": 0.9, "punch_speed": 2.0})
     program = LoadingProgram.from_scene(scene, 4.0, 12.0, 4.0, 2.0)
     height = 4.0 - program.target_displacement
     assert 12.0 / (4.0 * height) == pytest.approx(0.9, rel=1e-12)
@@ -131,13 +115,12 @@ def test_punch_speed_default_depends_on_the_solver():
     from mpfem.compaction.model import nominal_speed
 
     def scene(kind, loading):
-        text = SCENE.format(loading=loading).replace('kind = "implicit"', f'kind = "{kind}"')
-        return parse_scene(text)
+        return cu_scene(loading=loading, solver={"kind": kind})
 
-    assert scene("explicit", "target_density = 0.9").loading.punch_speed is None
-    assert nominal_speed(scene("explicit", "target_density = 0.9")) == 2000.0
-    assert nominal_speed(scene("implicit", "target_density = 0.9")) == 10.0
-    given = "target_density = 0.9\npunch_speed = 10.0"
+    assert scene("explicit", {"target_density": 0.9}).loading.punch_speed is None
+    assert nominal_speed(scene("explicit", {"target_density": 0.9})) == 2000.0
+    assert nominal_speed(scene("implicit", {"target_density": 0.9})) == 10.0
+    given = {"target_density": 0.9, "punch_speed": 10.0}
     assert nominal_speed(scene("explicit", given)) == 10.0
     assert nominal_speed(scene("implicit", given)) == 10.0
 
@@ -145,7 +128,7 @@ def test_punch_speed_default_depends_on_the_solver():
 def test_pressure_target_alone_caps_the_travel_at_full_density():
     """With only target_pressure the punch may travel until the solid fills the die:
     h = A_s / W (rho = 1), here 12 / 4 = 3 mm of a 4 mm cavity, so 1 mm of travel (exact)."""
-    scene = parse_scene(SCENE.format(loading="target_pressure = 800.0\npunch_speed = 2.0"))
+    scene = cu_scene(loading={"target_pressure": 800.0, "punch_speed": 2.0})
     program = LoadingProgram.from_scene(scene, 4.0, 12.0, 4.0, 2.0)
     assert program.target_displacement == pytest.approx(1.0, rel=1e-12)
     assert program.target_pressure == 800.0
@@ -154,10 +137,11 @@ def test_pressure_target_alone_caps_the_travel_at_full_density():
 def test_displacement_curve_end_time_inverts_the_curve():
     """A piecewise-linear curve reaches the target travel at the linearly interpolated time:
     curve (0, 0), (1 ms, 0.2 mm), (2 ms, 0.525 mm), target 0.4 mm -> t = 1 + 0.2/0.325 ms."""
-    loading = (
-        "punch_displacement = 0.4\ndisplacement_curve = [[0.0, 0.0], [0.001, 0.2], [0.002, 0.525]]"
-    )
-    scene = parse_scene(SCENE.format(loading=loading))
+    loading = {
+        "punch_displacement": 0.4,
+        "displacement_curve": [[0.0, 0.0], [0.001, 0.2], [0.002, 0.525]],
+    }
+    scene = cu_scene(loading=loading)
     program = LoadingProgram.from_scene(scene, 2.44, 3.0, 2.0, 0.2625)
     expected = 0.001 + 0.001 * 0.2 / 0.325
     assert program.load_end_time() == pytest.approx(expected, rel=1e-12)
@@ -280,7 +264,7 @@ def test_bulk_viscosity_of_uniform_compression():
 
 def test_scene_material_missing_from_packing_materials_is_named():
     """A packing label without a [materials] table is a SceneError naming the label."""
-    scene = parse_scene(SCENE.format(loading="target_density = 0.9"))
+    scene = cu_scene(loading={"target_density": 0.9})
     packing = packings.tetragonal(n=4, diameter=2.0, material="Fe")
     with pytest.raises(SceneError, match="'Fe'"):
         build_model(scene, packing)
@@ -292,10 +276,11 @@ def test_punch_friction_is_its_own_pair(tmp_path):
     packings.save(
         packings.lattice.tetragonal(n=1, diameter=2.0, material="Cu"), tmp_path / "p.json"
     )
-    loading = "target_density = 0.9"
-    base = SCENE.format(loading=loading)
-    rough = parse_scene(base + "[contact]\nfriction = 0.3\n", tmp_path)
-    smooth = parse_scene(base + "[contact]\nfriction = 0.3\npunch_friction = 0.0\n", tmp_path)
+    loading = {"target_density": 0.9}
+    rough = cu_scene(tmp_path / "p.json", loading=loading, contact={"friction": 0.3})
+    smooth = cu_scene(
+        tmp_path / "p.json", loading=loading, contact={"friction": 0.3, "punch_friction": 0.0}
+    )
     packing = packings.load(tmp_path / "p.json")
     model = build_model(rough, packing)
     assert model.punch_friction is model.settings.particle_friction
@@ -309,4 +294,4 @@ def test_punch_friction_is_its_own_pair(tmp_path):
     assert names == ["left_wall", "right_wall", "bottom_punch", "top_punch"]
     assert [die.pair_names[k] for k in die.pair] == ["wall", "wall", "punch", "punch"]
     with pytest.raises(SceneError, match="punch_friction"):
-        parse_scene(base + "[contact]\npunch_friction = -0.1\n", tmp_path)
+        cu_scene(tmp_path / "p.json", loading=loading, contact={"punch_friction": -0.1})
