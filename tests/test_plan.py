@@ -1,10 +1,12 @@
 """``mpfem plan``: mesh sizes, travel, step counts and the explicit step agree with the solver."""
 
 import math
+import sys
 
 import numpy as np
 import pytest
-from cu_material import CU_MATERIAL
+import tomli_w
+from cu_material import cu_scene
 
 import packings
 from mpfem import plan
@@ -12,39 +14,30 @@ from mpfem.cli import main
 from mpfem.compaction import LoadingProgram, build_model, parse_options, run_compaction
 from mpfem.compaction.dynamics import element_time_steps
 from mpfem.results import MemoryRecorder
-from mpfem.scene import parse_scene
 
-SCENE = (
-    """
-[packing]
-file = "p.json"
-"""
-    + CU_MATERIAL
-    + """[contact]
-friction = 0.2
-[mesh]
-fineness = {fineness}
-kind = "{mesh}"
-[loading]
-{target}
-punch_speed = 1000.0
-hold_time = {hold}
-unload = false
-[solver]
-kind = "{kind}"
-{options}
-"""
-)
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover - Python 3.10
+    import tomli as tomllib
 
 
 def scene(
-    kind="implicit", fineness=8, target="target_density = 0.85", hold=0.0, options="", mesh=""
-):
-    text = SCENE.format(
-        kind=kind, fineness=fineness, target=target, hold=hold, options=options,
-        mesh=mesh or "structured",
-    )  # fmt: skip
-    return parse_scene(text)
+    kind="implicit", fineness=8, target=None, hold=0.0, options=None, mesh="structured",
+    rotation=None, packing="p.json",
+):  # fmt: skip
+    """The Cu test scene: friction 0.2, ``target`` (a [loading] stop, default target density
+    0.85) at 1000 mm/s, ``hold`` s, no unloading; ``options`` the solver's keys."""
+    mesh_table = {"fineness": fineness, "kind": mesh}
+    if rotation is not None:
+        mesh_table["rotation"] = rotation
+    loading = {"punch_speed": 1000.0, "hold_time": hold, "unload": False}
+    return cu_scene(
+        packing,
+        contact={"friction": 0.2},
+        mesh=mesh_table,
+        loading={**(target or {"target_density": 0.85}), **loading},
+        solver={"kind": kind, **(options or {})},
+    )
 
 
 def mixed_packing() -> packings.Packing:
@@ -84,7 +77,7 @@ def test_mesh_sizes_equal_the_solver_model(mesh_kind, fineness):
     assert sizes.smallest_element_size == pytest.approx((length * c_d).min(), rel=1e-12)
 
 
-@pytest.mark.parametrize("options", ["", "target_time_step = 5e-8", "mass_scaling = 4.0"])
+@pytest.mark.parametrize("options", [{}, {"target_time_step": 5e-8}, {"mass_scaling": 4.0}])
 def test_explicit_step_is_the_solvers_first_step(options):
     """The planned explicit step equals the step the solver takes first (same function on the
     same model, mass scaling included): equal to 1e-12."""
@@ -92,9 +85,7 @@ def test_explicit_step_is_the_solvers_first_step(options):
     packing = packings.tetragonal(n=4, diameter=2.0, material="Cu")
     result = plan.plan_scene(the_scene, packing)
     recorder = MemoryRecorder()
-    changed = parse_scene(
-        the_scene.source.replace('kind = "explicit"', 'kind = "explicit"\nmax_steps = 1')
-    )
+    changed = scene(kind="explicit", fineness=6, options={**options, "max_steps": 1})
     summary = run_compaction(changed, packing, recorder, progress=None)
     assert summary["final"]["step"] == 1
     assert result.time_step == pytest.approx(summary["final"]["time_s"], rel=1e-12)
@@ -121,10 +112,12 @@ def test_travel_of_pressure_and_curve_targets():
     """A pressure target travels at most to full density, h0 - A_s / W (upper bound); a
     displacement curve that stops short of it ends at its last point (0.3 mm at 2e-3 s)."""
     packing = packings.tetragonal(n=4, diameter=2.0, material="Cu")
-    pressure = plan.plan_scene(scene(target="target_pressure = 300.0"), packing)
+    pressure = plan.plan_scene(scene(target={"target_pressure": 300.0}), packing)
     assert pressure.travel == pytest.approx(4.0 - pressure.mesh.solid_area / 4.0, rel=1e-12)
     assert "upper bound" in pressure.travel_basis
-    curve = scene(target="punch_displacement = 0.5\ndisplacement_curve = [[0.0, 0.0], [2e-3, 0.3]]")
+    curve = scene(
+        target={"punch_displacement": 0.5, "displacement_curve": [[0.0, 0.0], [2e-3, 0.3]]}
+    )
     result = plan.plan_scene(curve, packing)
     assert (result.travel, result.loading_time) == pytest.approx((0.3, 2e-3), rel=1e-12)
 
@@ -160,7 +153,7 @@ def test_upper_wall_time_for_large_increments():
     assert default.wall_time_upper == pytest.approx(
         default.wall_time * plan.LARGE_INCREMENT_WALL_RATIO, rel=1e-12
     )
-    small = plan.plan_scene(scene(options="max_increment = 0.01"), packing)  # h0 = 4 mm
+    small = plan.plan_scene(scene(options={"max_increment": 0.01}), packing)  # h0 = 4 mm
     assert small.wall_time_upper is None
 
 
@@ -171,7 +164,7 @@ def test_implicit_count_matches_an_easy_run():
     above the default easy limit of 6, so the scene sets easy_iterations = 10 and the test checks
     that every increment stayed within it (another BLAS may change an iteration or two)."""
     the_scene = scene(
-        fineness=6, target="target_density = 0.80", hold=0.01, options="easy_iterations = 10"
+        fineness=6, target={"target_density": 0.80}, hold=0.01, options={"easy_iterations": 10}
     )
     packing = packings.tetragonal(n=4, diameter=2.0, material="Cu")
     result = plan.plan_scene(the_scene, packing)
@@ -227,7 +220,7 @@ def test_command_prints_and_refuses_bad_scenes(tmp_path, capsys):
     missing file and a bad --accuracy are one-line errors with exit status 2."""
     packings.save(packings.tetragonal(n=4, diameter=2.0, material="Cu"), tmp_path / "p.json")
     good = tmp_path / "s.toml"
-    good.write_text(scene(fineness=8).source)
+    good.write_text(scene(fineness=8, packing=tmp_path / "p.json").to_toml(base=tmp_path))
     assert main(["plan", str(good)]) == 0
     out = capsys.readouterr().out
     assert "4 particles" in out and "ESTIMATE (implicit)" in out and "basis:" in out
@@ -237,7 +230,8 @@ def test_command_prints_and_refuses_bad_scenes(tmp_path, capsys):
     # fineness 8 gets rotation 0: the lattice note is printed; a turned mesh gets none
     assert "is a tetragonal lattice and [mesh] rotation is 0" in out
     turned = tmp_path / "t.toml"
-    turned.write_text(scene(fineness=8).source.replace("[mesh]", "[mesh]\nrotation = 0.25"))
+    turned_scene = scene(fineness=8, rotation=0.25, packing=tmp_path / "p.json")
+    turned.write_text(turned_scene.to_toml(base=tmp_path))
     assert main(["plan", str(turned)]) == 0
     out = capsys.readouterr().out
     assert "lattice and [mesh] rotation" not in out
@@ -247,13 +241,15 @@ def test_command_prints_and_refuses_bad_scenes(tmp_path, capsys):
     # turned lattice meshes are chiral: said for an explicit run only
     assert "turn the discs collectively" not in out
     explicit = tmp_path / "e.toml"
-    explicit.write_text(
-        scene(kind="explicit", fineness=8).source.replace("[mesh]", "[mesh]\nrotation = 0.25")
-    )
+    explicit_scene = scene(kind="explicit", fineness=8, rotation=0.25, packing=tmp_path / "p.json")
+    explicit.write_text(explicit_scene.to_toml(base=tmp_path))
     assert main(["plan", str(explicit)]) == 0
     assert "explicit runs\n  turn the discs collectively" in capsys.readouterr().out
     bad = tmp_path / "bad.toml"
-    bad.write_text(scene().source.replace("[mesh]", "[mesh]\nresolution = 3"))
+    # an unknown key only a scene file can hold: written into the built scene's tables
+    tables = tomllib.loads(scene(packing=tmp_path / "p.json").to_toml(base=tmp_path))
+    tables["mesh"]["resolution"] = 3
+    bad.write_text(tomli_w.dumps(tables))
     for argv in (["plan", str(bad)], ["plan", str(tmp_path / "none.toml")],
                  ["plan", str(good), "--accuracy", "2"]):  # fmt: skip
         assert main(argv) == 2
@@ -267,20 +263,21 @@ def test_plan_of_a_mirror_walled_packing(tmp_path, capsys):
     note says half discs cannot be turned (no rotation suggested for them); an odd core
     division count is a one-line error naming the even choices."""
     packing = packings.hcp_mirror(2, 2, 2.0, material="Cu")
-    the_scene = parse_scene(scene(fineness=12).source.replace("[mesh]", "[mesh]\nrotation = 0.0"))
+    the_scene = scene(fineness=12, rotation=0.0)
     sizes, model = plan.mesh_sizes(the_scene, packing), build_model(the_scene, packing)
     assert (sizes.n_elements, sizes.n_nodes) == (model.mesh.n_elements, model.mesh.n_nodes)
     assert sizes.solid_area == pytest.approx(model.solid_area, rel=1e-12)
     packings.save(packing, tmp_path / "p.json")
-    (tmp_path / "s.toml").write_text(the_scene.source.replace("0.85", "0.95"))
+    dense = {"target_density": 0.95}
+    dense_scene = scene(fineness=12, rotation=0.0, target=dense, packing=tmp_path / "p.json")
+    (tmp_path / "s.toml").write_text(dense_scene.to_toml(base=tmp_path))
     assert main(["plan", str(tmp_path / "s.toml")]) == 0
     out = capsys.readouterr().out
     assert "half discs on mirror walls cannot be turned" in out
     assert "is a hcp lattice (mirror walls); its column cell" in out
     assert "rotation 0.25:" not in out
-    (tmp_path / "odd.toml").write_text(
-        the_scene.source.replace("0.85", "0.95").replace("fineness = 12", "fineness = 10")
-    )
+    odd = scene(fineness=10, rotation=0.0, target=dense, packing=tmp_path / "p.json")
+    (tmp_path / "odd.toml").write_text(odd.to_toml(base=tmp_path))
     assert main(["plan", str(tmp_path / "odd.toml")]) == 2
     assert "even m (e.g. 8, 12, 16, 20, 24)" in capsys.readouterr().err
 
@@ -293,12 +290,12 @@ def test_target_just_above_the_start_of_the_scenes_mesh_is_planned(tmp_path, cap
     0.77 exactly: h0 - A_s / (W 0.77), 1e-9 relative) and says why no suggestion is costed."""
     packing = packings.tetragonal(n=4, diameter=2.0, material="Cu")
     packings.save(packing, tmp_path / "p.json")
-    the_scene = scene(fineness=8, target="target_density = 0.77")
+    the_scene = scene(fineness=8, target={"target_density": 0.77}, packing=tmp_path / "p.json")
     model = build_model(the_scene, packing)
     start = model.solid_area / (model.width * model.initial_height)
     assert 0.765 < start < 0.77
     LoadingProgram.from_scene(the_scene, model.initial_height, model.solid_area, model.width, 1.0)
-    (tmp_path / "s.toml").write_text(the_scene.source)
+    (tmp_path / "s.toml").write_text(the_scene.to_toml(base=tmp_path))
     assert main(["plan", str(tmp_path / "s.toml")]) == 0
     out = capsys.readouterr().out
     travel = model.initial_height - model.solid_area / (model.width * 0.77)
@@ -319,10 +316,11 @@ def test_explicit_plan_of_a_huge_packing_is_refused_before_building(tmp_path, ca
     monkeypatch.setattr(mpfem.preflight, "available_memory", lambda: 1e8)
     monkeypatch.setattr(plan, "build_model", no_building)
     packings.save(packings.tetragonal(n=4, diameter=2.0, material="Cu"), tmp_path / "p.json")
-    (tmp_path / "e.toml").write_text(scene(kind="explicit").source)
+    folder = {"packing": tmp_path / "p.json"}
+    (tmp_path / "e.toml").write_text(scene(kind="explicit", **folder).to_toml(base=tmp_path))
     assert main(["plan", str(tmp_path / "e.toml")]) == 2
     err = capsys.readouterr().err
     assert "planning this explicit run builds its model (192 elements)" in err
     assert "and 0.1 GB is available" in err and err.count("\n") == 1
-    (tmp_path / "i.toml").write_text(scene().source)
+    (tmp_path / "i.toml").write_text(scene(**folder).to_toml(base=tmp_path))
     assert main(["plan", str(tmp_path / "i.toml")]) == 0
