@@ -11,30 +11,21 @@ from mpfem.compaction import run_compaction
 from mpfem.compaction.loading import LoadingProgram
 from mpfem.progress import LineProgress, RunProgress, format_duration, stage_fraction
 from mpfem.results.recorder import MemoryRecorder
-from mpfem.scene import parse_scene
-from tests.cu_material import CU_MATERIAL
+from mpfem.scene import Scene
+from tests.cu_material import cu_scene
 
-SCENE = (
-    """
-[packing]
-file = "p.json"
-"""
-    + CU_MATERIAL
-    + """
-[contact]
-friction = 0.2
-[mesh]
-fineness = 6
-[loading]
-target_density = 0.85
-punch_speed = 1.0
-hold_time = 0.1
-unload = true
-[solver]
-kind = "implicit"
-max_increment = 0.2
-"""
-)
+
+def _scene(packing_file="p.json") -> Scene:
+    """The Cu load-hold-release scene every test here runs (implicit, fineness 6)."""
+    return cu_scene(
+        packing_file,
+        contact={"friction": 0.2},
+        mesh={"fineness": 6},
+        loading={
+            "target_density": 0.85, "punch_speed": 1.0, "hold_time": 0.1, "unload": True,
+        },
+        solver={"kind": "implicit", "max_increment": 0.2},
+    )  # fmt: skip
 
 
 def _program(**loading) -> LoadingProgram:
@@ -96,7 +87,7 @@ def test_a_run_writes_status_lines_not_a_line_per_step(packing):
     lines: list[str] = []
     recorder = MemoryRecorder()
     sink = LineProgress(lines.append, interval=1e9)
-    run_compaction(parse_scene(SCENE), packing, recorder, progress=sink)
+    run_compaction(_scene(), packing, recorder, progress=sink)
     assert len(recorder.rows) > 10
     status = [line for line in lines if not line.startswith("warning")]
     assert len(status) <= 6
@@ -118,7 +109,7 @@ def test_bar_on_a_terminal_and_log_file(packing, tmp_path):
     bar = RunProgress("auto", stream=terminal)
     assert bar.mode == "bar"
     try:
-        run_compaction(parse_scene(SCENE), packing, MemoryRecorder(), progress=bar)
+        run_compaction(_scene(), packing, MemoryRecorder(), progress=bar)
     finally:
         bar.close()
     shown = terminal.getvalue()
@@ -128,7 +119,7 @@ def test_bar_on_a_terminal_and_log_file(packing, tmp_path):
     quiet_stream = io.StringIO()
     quiet = RunProgress("quiet", stream=quiet_stream, log_file=str(log), interval=0.0)
     try:
-        run_compaction(parse_scene(SCENE), packing, MemoryRecorder(), progress=quiet)
+        run_compaction(_scene(), packing, MemoryRecorder(), progress=quiet)
     finally:
         quiet.close()
     assert quiet_stream.getvalue() == ""
@@ -150,7 +141,7 @@ def test_command_line_quiet_with_a_log_file(packing, tmp_path, capsys):
     from mpfem.cli import main
 
     packings.save(packing, tmp_path / "p.json")
-    (tmp_path / "scene.toml").write_text(SCENE)
+    (tmp_path / "scene.toml").write_text(_scene(tmp_path / "p.json").to_toml(base=tmp_path))
     log = tmp_path / "run.log"
     argv = ["run", str(tmp_path / "scene.toml"), "-o", str(tmp_path / "out")]
     assert main([*argv, "--quiet", "--log", str(log)]) == 0
