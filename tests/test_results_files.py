@@ -225,13 +225,9 @@ def test_checkpoint_without_solver_arrays_is_a_resume_error():
     import packings
     from mpfem.compaction import run_compaction
     from mpfem.results.recorder import MemoryRecorder
-    from mpfem.scene import parse_scene
-    from tests.cu_material import CU_MATERIAL
+    from tests.cu_material import cu_scene
 
-    scene = parse_scene(
-        '[packing]\nfile = "p.json"\n' + CU_MATERIAL + "[mesh]\nfineness = 6\n"
-        "[loading]\ntarget_density = 0.85\n"
-    )
+    scene = cu_scene(mesh={"fineness": 6}, loading={"target_density": 0.85})
     packing = packings.tetragonal(n=1, diameter=2.0, material="Cu")
     with pytest.raises(ResumeError, match="the checkpoint lacks 'contacts.body_multiplier'"):
         run_compaction(scene, packing, MemoryRecorder(), resume={"step": np.array(3)})
