@@ -1,9 +1,11 @@
 """Flow-stress laws: parameter validation, closed-form flow stress, kernel vs NumPy."""
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
+from cu_material import CU as CU_MATERIAL
 
 from mpfem.material import (
     JohnsonCook,
@@ -13,19 +15,12 @@ from mpfem.material import (
     PowerLaw,
     flow_stress_kernel,
 )
+from mpfem.scene import paper_material
 
-# Ti-6Al-4V of paper ti64-hvc-2d3d (materials.toml), E in MPa.
-TI64 = {
-    "youngs_modulus": 112e3,
-    "poisson_ratio": 0.34,
-    "yield_stress": 870.0,
-    "hardening_coefficient": 632.0,
-    "hardening_exponent": 0.45,
-    "rate_sensitivity": 0.032,
-    "reference_strain_rate": 1e-3,
-}
-# Cu of paper cu-packings-2d.
-CU = {"youngs_modulus": 120e3, "poisson_ratio": 0.30, "strength_coefficient": 448.0}
+# The papers' laws, from their one copy (mpfem/data/materials.toml; MPa, 1/s): the Cu of
+# cu-packings-2d (power law) and the Ti-6Al-4V of ti64-hvc-2d3d (Johnson-Cook).
+CU = CU_MATERIAL.law
+TI64 = paper_material("ti64-hvc-2d3d", "Ti64").law
 
 
 def all_laws():
@@ -33,9 +28,9 @@ def all_laws():
     return [
         PerfectlyPlastic(100e3, 0.3, 250.0),
         LinearHardening(100e3, 0.3, 250.0, 1500.0),
-        PowerLaw(**CU, hardening_exponent=0.126),
-        PowerLaw(**CU, hardening_exponent=0.126, rate_coefficient=20.0, rate_exponent=0.2),
-        JohnsonCook(**TI64),
+        CU,
+        replace(CU, rate_coefficient=20.0, rate_exponent=0.2),
+        TI64,
     ]
 
 
@@ -80,7 +75,7 @@ def test_power_law_initial_yield_strain_meets_elastic_line():
 
     Tolerance 1e-12 relative: one power and one division in float64.
     """
-    law = PowerLaw(**CU, hardening_exponent=0.126)
+    law = CU
     eps0 = law.initial_yield_strain
     assert law.youngs_modulus * eps0 == pytest.approx(448.0 * eps0**0.126, rel=1e-12)
     assert float(law.flow_stress(0.0)) == pytest.approx(law.youngs_modulus * eps0, rel=1e-12)
@@ -92,7 +87,7 @@ def test_johnson_cook_rate_factor_and_floor():
 
     Tolerance 1e-13 relative: a handful of float64 operations.
     """
-    law = JohnsonCook(**TI64)
+    law = TI64
     ebar = 0.3
     static = 870.0 + 632.0 * 0.3**0.45
     expected_fast = static * (1.0 + 0.032 * math.log(10.0))
@@ -108,7 +103,7 @@ def test_power_law_rate_term():
 
     Tolerance 1e-13 relative: a handful of float64 operations.
     """
-    law = PowerLaw(**CU, hardening_exponent=0.126, rate_coefficient=20.0, rate_exponent=0.2)
+    law = replace(CU, rate_coefficient=20.0, rate_exponent=0.2)
     eps0 = (448.0 / 120e3) ** (1.0 / (1.0 - 0.126))
     expected = 448.0 * (eps0 + 0.2) ** 0.126 + 20.0 * 50.0**0.2
     assert float(law.flow_stress(0.2, 50.0)) == pytest.approx(expected, rel=1e-13)
@@ -136,10 +131,10 @@ def test_flow_stress_kernel_matches_numpy_and_its_slope(law):
 
 def test_pack_layout():
     """pack() writes [law_id, E, nu, p0..p5] as documented in kernels.py; exact values."""
-    law = JohnsonCook(**TI64)
+    law = TI64
     expected = [3.0, 112e3, 0.34, 870.0, 632.0, 0.45, 0.032, 1e-3, 0.0]
     np.testing.assert_array_equal(law.pack(), expected)
-    power = PowerLaw(**CU, hardening_exponent=0.126)
+    power = CU
     packed = power.pack()
     assert packed.shape == (9,) and packed.dtype == np.float64
     np.testing.assert_array_equal(
@@ -153,7 +148,7 @@ def test_pack_layout():
 
 def test_flow_stress_refuses_negative_strain():
     """Negative ebar or ebardot is refused with a ValueError naming the quantity."""
-    law = JohnsonCook(**TI64)
+    law = TI64
     with pytest.raises(ValueError, match="equivalent plastic strain ebar"):
         law.flow_stress(-0.1)
     with pytest.raises(ValueError, match="strain rate ebardot"):

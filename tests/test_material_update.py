@@ -1,6 +1,7 @@
 """Finite-strain stress update: flow curve, volume, rotation, consistent tangent, NumPy twin."""
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -18,7 +19,6 @@ from mpfem.material import (
     JohnsonCook,
     LinearHardening,
     PointState,
-    PowerLaw,
     stress_update,
 )
 from mpfem.material.flow_stress import flow_stress_kernel
@@ -72,8 +72,8 @@ def plane_strain_compression(law, n_increments, true_strain, strain_rate):
     ("law", "minimum_volume_loss"),
     [
         (LinearHardening(100e3, 0.3, 250.0, 1500.0), 0.012),
-        (PowerLaw(**CU, hardening_exponent=0.126), 0.002),
-        (JohnsonCook(**TI64), 0.009),
+        (CU, 0.002),
+        (TI64, 0.009),
     ],
     ids=["LinearHardening", "PowerLaw", "JohnsonCook"],
 )
@@ -140,7 +140,7 @@ def pre_stressed_state(law):
 
 @pytest.mark.parametrize(
     "law",
-    [PowerLaw(**CU, hardening_exponent=0.126), JohnsonCook(**TI64)],
+    [CU, TI64],
     ids=lambda law: type(law).__name__,
 )
 def test_rigid_rotation_rotates_stress(law):
@@ -282,7 +282,7 @@ def return_cases(law, n, rng):
         *all_laws(),
         JohnsonCook(112e3, 0.34, 300.0, 632.0, 2.0, 0.1, 1e-3),
         JohnsonCook(112e3, 0.34, 870.0, 632.0, 0.45, 1e-4, 1e-3),
-        PowerLaw(**CU, hardening_exponent=0.126, rate_coefficient=1.0, rate_exponent=0.01),
+        replace(CU, rate_coefficient=1.0, rate_exponent=0.01),
     ],
     ids=lambda law: type(law).__name__,
 )
@@ -318,7 +318,7 @@ def test_return_solves_cauchy_yield_condition(law):
 
 def test_batch_equals_single_points():
     """stress_update on (n, 2, 2) equals n single-point calls exactly (same kernel, same order)."""
-    law = JohnsonCook(**TI64)
+    law = TI64
     cases = random_increments(3, 5, law)
     state = PointState(np.array([c[0] for c in cases]), np.array([c[1] for c in cases]))
     f = np.array([c[2] for c in cases])
@@ -338,7 +338,7 @@ def test_johnson_cook_point_update_uses_strain_rate():
     return solves its equation to < 1e-14; the rest is round-off), with d ebar / dt well above
     ebardot0 so the rate term is active.
     """
-    law = JohnsonCook(**TI64)
+    law = TI64
     state = PointState.initial()
     dt = 1e-4
     sigma, _, new_state = stress_update(law, np.diag([1.02, 0.97]), state, dt, False)
