@@ -2,10 +2,10 @@
 
 The quick size presses 32 equal discs (d = 1 mm, 16 soft + 16 hard: 25.5 wt% soft), natural
 and vibrated packings of the same seed, fineness 6, explicit (2000 mm/s, mass scaling to a
-3e-8 s step), to 200 MPa, holds 0.1 ms and releases. Each test names the statement of
-../shared/reference/reported_trends.md it checks (stated for 3D spheres; a 2D study checks what
-carries over). Statements the quick size does not reproduce are expected failures with the
-reason found (studies/feal_2d/README.md).
+3e-8 s step), to 200 MPa, holds 0.1 ms and releases. Each test quotes the statement of the
+paper it checks (stated for 3D spheres; a 2D study checks what carries over). Statements the
+quick size does not reproduce are expected failures with the reason found
+(studies/feal_2d/README.md).
 """
 
 import pytest
