@@ -14,44 +14,31 @@ with increments of h0 / 400 = 0.01 mm, pressed to rho = 0.95 (about 5 s per run)
 
 import numpy as np
 import pytest
-from cu_material import CU_MATERIAL
+from cu_material import cu_scene
 
 import packings
 from mpfem.compaction import run_compaction
 from mpfem.results import MemoryRecorder
-from mpfem.scene import parse_scene
+from mpfem.scene import Scene
 
-SCENE = (
-    """
-[packing]
-file = "unused.json"
-"""
-    + CU_MATERIAL
-    + """[contact]
-friction = 0.2
-wall_friction = 0.0
-[mesh]
-fineness = 12
-rotation = {rotation}
-[loading]
-target_density = 0.95
-punch_speed = 1.0
-unload = false
-[solver]
-kind = "implicit"
-max_increment = 0.01
-[output]
-record_every = 1
-fields_every = 100000
-"""
-)
+
+def _scene(rotation: float) -> Scene:
+    """The module docstring's scene, its meshes turned by ``rotation`` node spacings."""
+    return cu_scene(
+        "unused.json",
+        contact={"friction": 0.2, "wall_friction": 0.0},
+        mesh={"fineness": 12, "rotation": rotation},
+        loading={"target_density": 0.95, "punch_speed": 1.0, "unload": False},
+        solver={"kind": "implicit", "max_increment": 0.01},
+        output={"record_every": 1, "fields_every": 100000},
+    )
 
 
 def _slope_ratio(rotation: float) -> float:
     """Largest over median dP/drho between increments at rho 0.80-0.95 (a step's signature)."""
     recorder = MemoryRecorder()
     packing = packings.tetragonal(n=4, diameter=2.0, material="Cu")
-    run_compaction(parse_scene(SCENE.format(rotation=rotation)), packing, recorder, progress=None)
+    run_compaction(_scene(rotation), packing, recorder, progress=None)
     rho = recorder.column("relative_density")
     pressure = recorder.column("punch_pressure_MPa")
     rows = np.flatnonzero((rho > 0.80) & (rho < 0.95))

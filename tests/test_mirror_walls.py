@@ -4,7 +4,7 @@ import json
 
 import numpy as np
 import pytest
-from cu_material import CU_MATERIAL
+from cu_material import cu_scene
 
 import packings
 from mpfem.compaction import run_compaction
@@ -13,7 +13,7 @@ from mpfem.mesh import mesh_packing
 from mpfem.mesh.disc import MeshParameterError, half_unit_disc, structured_unit_disc
 from mpfem.mesh.topology import quad_signed_areas
 from mpfem.results import MemoryRecorder
-from mpfem.scene import SceneError, parse_scene
+from mpfem.scene import Scene, SceneError
 from packings.io import dumps, from_dict
 from packings.model import Die, Packing, PackingError
 
@@ -113,36 +113,25 @@ def test_mesh_of_a_mirror_packing():
             mesh_packing(p, **kwargs)
 
 
-SCENE = (
-    """
-[packing]
-file = "unused.json"
-"""
-    + CU_MATERIAL
-    + """[contact]
-friction = 0.0
-wall_friction = {wall_friction}
-[mesh]
-fineness = 8
-rotation = 0.0
-[loading]
-target_density = 0.95
-punch_speed = {speed}
-unload = false
-[solver]
-kind = "{kind}"
-{solver}
-[output]
-record_every = 1
-fields_every = 100000
-"""
-)
-IMPLICIT = ("implicit", 1.0, "initial_increment = 0.005\nmax_increment = 0.005")
-EXPLICIT = ("explicit", 2000.0, "")
+def _scene(kind: str, speed: float, solver: dict, wall_friction: float = 0.0) -> Scene:
+    """A frictionless Cu pressing to rho = 0.95 at ``speed`` mm/s, fineness 8 unturned, the
+    ``kind`` solver with the options ``solver``."""
+    return cu_scene(
+        "unused.json",
+        contact={"friction": 0.0, "wall_friction": wall_friction},
+        mesh={"fineness": 8, "rotation": 0.0},
+        loading={"target_density": 0.95, "punch_speed": speed, "unload": False},
+        solver={"kind": kind, **solver},
+        output={"record_every": 1, "fields_every": 100000},
+    )
 
 
-def _press(packing: Packing, kind: str, speed: float, solver: str):
-    scene = parse_scene(SCENE.format(kind=kind, speed=speed, solver=solver, wall_friction=0.0))
+IMPLICIT = ("implicit", 1.0, {"initial_increment": 0.005, "max_increment": 0.005})
+EXPLICIT = ("explicit", 2000.0, {})
+
+
+def _press(packing: Packing, kind: str, speed: float, solver: dict):
+    scene = _scene(kind, speed, solver)
     recorder = MemoryRecorder()
     run_compaction(scene, packing, recorder, progress=None)
     return recorder
@@ -173,15 +162,13 @@ def test_half_disc_on_a_mirror_wall_is_half_the_whole_disc(settings, densities, 
         for r in results
     ]
     assert np.abs(pressures[1] / pressures[0] - 1.0).max() < tolerance
-    model_nodes = build_model(
-        parse_scene(SCENE.format(kind=kind, speed=speed, solver=solver, wall_friction=0.0)), half
-    ).symmetry_nodes
+    model_nodes = build_model(_scene(kind, speed, solver), half).symmetry_nodes
     final = results[1].snapshots[-1].nodes
     assert len(model_nodes) == 2 * 4 + 1 and np.all(final[model_nodes, 0] == 1.0)
 
 
 def test_mirror_walls_need_frictionless_walls():
     """A mirror plane carries no shear: wall friction with mirror walls is refused, named."""
-    scene = parse_scene(SCENE.format(kind="implicit", speed=1.0, solver="", wall_friction=0.1))
+    scene = _scene("implicit", 1.0, {}, wall_friction=0.1)
     with pytest.raises(SceneError, match="wall_friction = 0"):
         build_model(scene, packings.hcp_mirror(2, 2, DIAMETER, material="Cu"))

@@ -1,14 +1,16 @@
 """Lattice detection, the square lattice's unit cell, and the cell against a whole compact."""
 
 import json
+from dataclasses import replace
 
 import numpy as np
 import pytest
+from cu_material import CU
 
 import packings
 from mpfem.compaction import run_compaction
 from mpfem.results import MemoryRecorder
-from mpfem.scene import parse_scene
+from mpfem.scene import build_scene
 from packings import (
     LatticeInfo,
     SymmetryError,
@@ -171,33 +173,9 @@ def test_column_cell_refuses_box_fitted_hcp_and_random_packings():
         column_cell(deposit(monodisperse(16, DIAMETER), width=4 * DIAMETER, seed=1))
 
 
-SCENE = """
-[packing]
-file = "unused.json"
-[materials.Cu]
-law = "power"
-E = 120000.0
-nu = 0.3
-C = 448.0
-n = 0.126
-[contact]
-friction = {friction}
-wall_friction = 0.0
-[mesh]
-fineness = {fineness}
-rotation = 0.0
-[loading]
-target_density = 0.95
-unload = false
-[solver]
-kind = "implicit"
-initial_increment = {increment}
-max_increment = {increment}
-growth = 1.0
-max_iterations = 50
-[output]
-fields_every = 100000
-"""
+# The Cu of cu-packings-2d without a density, as these runs always had it: the implicit
+# solver's stabilisation scales with the lumped mass, so the same numbers need the same mass.
+CU_WITHOUT_DENSITY = replace(CU, density=None)
 
 
 def _history(
@@ -212,8 +190,21 @@ def _history(
     the HCP compact cut back an increment on one machine and not on another (29 against 30
     rows). Increments never grow (growth = 1): should one be cut back anyway, every later one
     is half as long, and the run still has a row at each density of a run that was not."""
-    scene = parse_scene(
-        SCENE.format(friction=friction, increment=packing.die.height / 250, fineness=fineness)
+    increment = packing.die.height / 250
+    scene = build_scene(
+        "unused.json",
+        {"Cu": CU_WITHOUT_DENSITY},
+        contact={"friction": friction, "wall_friction": 0.0},
+        mesh={"fineness": fineness, "rotation": 0.0},
+        loading={"target_density": 0.95, "unload": False},
+        solver={
+            "kind": "implicit",
+            "initial_increment": increment,
+            "max_increment": increment,
+            "growth": 1.0,
+            "max_iterations": 50,
+        },
+        output={"fields_every": 100000},
     )
     recorder = MemoryRecorder()
     run_compaction(scene, packing, recorder, progress=None)
