@@ -283,7 +283,9 @@ def test_punch_friction_is_its_own_pair(tmp_path):
     )
     packing = packings.load(tmp_path / "p.json")
     model = build_model(rough, packing)
-    assert model.punch_friction is model.settings.particle_friction
+    # the same law (ContactSpec stores the particle coefficient as the punch's: an equal law,
+    # not the same object)
+    assert model.punch_friction == model.settings.particle_friction
     model = build_model(smooth, packing)
     assert model.settings.particle_friction.pack()[1] == 0.3  # the particles stay rough
     assert isinstance(model.punch_friction, Frictionless)
