@@ -280,8 +280,8 @@ def return_cases(law, n, rng):
     "law",
     [
         *all_laws(),
-        JohnsonCook(112e3, 0.34, 300.0, 632.0, 2.0, 0.1, 1e-3),
-        JohnsonCook(112e3, 0.34, 870.0, 632.0, 0.45, 1e-4, 1e-3),
+        replace(TI64, yield_stress=300.0, hardening_exponent=2.0, rate_sensitivity=0.1),
+        replace(TI64, rate_sensitivity=1e-4),
         replace(CU, rate_coefficient=1.0, rate_exponent=0.01),
     ],
     ids=lambda law: type(law).__name__,
