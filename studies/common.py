@@ -19,12 +19,12 @@ import numpy as np
 
 import packings
 import packings.io
-from mpfem.analysis import RunOutput, Snapshot, read_run
+from mpfem.analysis import RunOutput, Snapshot, pressure_at_density, read_run
 from mpfem.compaction import run_scene
 from mpfem.fits import fit_double_log, fit_heckel
 from mpfem.fits.history import history_points
-from mpfem.results import folder as run_folder
-from mpfem.results.files import FileRecorder, open_for_resume, read_history
+from mpfem.results.files import read_history
+from mpfem.results.run_folder import open_run_folder
 from mpfem.scene import (
     ContactSpec,
     ExplicitOptions,
@@ -80,8 +80,8 @@ def run_case(
     version is recognised) and the same ``packing.json``, with a summary whose status is
     completed, is reused as it is; one with the same inputs and a checkpoint but no final
     summary (an interrupted run) is resumed; anything else is replaced by a fresh run, if mpfem
-    made it (:func:`mpfem.results.folder.remove` refuses other folders, and one another
-    process writes).
+    made it (:func:`mpfem.results.run_folder.open_run_folder` refuses other folders, and one
+    another process writes; the earlier run stays until the new one's first checkpoint).
 
     Returns
     -------
@@ -109,20 +109,16 @@ def run_case(
         return summary
     prefixed = None if progress is None else (lambda line: progress(f"{folder.name}: {line}"))
     if same_inputs and (folder / "checkpoint.npz").is_file() and summary is None:
-        if run_folder.read_marker(folder) is None:
-            run_folder.adopt(folder)  # a run of an mpfem before markers, with these inputs
-        with run_folder.lock_for_resume(folder):
-            recorder, state = open_for_resume(folder)
+        # same_inputs: a run of an mpfem before markers, with these inputs, is adopted
+        with open_run_folder(folder, resume=True, adopt_unmarked=True) as opened:
             if progress is not None:
-                progress(f"{folder.name}: resuming from step {int(state.get('step', -1))}")
-            return run_scene(scene, recorder, resume=state, progress=prefixed)
-    if folder.exists():
-        run_folder.remove(folder)
-    with run_folder.create(folder):
-        atomic_write_bytes(folder / PACKING_FILE, packing_bytes)
-        atomic_write_bytes(folder / "scene.toml", scene_text.encode())
-        run_folder.seal(folder)
-        return run_scene(scene, FileRecorder(folder), resume=None, progress=prefixed)
+                progress(f"{folder.name}: resuming from step {int(opened.state.get('step', -1))}")
+            return run_scene(scene, opened.recorder, resume=opened.state, progress=prefixed)
+    with open_run_folder(folder, overwrite=True, keep_failed=True) as opened:
+        opened.write_inputs(scene_text, packing_bytes)
+        # an earlier run stays in folder until the first checkpoint: read the new packing
+        scene = parse_scene(scene_text, base=opened.folder)
+        return run_scene(scene, opened.recorder, resume=None, progress=prefixed)
 
 
 def _stored_scene(folder: Path) -> Scene | None:
@@ -220,26 +216,17 @@ def density_at(rho: np.ndarray, pressure: np.ndarray, levels) -> list[float | No
 
     Linear interpolation between the two rows around the first crossing.
     """
-    return pressure_at(pressure, rho, levels)
+    return pressure_at_density(pressure, rho, levels, started_above="first")
 
 
 def pressure_at(rho: np.ndarray, pressure: np.ndarray, levels) -> list[float | None]:
     """Punch pressure (MPa) where the loading curve first reaches each density (None: never).
 
-    Linear interpolation between the two rows around the first crossing.
+    Linear interpolation between the two rows around the first crossing; a curve that starts
+    at or past a level gives its first row's value there
+    (:func:`mpfem.analysis.pressure_at_density`).
     """
-    out: list[float | None] = []
-    for level in levels:
-        above = np.flatnonzero(rho >= level)
-        if above.size == 0:
-            out.append(None)
-        elif above[0] == 0:
-            out.append(float(pressure[0]))
-        else:
-            i = above[0]
-            w = (level - rho[i - 1]) / (rho[i] - rho[i - 1])
-            out.append(float(pressure[i - 1] + w * (pressure[i] - pressure[i - 1])))
-    return out
+    return pressure_at_density(rho, pressure, levels, started_above="first")
 
 
 def fits(
