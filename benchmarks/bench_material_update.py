@@ -33,7 +33,7 @@ from mpfem.scene import paper_material
 N_POINTS = 1_000_000
 REPEATS = 5
 CU = paper_material("cu-release-2d", "Cu").law  # mpfem/data/materials.toml
-LAWS = {
+BENCHMARK_LAWS = {
     "Cu power law": CU,
     "Cu power law + D": replace(CU, rate_coefficient=20.0, rate_exponent=0.2),
     "Ti64 Johnson-Cook": paper_material("ti64-hvc-2d3d", "Ti64").law,
@@ -126,7 +126,7 @@ def main() -> None:
         np.empty((N_POINTS, 4, 4)),
     )
     print(f"{'law':18s} {'set':8s} {'plastic':>8s} {'tangent':>7s} {'ns/point':>9s}")
-    for law_name, law in LAWS.items():
+    for law_name, law in BENCHMARK_LAWS.items():
         params = law.pack()
         for set_name in ("elastic", "plastic", "mixed", "large"):
             f, be_n, ebar_n, dt = point_set(law, set_name, rng)

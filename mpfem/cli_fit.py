@@ -6,7 +6,7 @@ import argparse
 import json
 
 from mpfem.cli_pack import non_negative_float, positive_float
-from mpfem.fits import LAWS, FitResult, fit_history, history_path
+from mpfem.fits import COMPACTION_LAWS, FitResult, fit_history, history_path
 
 STAGES = ("load", "hold", "release", "all")
 
@@ -23,7 +23,7 @@ def add_fit_parser(sub: argparse._SubParsersAction) -> None:
         "confidence intervals, R^2 and the points used and dropped.",
     )
     fit.add_argument("history", help="history.csv, or a run's output folder holding it")
-    fit.add_argument("--law", choices=sorted(LAWS), required=True, help="compaction law")
+    fit.add_argument("--law", choices=sorted(COMPACTION_LAWS), required=True, help="compaction law")
     fit.add_argument("--rho-min", type=positive_float, help="fit only rho >= this")
     fit.add_argument("--rho-max", type=positive_float, help="fit only rho <= this")
     fit.add_argument("--p-min", type=non_negative_float, help="fit only P >= this, MPa")
@@ -51,7 +51,7 @@ def run_fit(args: argparse.Namespace) -> None:
     stage = None if args.stage == "all" else args.stage
     result = fit_history(
         path,
-        LAWS[args.law],
+        COMPACTION_LAWS[args.law],
         stage=stage,
         initial_density=args.rho0,
         rho_min=args.rho_min,

@@ -16,7 +16,7 @@ from mpfem.analysis import (
     particle_statistics,
     read_run,
 )
-from mpfem.fits import LAWS, fit_history
+from mpfem.fits import COMPACTION_LAWS, fit_history
 
 FIGURES = ("rho-p", "rho-strain", "fit", "contours", "cn", "stress", "chains", "energy")
 
@@ -65,7 +65,7 @@ def add_plot_parser(sub: argparse._SubParsersAction) -> None:
     )
     plot.add_argument("--labels", help="run labels, comma-separated (default: folder names)")
     plot.add_argument(
-        "--law", choices=sorted(LAWS), default="doublelog", help="law of the fit figure"
+        "--law", choices=sorted(COMPACTION_LAWS), default="doublelog", help="law of the fit figure"
     )
     plot.add_argument(
         "--pressures", type=pressure_list, help="snapshots nearest these punch pressures, MPa"
@@ -114,7 +114,7 @@ def _draw(what: str, runs: list[RunOutput], labels: list[str], out: Path, args) 
     for run, label in zip(runs, labels, strict=True):
         if what == "fit" and run.rows:
             path = out / f"fit-{args.law}-{label}.png"
-            plots.plot_fit(fit_history(run.rows, LAWS[args.law]), path, label)
+            plots.plot_fit(fit_history(run.rows, COMPACTION_LAWS[args.law]), path, label)
         elif what == "energy" and run.rows:
             path = out / f"energy-{label}.png"
             plots.plot_energy_budget(energy_budget(run.rows), path)

@@ -8,7 +8,7 @@ from mpfem.element import QuadState, fbar_quad_forces
 from mpfem.material.laws import LinearHardening, PowerLaw
 
 DT = 1e-3
-LAWS = {
+TANGENT_LAWS = {
     "linear": LinearHardening(
         youngs_modulus=200e3, poisson_ratio=0.3, yield_stress=250.0, hardening_modulus=1000.0
     ),
@@ -62,7 +62,7 @@ def test_tangent_matches_finite_differences(law, fbar):
     tangent gives ~1e-9; 1e-6 (the issue's figure) still exposes any missing term (>= 1e-3).
     """
     nodes, nodes_n, elements = distorted_rotated_element()
-    params = LAWS[law].pack()[None, :]
+    params = TANGENT_LAWS[law].pack()[None, :]
     state = plastic_state()
     result = fbar_quad_forces(nodes, nodes_n, elements, params, state, DT, True, fbar)
     assert np.all(result.state.equivalent_plastic_strain > state.equivalent_plastic_strain)
@@ -83,7 +83,7 @@ def test_plane_strain_fbar_factor_is_one_half():
     so the wrong term is sigma / (2 a) ~ 1e-2 of K): the threshold 1e-4 sits between the two.
     """
     nodes, nodes_n, elements = distorted_rotated_element()
-    params = LAWS["power"].pack()
+    params = TANGENT_LAWS["power"].pack()
     state = plastic_state()
     xn = nodes_n[elements[0]]
     be_n = state.elastic_left_cauchy_green[0]

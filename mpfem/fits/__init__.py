@@ -5,9 +5,9 @@ See :mod:`mpfem.fits.laws` for the equations, units and the points each law refu
 
 from mpfem.fits.history import fit_history, history_path, history_points
 from mpfem.fits.laws import (
+    COMPACTION_LAWS,
     DOUBLE_LOG,
     HECKEL,
-    LAWS,
     PANELLI,
     fit_double_log,
     fit_heckel,
@@ -18,9 +18,9 @@ from mpfem.fits.regression import LineFit, fit_line
 from mpfem.fits.result import FitError, FitResult, Law, Parameter
 
 __all__ = [
+    "COMPACTION_LAWS",
     "DOUBLE_LOG",
     "HECKEL",
-    "LAWS",
     "PANELLI",
     "FitError",
     "FitResult",

@@ -132,7 +132,7 @@ PANELLI = Law(
     interval_method=EXACT_T,
 )
 
-LAWS = {law.name: law for law in (HECKEL, DOUBLE_LOG, PANELLI)}
+COMPACTION_LAWS = {law.name: law for law in (HECKEL, DOUBLE_LOG, PANELLI)}
 
 
 def fit_law(

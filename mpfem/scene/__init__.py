@@ -72,7 +72,7 @@ from mpfem.scene.papers import paper_material, paper_material_table, paper_mater
 from mpfem.scene.parse import build_scene, load_scene, parse_scene
 from mpfem.scene.solver import ExplicitOptions, ImplicitOptions, parse_options
 from mpfem.scene.specs import (
-    LAWS,
+    MATERIAL_LAWS,
     ContactSpec,
     LoadingSpec,
     MaterialSpec,
@@ -83,7 +83,7 @@ from mpfem.scene.specs import (
 )
 
 __all__ = [
-    "LAWS",
+    "MATERIAL_LAWS",
     "ContactSpec",
     "ExplicitOptions",
     "ImplicitOptions",

@@ -18,7 +18,7 @@ from mpfem.material.laws import MaterialParameterError
 from mpfem.scene.errors import SceneError
 from mpfem.scene.solver import parse_options
 from mpfem.scene.specs import (
-    LAWS,
+    MATERIAL_LAWS,
     ContactSpec,
     LoadingSpec,
     MaterialSpec,
@@ -174,9 +174,9 @@ def material_from_table(label: str, spec: Any) -> MaterialSpec:
     where = f"materials.{label}"
     if not isinstance(spec, dict):
         raise SceneError(f"[{where}] must be a table")
-    if not isinstance(spec.get("law"), str) or spec["law"] not in LAWS:
-        raise SceneError(f"[{where}] law must be one of {', '.join(map(repr, LAWS))}")
-    cls, names = LAWS[spec["law"]]
+    if not isinstance(spec.get("law"), str) or spec["law"] not in MATERIAL_LAWS:
+        raise SceneError(f"[{where}] law must be one of {', '.join(map(repr, MATERIAL_LAWS))}")
+    cls, names = MATERIAL_LAWS[spec["law"]]
     _known(spec, {"law", "density", *names}, where)
     optional = {f.name for f in fields(cls) if f.default is not MISSING}
     kwargs = {}

@@ -34,7 +34,7 @@ from mpfem.scene.errors import SceneError
 from mpfem.scene.solver import OPTIONS, ExplicitOptions, ImplicitOptions
 
 # law name -> (class, scene key -> constructor argument)
-LAWS: dict[str, tuple[type, dict[str, str]]] = {
+MATERIAL_LAWS: dict[str, tuple[type, dict[str, str]]] = {
     "power": (
         PowerLaw,
         {
@@ -112,9 +112,9 @@ def _set(spec: Any, name: str, value: Any) -> None:
 
 @dataclass(frozen=True)
 class MaterialSpec:
-    """A material of the scene: its flow-stress law (one of the classes of :data:`LAWS`) and
-    its mass density (g/cm^3; None where the scene gives none: the explicit solver and E_m
-    need it)."""
+    """A material of the scene: its flow-stress law (one of the classes of
+    :data:`MATERIAL_LAWS`) and its mass density (g/cm^3; None where the scene gives none: the
+    explicit solver and E_m need it)."""
 
     label: str
     law: Any
@@ -124,10 +124,10 @@ class MaterialSpec:
         where = f"materials.{self.label}"
         if not isinstance(self.label, str) or not self.label:
             raise SceneError(f"a material label must be a non-empty string, got {self.label!r}")
-        if not any(type(self.law) is cls for cls, _ in LAWS.values()):
+        if not any(type(self.law) is cls for cls, _ in MATERIAL_LAWS.values()):
             raise SceneError(
-                f"[{where}] law must be one of {', '.join(map(repr, LAWS))} (a "
-                f"{', '.join(cls.__name__ for cls, _ in LAWS.values())}), got {self.law!r}"
+                f"[{where}] law must be one of {', '.join(map(repr, MATERIAL_LAWS))} (a "
+                f"{', '.join(cls.__name__ for cls, _ in MATERIAL_LAWS.values())}), got {self.law!r}"
             )
         if self.density is not None:
             _set(self, "density", number(self.density, "density", where, low=0.0, low_open=True))
@@ -135,7 +135,7 @@ class MaterialSpec:
     @property
     def law_name(self) -> str:
         """The scene file's name of the law ("power", "johnson_cook", ...)."""
-        return next(name for name, (cls, _) in LAWS.items() if type(self.law) is cls)
+        return next(name for name, (cls, _) in MATERIAL_LAWS.items() if type(self.law) is cls)
 
     def table(self) -> dict[str, Any]:
         """The scene file's [materials.LABEL] table of this material: every parameter but the
@@ -143,7 +143,7 @@ class MaterialSpec:
         name = self.law_name
         defaults = {f.name: f.default for f in fields(self.law) if f.default is not MISSING}
         out: dict[str, Any] = {"law": name}
-        for key, argument in LAWS[name][1].items():
+        for key, argument in MATERIAL_LAWS[name][1].items():
             value = getattr(self.law, argument)
             if argument not in defaults or value != defaults[argument]:
                 out[key] = value

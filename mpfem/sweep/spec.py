@@ -20,7 +20,7 @@ from typing import Any
 import tomli_w
 
 from mpfem.scene import (
-    LAWS,
+    MATERIAL_LAWS,
     ContactSpec,
     LoadingSpec,
     MeshSpec,
@@ -50,7 +50,9 @@ def _names(cls: type) -> frozenset[str]:
 # the keys of each scene table, as the scene (and solver options) parsers know them
 SCENE_KEYS: dict[str, frozenset[str]] = {
     "packing": frozenset({"file"}),
-    "materials": frozenset({"law", "density"}.union(*(names for _, names in LAWS.values()))),
+    "materials": frozenset(
+        {"law", "density"}.union(*(names for _, names in MATERIAL_LAWS.values()))
+    ),
     "contact": _names(ContactSpec),
     "mesh": _names(MeshSpec),
     "loading": _names(LoadingSpec),
