@@ -3,7 +3,7 @@
 Square lattices of N discs (d = 1 mm, fineness 10, 20 boundary nodes each), centres drawn together
 by 3% (polygon overlap ~0.018 mm) with
 jittered nodes, so every neighbour pair touches, inside the die planes. Prints per-call wall
-times of find_contacts (broad + narrow phase) and contact_forces (search + forces + tangent),
+times of find_masters (broad + narrow phase) and contact_forces (search + forces + tangent),
 and the exponent of a least-squares power-law fit, time ~ N^k.
 
     python benchmarks/bench_contact_search.py [N ...]
@@ -22,7 +22,7 @@ from mpfem.contact import (
     contact_boundary,
     contact_forces,
     die_planes,
-    find_contacts,
+    find_masters,
     tributary_lengths,
 )
 from mpfem.material import LinearHardening
@@ -59,9 +59,9 @@ def measure(n):
     lengths = tributary_lengths(boundary, mesh.nodes)
     zeros = np.zeros(boundary.n_segments)
     state = ContactState.initial(boundary.n_segments, len(planes))
-    master, _, _ = find_contacts(boundary, nodes, lengths, zeros, settings)
+    master, _, _ = find_masters(boundary, nodes, lengths, zeros, settings)
     repeats = max(3, 2000 // n)
-    search = best_time(lambda: find_contacts(boundary, nodes, lengths, zeros, settings), repeats)
+    search = best_time(lambda: find_masters(boundary, nodes, lengths, zeros, settings), repeats)
     full = best_time(
         lambda: contact_forces(boundary, nodes, mesh.nodes, planes, settings, state, 1.0), repeats
     )

@@ -11,8 +11,8 @@ import numpy as np
 from mpfem.analysis import (
     AnalysisError,
     RunOutput,
+    contact_network,
     energy_budget,
-    find_contacts,
     particle_statistics,
     read_run,
 )
@@ -141,7 +141,7 @@ def _draw_snapshots(what, run: RunOutput, label: str, out: Path, args, plots) ->
     if what == "chains":
         paths = [out / f"chains-{label}-{k:05d}.png" for k in indices]
         for snapshot, path in zip(snapshots, paths, strict=True):
-            plots.plot_force_chains(snapshot, find_contacts(snapshot), path)
+            plots.plot_force_chains(snapshot, contact_network(snapshot), path)
         return paths
     if what == "stress":
         paths = [out / f"stress-{label}-{k:05d}.png" for k in indices]
@@ -153,7 +153,7 @@ def _draw_snapshots(what, run: RunOutput, label: str, out: Path, args, plots) ->
     numbers, names = [], []
     for k in chosen:
         snapshot = run.snapshot(k)
-        numbers.append(find_contacts(snapshot).coordination_numbers())
+        numbers.append(contact_network(snapshot).coordination_numbers())
         row = run.history_row_at(snapshot.time_s)
         names.append(
             f"ρ = {row['relative_density']:.3f}" if row else f"t = {snapshot.time_s:.3g} s"

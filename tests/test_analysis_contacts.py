@@ -8,8 +8,8 @@ import packings
 from mpfem.analysis import (
     AnalysisError,
     Snapshot,
+    contact_network,
     default_gap_tolerance,
-    find_contacts,
     read_run,
 )
 from mpfem.results import HISTORY_COLUMNS, FieldSnapshot
@@ -39,7 +39,7 @@ def test_tetragonal_lattice_coordination_is_four_with_walls():
     2 x 4 x 3 = 24 neighbour pairs, all touching at a shared node position (gap 0 to round-off).
     """
     snapshot, _, _ = lattice_snapshot()
-    contacts = find_contacts(snapshot)
+    contacts = contact_network(snapshot)
     assert np.all(contacts.coordination_numbers() == 4)
     walls = contacts.wall_contact.sum(axis=1).reshape(4, 4)  # rows bottom to top
     expected = np.array([[2, 1, 1, 2], [1, 0, 0, 1], [1, 0, 0, 1], [2, 1, 1, 2]])
@@ -60,7 +60,7 @@ def test_gap_tolerance_separates_touching_from_apart():
     centre = packing.centres - 4.0
     for gap, pairs in ((0.5 * tol, 24), (2.0 * tol, 0)):
         spread = _moved(snapshot, mesh, centre * gap / 2.0)
-        contacts = find_contacts(spread, gap_tolerance=tol)
+        contacts = contact_network(spread, gap_tolerance=tol)
         assert len(contacts.pairs) == pairs
         assert contacts.wall_contact.sum() == 16
 
@@ -69,7 +69,7 @@ def test_overlapping_bodies_are_in_contact():
     """Two discs pushed into each other by 0.2 mm (> tolerance) are in contact with gap 0."""
     snapshot, mesh, _ = lattice_snapshot(rows=1, columns=2)
     shift = np.array([[0.1, 0.0], [-0.1, 0.0]])
-    contacts = find_contacts(_moved(snapshot, mesh, shift), gap_tolerance=0.01)
+    contacts = contact_network(_moved(snapshot, mesh, shift), gap_tolerance=0.01)
     assert contacts.pairs.tolist() == [[0, 1]] and contacts.gap[0] == 0.0
 
 
@@ -100,7 +100,7 @@ def test_contact_forces_from_nodal_field_and_load_carrying_cn():
         die_width=8.0,
         cavity_height=8.0,
     )
-    contacts = find_contacts(snap)
+    contacts = contact_network(snap)
     assert contacts.force_source == "contact_force"
     for (a, b), f in zip(contacts.pairs, contacts.force, strict=True):
         vertical = rows[a] != rows[b]
@@ -116,7 +116,7 @@ def test_force_estimate_is_pressure_times_contact_length():
     point contact's length is one boundary segment 2 R sin(pi / 16) (16 segments at fineness 8);
     exact to round-off."""
     snapshot, _, _ = lattice_snapshot(pressure=np.full(768, 50.0))
-    contacts = find_contacts(snapshot)
+    contacts = contact_network(snapshot)
     segment = 2.0 * 1.0 * np.sin(np.pi / 16)
     np.testing.assert_allclose(contacts.length, segment, rtol=1e-12)
     np.testing.assert_allclose(contacts.force, 50.0 * segment, rtol=1e-12)
@@ -155,7 +155,7 @@ def test_read_run_pairs_snapshots_with_history(tmp_path):
     np.testing.assert_array_equal(read.cell_field("von_mises"), von_mises)
     np.testing.assert_array_equal(read.nodes, mesh.nodes)
     first = run.snapshot(0)
-    np.testing.assert_array_equal(find_contacts(first).coordination_numbers(), 4)
+    np.testing.assert_array_equal(contact_network(first).coordination_numbers(), 4)
 
 
 def test_bad_input_is_named():
@@ -165,9 +165,9 @@ def test_bad_input_is_named():
         0.0, snapshot.nodes, snapshot.quads, snapshot.element_body, snapshot.element_material
     )
     with pytest.raises(AnalysisError, match="die width"):
-        find_contacts(bare)
+        contact_network(bare)
     with pytest.raises(AnalysisError, match="gap_tolerance"):
-        find_contacts(snapshot, gap_tolerance=-1.0)
+        contact_network(snapshot, gap_tolerance=-1.0)
     with pytest.raises(AnalysisError, match="von_mises"):
         snapshot.cell_field("von_mises")
     assert issubclass(AnalysisError, ValueError)
@@ -193,5 +193,5 @@ def test_mesh_coordination_equals_exact_disc_coordination(generator, fineness):
         cavity_height=packing.die.height,
     )
     np.testing.assert_array_equal(
-        find_contacts(snapshot).coordination_numbers(), packing.coordination_numbers()
+        contact_network(snapshot).coordination_numbers(), packing.coordination_numbers()
     )

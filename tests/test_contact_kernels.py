@@ -25,7 +25,7 @@ from mpfem.contact import (
     contact_boundary,
     contact_forces,
     die_planes,
-    find_contacts,
+    find_masters,
     tributary_lengths,
 )
 from mpfem.contact.assemble import node_plane_residual, node_segment_residual
@@ -119,7 +119,7 @@ def test_search_matches_brute_force():
     np.testing.assert_array_equal(found[np.lexsort(found.T[::-1])], pairs_twin(random_boxes))
     lengths = tributary_lengths(boundary, mesh.nodes)
     settings = ContactSettings(normal=PenaltyNormal(stiffness=1e4))
-    master, gap, _ = find_contacts(boundary, nodes, lengths, np.zeros(len(lengths)), settings)
+    master, gap, _ = find_masters(boundary, nodes, lengths, np.zeros(len(lengths)), settings)
     master_t, gap_t = narrow_twin(boundary, nodes, settings.depth_limit)
     assert np.count_nonzero(master >= 0) >= 24
     np.testing.assert_array_equal(master, master_t)

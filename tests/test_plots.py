@@ -9,8 +9,8 @@ from analysis_twin import lattice_snapshot
 import packings
 from mpfem import plots
 from mpfem.analysis import (
+    contact_network,
     energy_budget,
-    find_contacts,
     line_profile,
     particle_statistics,
 )
@@ -95,7 +95,7 @@ def test_figure_functions_write_pngs(tmp_path):
         [np.array([2, 3, 4]), np.array([4, 4, 5])], tmp_path / "cn.png", ["ρ = 0.7", "ρ = 0.9"]
     )
     plots.plot_particle_statistics(particle_statistics(snapshot), tmp_path / "stress.png")
-    plots.plot_force_chains(snapshot, find_contacts(snapshot), tmp_path / "chains.png")
+    plots.plot_force_chains(snapshot, contact_network(snapshot), tmp_path / "chains.png")
     plots.plot_energy_budget(energy_budget(rows), tmp_path / "energy.png")
     profile = line_profile(snapshot, 0, (1.0, 0.0))
     plots.plot_line_profiles([profile], tmp_path / "profile.png", ["x"])

@@ -5,7 +5,12 @@ Works on :class:`~mpfem.analysis.snapshots.Snapshot` objects read from a run's o
 (:func:`snapshot_from_fields`). 2D (quad meshes of discs) only so far.
 """
 
-from mpfem.analysis.contacts import Contacts, default_gap_tolerance, find_contacts, nodal_pressure
+from mpfem.analysis.contacts import (
+    ContactNetwork,
+    contact_network,
+    default_gap_tolerance,
+    nodal_pressure,
+)
 from mpfem.analysis.density import (
     LayerDensities,
     WallZoneDensities,
@@ -42,7 +47,7 @@ from mpfem.analysis.voids import Voids, default_pixel_size, find_voids, solid_ma
 __all__ = [
     "AnalysisError",
     "Boundary",
-    "Contacts",
+    "ContactNetwork",
     "EnergyBudget",
     "LayerDensities",
     "LineProfile",
@@ -54,11 +59,11 @@ __all__ = [
     "WallZoneDensities",
     "boundary_of_quads",
     "clipped_quad_areas",
+    "contact_network",
     "default_gap_tolerance",
     "default_pixel_size",
     "energy_budget",
     "energy_per_mass",
-    "find_contacts",
     "find_voids",
     "layer_densities",
     "line_profile",

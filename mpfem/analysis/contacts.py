@@ -1,4 +1,4 @@
-"""Contacts in a deformed compact: which bodies touch, the walls they touch, contact forces.
+"""The contact network of a deformed compact: which bodies touch, the walls they touch, forces.
 
 Two bodies are in contact when a boundary node of one lies within ``gap_tolerance`` of the
 boundary of the other, or inside it (penalty contact lets bodies overlap slightly). A body
@@ -32,8 +32,8 @@ FORCE_SOURCES = ("contact_force", "pressure x length estimate", "unavailable")
 
 
 @dataclass(frozen=True, eq=False)
-class Contacts:
-    """The contacts of one snapshot.
+class ContactNetwork:
+    """The contact network of one snapshot: body pairs and die walls in contact, with forces.
 
     Attributes
     ----------
@@ -111,7 +111,7 @@ def default_gap_tolerance(snapshot: Snapshot) -> float:
     return GAP_TOLERANCE_FRACTION * float(np.median(lengths))
 
 
-def find_contacts(snapshot: Snapshot, gap_tolerance: float | None = None) -> Contacts:
+def contact_network(snapshot: Snapshot, gap_tolerance: float | None = None) -> ContactNetwork:
     """Body-body and body-wall contacts of a snapshot, with forces (see the module docstring).
 
     Parameters
@@ -156,7 +156,7 @@ def find_contacts(snapshot: Snapshot, gap_tolerance: float | None = None) -> Con
     wall_contact, wall_force = _walls(
         snapshot, width, height, tol, tributary, nodal_force, pressure
     )
-    return Contacts(
+    return ContactNetwork(
         n_bodies=snapshot.n_bodies,
         pairs=np.array(pairs, dtype=np.int64).reshape(-1, 2),
         gap=np.array(gaps, dtype=float),

@@ -28,7 +28,7 @@ from mpfem.contact.rigid import (
     die_planes,
     pack_plane_set,
 )
-from mpfem.contact.search import body_boxes, candidate_pairs, find_contacts
+from mpfem.contact.search import body_boxes, candidate_pairs, find_masters
 from mpfem.contact.settings import (
     DEFAULT_PENALTY_FACTOR,
     DEFAULT_SLIDING_VELOCITY,
@@ -71,7 +71,7 @@ __all__ = [
     "contact_boundary",
     "contact_forces",
     "die_planes",
-    "find_contacts",
+    "find_masters",
     "pack_plane_set",
     "quadrilateral_surface",
     "segment_surface",

@@ -51,7 +51,7 @@ from mpfem.contact.geometry import (
 )
 from mpfem.contact.normal import normal_pressure, penalty_stiffness
 from mpfem.contact.rigid import DEFAULT_PAIR, PackedPlanes, RigidPlane, pack_plane_set
-from mpfem.contact.search import unchecked_find_contacts
+from mpfem.contact.search import unchecked_find_masters
 from mpfem.contact.settings import PENALTY_COULOMB, ContactParameterError, ContactSettings
 from mpfem.contact.state import ContactResult, ContactState
 
@@ -484,7 +484,7 @@ def unchecked_contact_forces(
     slave_out = np.zeros((n_slaves, 4))
     if dim == 2:
         size = lengths
-        master, _, _ = unchecked_find_contacts(
+        master, _, _ = unchecked_find_masters(
             boundary, nodes, lengths, state.body_multiplier, settings
         )
     else:

@@ -217,14 +217,15 @@ def candidate_pairs(boxes: np.ndarray) -> np.ndarray:
     return candidate_pairs_kernel(boxes)
 
 
-def find_contacts(
+def find_masters(
     boundary: ContactBoundary,
     nodes: np.ndarray,
     lengths: np.ndarray,
     multiplier: np.ndarray,
     settings: ContactSettings,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Broad and narrow phase of particle-particle contact in the current configuration.
+    """Master segment of each slave: broad and narrow phase of particle-particle contact in the
+    current configuration.
 
     Parameters
     ----------
@@ -240,19 +241,19 @@ def find_contacts(
     gap : (n_slaves,) its gap, mm (+inf if none).
     pairs : (k, 2) body pairs of the broad phase.
     """
-    return unchecked_find_contacts(
+    return unchecked_find_masters(
         boundary, _checked_nodes(boundary, nodes), lengths, multiplier, settings
     )
 
 
-def unchecked_find_contacts(
+def unchecked_find_masters(
     boundary: ContactBoundary,
     nodes: np.ndarray,
     lengths: np.ndarray,
     multiplier: np.ndarray,
     settings: ContactSettings,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """:func:`find_contacts` on ``nodes`` the caller has validated already (a finite,
+    """:func:`find_masters` on ``nodes`` the caller has validated already (a finite,
     contiguous float64 (n_nodes, 2) array: the solvers' fast path, every step)."""
     edges = nodes[boundary.segments[:, 1]] - nodes[boundary.segments[:, 0]]
     squares = edges**2

@@ -13,7 +13,7 @@ from mpfem.plots.base import _COLOURS, _save, plt
 from packings.model import Packing
 
 if TYPE_CHECKING:
-    from mpfem.analysis import Contacts, LineProfile, ParticleStatistics, Snapshot
+    from mpfem.analysis import ContactNetwork, LineProfile, ParticleStatistics, Snapshot
 
 
 def plot_packing(packing: Packing, path: str | os.PathLike, title: str | None = None) -> None:
@@ -187,7 +187,7 @@ def plot_particle_statistics(statistics: ParticleStatistics, path: str | os.Path
 
 
 def plot_force_chains(
-    snapshot: Snapshot, contacts: Contacts, path: str | os.PathLike, title: str | None = None
+    snapshot: Snapshot, contacts: ContactNetwork, path: str | os.PathLike, title: str | None = None
 ) -> None:
     """Force network: lines between the centres of touching particles, width ∝ contact force.
 

@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 
 import packings
-from mpfem.analysis import find_contacts
+from mpfem.analysis import contact_network
 from mpfem.scene import ContactSpec, LoadingSpec, MeshSpec, OutputSpec, Scene, paper_material
 from packings.deposit import deposit
 from packings.sizes import monodisperse
@@ -120,12 +120,12 @@ def analyse(folder: Path, kind: str, summary: dict) -> dict:
         if density > rho.max() + 0.005:
             continue
         k = common.snapshot_index_at_density(run, density)
-        cn = find_contacts(run.snapshot(k)).coordination_numbers(walls=True)
+        cn = contact_network(run.snapshot(k)).coordination_numbers(walls=True)
         stages[f"{density:.3f}"] = {
             "relative_density": common.snapshot_density(run, k),
             "coordination": np.bincount(cn, minlength=9).tolist(),
         }
-    final_cn = find_contacts(run.snapshot(common.snapshot_index_at_density(run, rho.max())))
+    final_cn = contact_network(run.snapshot(common.snapshot_index_at_density(run, rho.max())))
     final_counts = np.bincount(final_cn.coordination_numbers(walls=True), minlength=9)
     return {
         "particles": int(run.packing.n_particles),

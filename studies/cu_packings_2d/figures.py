@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from mpfem import plots
-from mpfem.analysis import find_contacts
+from mpfem.analysis import contact_network
 from mpfem.fits import fit_double_log
 from mpfem.results.files import read_history
 from studies import common
@@ -61,7 +61,7 @@ def main(argv: list[str] | None = None) -> list[Path]:
                 title=f"{kind}: ρ = {reached:.3f} (paper {density:.3f}), "
                 f"P = {snapshot.punch_pressure:.0f} MPa",
             )
-            cn_sets.append(find_contacts(snapshot).coordination_numbers(walls=True))
+            cn_sets.append(contact_network(snapshot).coordination_numbers(walls=True))
             cn_labels.append(f"ρ = {reached:.3f}")
         if cn_sets:
             written.append(figures / f"coordination_{kind}.png")
