@@ -149,7 +149,8 @@ def explicit_solver(target_time_step: float) -> SolverSpec:
 
 
 def add_fineness_option(parser) -> None:
-    """Add ``--fineness F`` (see :func:`with_fineness`) to a compute script's parser."""
+    """Add ``--fineness F`` to a compute script's parser: its value overrides the study size's
+    mesh fineness through :func:`size_with_fineness` (None: the size as it is)."""
     parser.add_argument(
         "--fineness",
         type=float,
@@ -157,7 +158,7 @@ def add_fineness_option(parser) -> None:
     )
 
 
-def with_fineness(size, fineness: float | None):
+def size_with_fineness(size, fineness: float | None):
     """``size`` (a study's frozen Size dataclass) at mesh ``fineness``, None: unchanged.
 
     The mass-scaling target step scales with the element size, so the added mass stays that of

@@ -167,7 +167,7 @@ def main(argv: list[str] | None = None) -> dict:
     common.add_fineness_option(parser)
     parser.add_argument("--quiet", action="store_true", help="no progress lines")
     args = parser.parse_args(argv)
-    size = common.with_fineness(QUICK if args.quick else FULL, args.fineness)
+    size = common.size_with_fineness(QUICK if args.quick else FULL, args.fineness)
     out = Path(args.output)
     scene = scene_for(size)
     results: dict = {"size": "quick" if args.quick else "full", "settings": asdict(size)}
