@@ -4,6 +4,7 @@ gmsh meshes come from :func:`mpfem.mesh.gmsh_disc.gmsh_unit_disc` (imported on d
 ``import mpfem.mesh`` does not load gmsh).
 """
 
+from mpfem.mesh.accuracy import DEFAULT_FINENESS
 from mpfem.mesh.disc import (
     DiscMesh,
     MeshParameterError,
@@ -14,7 +15,6 @@ from mpfem.mesh.disc import (
     structured_unit_disc,
 )
 from mpfem.mesh.multibody import (
-    DEFAULT_FINENESS,
     FINENESS_RANGE,
     MESH_KINDS,
     MultiBodyMesh,

@@ -17,6 +17,7 @@ import numpy as np
 
 from mpfem.element.measures import element_measures
 from mpfem.element.types import QUAD4, element_type_of
+from mpfem.mesh.accuracy import DEFAULT_FINENESS
 from mpfem.mesh.disc import (
     DiscMesh,
     MeshParameterError,
@@ -33,8 +34,6 @@ if TYPE_CHECKING:
 # Fineness (diameter / element size) accepted per particle: below 2 a disc is not a disc, above
 # 200 a single particle has ~30000 elements, far beyond any MPFEM use (the papers use 10-22).
 FINENESS_RANGE = (2.0, 200.0)
-# cu-packings-2d: fineness 20 gives the structured (10, 5) mesh, 300 elements and 321 nodes.
-DEFAULT_FINENESS = 20.0
 MESH_KINDS = ("structured", "gmsh")
 
 
@@ -219,7 +218,8 @@ def mesh_packing(
     """Mesh every particle of a 2D packing and join the meshes.
 
     Give at most one of ``fineness``, ``element_size``, ``target_elements``, ``divisions``;
-    with none, ``fineness = DEFAULT_FINENESS`` (20).
+    with none, ``fineness =`` :data:`mpfem.mesh.accuracy.DEFAULT_FINENESS` (20, the scene's
+    default; for a disc the structured (10, 5) mesh, 300 elements and 321 nodes).
 
     Parameters
     ----------
