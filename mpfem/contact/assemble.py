@@ -400,8 +400,8 @@ def contact_forces(
     nodes_n : (n_nodes, d) coordinates at the start of the increment (explicit: of the step),
         mm; they give the tributary measures, the penalty element sizes and the slip increments.
     planes : RigidPlanes (die walls, punches: :func:`mpfem.contact.die_planes`) in the order of
-        the state's columns, or a PackedPlanes. A plane without a friction law takes
-        ``settings.wall_friction``.
+        the state's columns, or a PackedPlanes. A plane without a friction law takes the
+        default plane friction ``settings.wall_friction``.
     settings : ContactSettings (normal law; particle_friction for body pairs).
     state : ContactState at t_n (multipliers, penalty-friction tractions).
     dt : step duration, s, > 0 (arctan friction: v_r = slip increment / dt).
@@ -467,9 +467,9 @@ def unchecked_contact_forces(
 ) -> ContactResult:
     """:func:`contact_forces` on inputs the caller has validated already (the solvers' fast
     path, every step): ``nodes``, ``nodes_n`` finite contiguous float64 (n_nodes, d) arrays,
-    ``planes`` a PackedPlanes (or a bare (n_planes, 2 d) geometry array: one pair, all with
-    ``settings.wall_friction``), ``lengths`` the :func:`tributary_measures` at ``nodes_n``,
-    ``state`` shaped for them, ``dt`` > 0 s."""
+    ``planes`` a PackedPlanes (or a bare (n_planes, 2 d) geometry array: one pair, all with the
+    default plane friction ``settings.wall_friction``), ``lengths`` the
+    :func:`tributary_measures` at ``nodes_n``, ``state`` shaped for them, ``dt`` > 0 s."""
     if not isinstance(planes, PackedPlanes):
         n = planes.shape[0]
         planes = PackedPlanes(

@@ -34,7 +34,7 @@ from mpfem.contact.settings import (
 # names of the die planes, in the order die_planes returns them (2D, and 3D)
 DIE_PLANE_NAMES = ("left_wall", "right_wall", "bottom_punch", "top_punch")
 DIE_PLANE_NAMES_3D = (*DIE_PLANE_NAMES, "front_wall", "back_wall")
-# surface pair of each die plane (particle-wall, particle-punch)
+# surface pair of each die plane (particle-side wall, particle-punch)
 WALL_PAIR = "wall"
 PUNCH_PAIR = "punch"
 # pair of a plane built without one
@@ -54,8 +54,9 @@ class RigidPlane:
     normal : (dim,) array
         Normal pointing towards the bodies; normalised on construction.
     friction : FrictionLaw or None
-        Friction law between the bodies and this plane; None: the ``wall_friction`` of the
-        :class:`~mpfem.contact.ContactSettings` it is evaluated with.
+        Friction law between the bodies and this plane; None: the default plane friction
+        (``wall_friction``) of the :class:`~mpfem.contact.ContactSettings` it is evaluated
+        with.
     pair : str
         Surface pair the plane belongs to; planes of one pair must have the same friction law.
     """
@@ -120,8 +121,8 @@ def die_planes(
     depth : float or None
         3D die: its depth D along z, mm, > 0 (front wall z = 0, back wall z = D); None: 2D.
     wall_friction, punch_friction : FrictionLaw or None
-        Friction of the walls (pair "wall") and of the punches (pair "punch"); None: the
-        settings' wall_friction at evaluation.
+        Friction of the side walls (pair "wall") and of the punches (pair "punch"); None: the
+        settings' default plane friction (``ContactSettings.wall_friction``) at evaluation.
 
     Returns
     -------

@@ -202,7 +202,9 @@ class ContactSettings:
     particle_friction : Frictionless, ArctanCoulomb or PenaltyCoulomb
         Friction between two particles.
     wall_friction : Frictionless, ArctanCoulomb or PenaltyCoulomb
-        Friction between a particle and a rigid plane (die wall, punch).
+        Default plane friction: the law between a particle and every rigid plane given
+        without one of its own (a RigidPlane whose ``friction`` is None, or a bare packed
+        plane geometry), whatever the plane is (side wall, punch, mirror plane).
     two_pass_weight : float
         Weight of each pass of two-pass particle-particle contact, in (0, 1]; 0.5 (default)
         makes the interface as stiff as one pass with the full penalty.
