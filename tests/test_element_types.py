@@ -11,7 +11,7 @@ from mpfem.compaction.dynamics import quad_areas
 from mpfem.element.mass import lumped_mass
 from mpfem.element.measures import element_measures
 from mpfem.element.types import HEX8, QUAD4, element_type_of
-from mpfem.mesh import mesh_packing, quad_signed_areas
+from mpfem.mesh import mesh_packing
 
 
 def brick_mesh(nx, ny, nz, size=(1.0, 1.0, 1.0), distortion=0.0, seed=0):
@@ -125,13 +125,13 @@ def test_descriptor_lookup_and_dofs():
 
 def test_q4_measures_masses_and_assembly_are_bit_identical_to_the_earlier_code():
     """On a distorted block and a multi-body disc mesh, the Q4 path through the descriptor gives
-    the same bits as before: element_measures equals mesh.quad_signed_areas and
-    compaction.dynamics.quad_areas, lumped_mass equals the hand-coded 2x2 loop it replaced, and
-    assembly matches a dense reference summed with np.add.at (np.array_equal, no tolerance)."""
+    the same bits as before: element_measures equals compaction.dynamics.quad_areas (the
+    shoelace the explicit solver evaluates on its own), lumped_mass equals the hand-coded 2x2
+    loop it replaced, and assembly matches a dense reference summed with np.add.at
+    (np.array_equal, no tolerance)."""
     rng = np.random.default_rng(0)
     for nodes, elements in q4_meshes():
         areas = element_measures(QUAD4, nodes, elements)
-        assert np.array_equal(areas, quad_signed_areas(nodes, elements))
         assert np.array_equal(areas, quad_areas(nodes, elements))
         rho = rng.uniform(1e-9, 9e-9, len(elements))
         assert np.array_equal(

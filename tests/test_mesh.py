@@ -4,6 +4,8 @@ import numpy as np
 import pytest
 from scipy.spatial import cKDTree
 
+from mpfem.element.measures import element_measures
+from mpfem.element.types import QUAD4
 from mpfem.mesh import (
     MeshParameterError,
     corner_scaled_jacobians,
@@ -12,7 +14,6 @@ from mpfem.mesh import (
     edge_aspect_ratios,
     element_count,
     node_count,
-    quad_signed_areas,
     structured_unit_disc,
 )
 
@@ -67,7 +68,7 @@ def test_area_equals_inscribed_polygon_and_converges_at_rate_two():
     errors = []
     for fineness in finenesses:
         disc = structured_unit_disc(*divisions_for_fineness(fineness))
-        area = quad_signed_areas(disc.nodes, disc.elements).sum()
+        area = element_measures(QUAD4, disc.nodes, disc.elements).sum()
         assert area == pytest.approx(inscribed_polygon_area(len(disc.boundary)), rel=1e-13)
         errors.append(np.pi - area)
     rate = -np.polyfit(np.log(finenesses), np.log(errors), 1)[0]
@@ -95,7 +96,9 @@ def test_quality_orientation_and_boundary(fineness):
     x, y = disc.nodes[disc.boundary].T
     loop_area = 0.5 * np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y)
     assert loop_area > 0.0
-    assert loop_area == pytest.approx(quad_signed_areas(disc.nodes, disc.elements).sum(), 1e-13)
+    assert loop_area == pytest.approx(
+        element_measures(QUAD4, disc.nodes, disc.elements).sum(), 1e-13
+    )
     nearest = cKDTree(disc.nodes).query(disc.nodes, k=2)[0][:, 1].min()
     assert nearest > 0.3 * 2.0 / fineness
 
@@ -162,7 +165,7 @@ def test_area_loss_is_the_inscribed_polygon_loss(fineness):
 
     m, k = divisions_for_fineness(fineness)
     unit = structured_unit_disc(m, k)
-    meshed = quad_signed_areas(unit.nodes, unit.elements).sum()
+    meshed = element_measures(QUAD4, unit.nodes, unit.elements).sum()
     assert structured_area_loss(fineness) == pytest.approx(1.0 - meshed / np.pi, abs=1e-12)
     assert meshed == pytest.approx(inscribed_polygon_area(4 * m), rel=1e-12)
 

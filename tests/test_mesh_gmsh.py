@@ -5,11 +5,12 @@ import numpy as np
 import pytest
 from scipy.spatial import cKDTree
 
+from mpfem.element.measures import element_measures
+from mpfem.element.types import QUAD4
 from mpfem.mesh import (
     MeshParameterError,
     corner_scaled_jacobians,
     edge_aspect_ratios,
-    quad_signed_areas,
 )
 from mpfem.mesh.gmsh_disc import gmsh_unit_disc
 
@@ -27,7 +28,7 @@ def test_area_equals_inscribed_polygon_and_converges_at_rate_two():
     for fineness in finenesses:
         disc = gmsh_unit_disc(float(fineness))
         n = len(disc.boundary)
-        area = quad_signed_areas(disc.nodes, disc.elements).sum()
+        area = element_measures(QUAD4, disc.nodes, disc.elements).sum()
         assert area == pytest.approx(0.5 * n * np.sin(2.0 * np.pi / n), rel=1e-13)
         errors.append(np.pi - area)
     rate = -np.polyfit(np.log(finenesses), np.log(errors), 1)[0]
@@ -53,7 +54,9 @@ def test_quality_orientation_and_boundary(fineness):
     x, y = disc.nodes[disc.boundary].T
     loop_area = 0.5 * np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y)
     assert loop_area > 0.0
-    assert loop_area == pytest.approx(quad_signed_areas(disc.nodes, disc.elements).sum(), 1e-13)
+    assert loop_area == pytest.approx(
+        element_measures(QUAD4, disc.nodes, disc.elements).sum(), 1e-13
+    )
     assert np.array_equal(np.unique(disc.elements), np.arange(len(disc.nodes)))
     nearest = cKDTree(disc.nodes).query(disc.nodes, k=2)[0][:, 1].min()
     assert nearest > 0.3 * 2.0 / fineness

@@ -3,13 +3,14 @@
 import numpy as np
 import pytest
 
+from mpfem.element.measures import element_measures
+from mpfem.element.types import QUAD4
 from mpfem.mesh import (
     MeshTopologyError,
     boundary_loop,
     corner_scaled_jacobians,
     edge_aspect_ratios,
     orient_counter_clockwise,
-    quad_signed_areas,
 )
 
 
@@ -31,7 +32,9 @@ def test_scaled_jacobian_and_aspect_ratio_of_known_shapes():
     assert np.allclose(sj[2], -1.0, atol=1e-14)
     assert sj[3, 3] < 0.0 and np.all(sj[3, :3] > 0.0)
     assert edge_aspect_ratios(nodes, quads)[0] == pytest.approx(2.0, abs=1e-14)
-    assert quad_signed_areas(nodes, quads)[:3] == pytest.approx([2.0, np.sin(np.pi / 3), -2.0])
+    assert element_measures(QUAD4, nodes, quads)[:3] == pytest.approx(
+        [2.0, np.sin(np.pi / 3), -2.0]
+    )
 
 
 def test_orientation_fix_and_boundary_loop():
@@ -39,7 +42,7 @@ def test_orientation_fix_and_boundary_loop():
     nodes = np.array([[0, 0], [1, 0], [2, 0], [0, 1], [1, 1], [2, 1]], dtype=float)
     quads = np.array([[0, 3, 4, 1], [1, 2, 5, 4]])  # first one clockwise
     oriented = orient_counter_clockwise(nodes, quads)
-    assert np.all(quad_signed_areas(nodes, oriented) > 0.0)
+    assert np.all(element_measures(QUAD4, nodes, oriented) > 0.0)
     assert np.array_equal(oriented[1], quads[1])
     assert np.array_equal(boundary_loop(oriented), [0, 1, 2, 5, 4, 3])
 

@@ -9,9 +9,10 @@ from cu_material import cu_scene
 import packings
 from mpfem.compaction import run_compaction
 from mpfem.compaction.model import build_model
+from mpfem.element.measures import element_measures
+from mpfem.element.types import QUAD4
 from mpfem.mesh import mesh_packing
 from mpfem.mesh.disc import MeshParameterError, half_unit_disc, structured_unit_disc
-from mpfem.mesh.topology import quad_signed_areas
 from mpfem.results import MemoryRecorder
 from mpfem.scene import Scene, SceneError
 from packings.io import dumps, from_dict
@@ -34,8 +35,8 @@ def test_half_mesh_is_the_half_of_the_disc_mesh(divisions):
     half, full = half_unit_disc(*divisions), structured_unit_disc(*divisions)
     kept = full.nodes[full.nodes[:, 0] > -1e-12]
     assert np.abs(_sorted_rows(half.nodes) - _sorted_rows(kept)).max() < 1e-15
-    areas = quad_signed_areas(half.nodes, half.elements)
-    full_area = quad_signed_areas(full.nodes, full.elements).sum()
+    areas = element_measures(QUAD4, half.nodes, half.elements)
+    full_area = element_measures(QUAD4, full.nodes, full.elements).sum()
     assert areas.min() > 0.0 and areas.sum() == pytest.approx(0.5 * full_area, rel=1e-14)
     edges = np.sort(np.concatenate([half.elements[:, [a, (a + 1) % 4]] for a in range(4)]), 1)
     _, counts = np.unique(edges, axis=0, return_counts=True)

@@ -15,8 +15,8 @@ class MeshTopologyError(ValueError):
 def quad_signed_areas(nodes: np.ndarray, quads: np.ndarray) -> np.ndarray:
     """Signed areas of straight-sided quads (shoelace), positive when counter-clockwise.
 
-    The Quad4 case of :func:`mpfem.element.measures.element_measures` (the one implementation),
-    under the name the mesh code and its users call.
+    The Quad4 case of :func:`mpfem.element.measures.element_measures` (the one implementation,
+    which every other caller uses); kept for :mod:`mpfem.compaction.measures`.
 
     Parameters
     ----------
@@ -35,7 +35,7 @@ def quad_signed_areas(nodes: np.ndarray, quads: np.ndarray) -> np.ndarray:
 
 def orient_counter_clockwise(nodes: np.ndarray, quads: np.ndarray) -> np.ndarray:
     """Quads reordered (0, 3, 2, 1) where their signed area is negative, shape (n_elements, 4)."""
-    flipped = quad_signed_areas(nodes, quads) < 0.0
+    flipped = element_measures(QUAD4, nodes, quads) < 0.0
     oriented = quads.copy()
     oriented[flipped] = quads[flipped][:, ::-1][:, [3, 0, 1, 2]]
     return oriented
