@@ -2,9 +2,9 @@
 
 The quick size presses 16 tetragonal, 20 HCP, 24 honeycomb and 24 random Cu discs (d = 2 mm,
 fineness 6, explicit, 2000 mm/s with mass scaling to a 6e-8 s step) to rho = 0.97. Each test
-names the statement of ../shared/reference/reported_trends.md it checks. Statements the quick
-size does not reproduce are expected failures with the reason found (studies/cu_packings_2d/
-README.md has the figures).
+quotes the statement of the paper it checks (studies/cu_packings_2d/README.md lists them with
+the figures and the numbers measured). Statements the quick size does not reproduce are
+expected failures with the reason found.
 """
 
 import numpy as np

@@ -1,9 +1,9 @@
 """Reported trends of cu-release-2d, checked on the study's quick size (studies/cu_release_2d).
 
 The quick size presses 20 gravity-deposited Cu discs (d = 1 mm, fineness 6, explicit, 1000 mm/s,
-mass scaling to a 3e-8 s step) to 800 MPa and releases them. Each test names the statement of
-../shared/reference/reported_trends.md it checks; statements the quick size does not reproduce
-are expected failures with the reason found (studies/cu_release_2d/README.md).
+mass scaling to a 3e-8 s step) to 800 MPa and releases them. Each test quotes the statement of
+the paper it checks (studies/cu_release_2d/README.md lists them with the numbers measured);
+statements the quick size does not reproduce are expected failures with the reason found.
 """
 
 import pytest

@@ -3,9 +3,9 @@
 The quick size presses 40 gravity-deposited Ti-6Al-4V discs (Gaussian D10/D50/D90 =
 102/152/226 um, die 1.0 mm, fineness 5, explicit, mass scaling to a 2e-7 s step) to the paper's
 true strain 0.2423 in 2.0 ms, at frictions 0.01, 0.10 and 0.30; pressures are the bottom punch's
-(the paper's). Each test names the statement of ../shared/reference/reported_trends.md it checks.
-Statements the quick size does not reproduce are expected failures with the reason found
-(studies/ti64_hvc_2d/README.md has the numbers and the finer and longer runs behind them).
+(the paper's). Each test quotes the statement of the paper it checks. Statements the quick size
+does not reproduce are expected failures with the reason found (studies/ti64_hvc_2d/README.md
+has the numbers and the finer and longer runs behind them).
 """
 
 import math
