@@ -335,7 +335,7 @@ def test_snapshots_carry_contact_forces_for_the_force_network(implicit_run):
     below 1e-4 of the sum of magnitudes, ten times the Newton tolerance 1e-5), and in the 2 x 2
     compact every particle carries load at 4 contacts (one horizontal and one vertical
     neighbour, one die wall, one punch)."""
-    from mpfem.analysis import find_contacts, snapshot_from_fields
+    from mpfem.analysis import contact_network, snapshot_from_fields
 
     recorder, _ = implicit_run
     end_of_load = max(row["step"] for row in recorder.rows if row["stage"] == "load")
@@ -347,7 +347,7 @@ def test_snapshots_carry_contact_forces_for_the_force_network(implicit_run):
         on_body = force[body == b]
         assert np.linalg.norm(on_body.sum(axis=0)) < 1e-4 * np.linalg.norm(on_body, axis=1).sum()
     height = next(r for r in recorder.rows if r["step"] == end_of_load)["cavity_height_mm"]
-    contacts = find_contacts(snapshot_from_fields(peak, die_width=4.0, cavity_height=height))
+    contacts = contact_network(snapshot_from_fields(peak, die_width=4.0, cavity_height=height))
     assert contacts.force_source == "contact_force"
     assert contacts.coordination_numbers(walls=True, load_carrying=True).tolist() == [4, 4, 4, 4]
 
