@@ -21,8 +21,6 @@ from mpfem.element.types import QUAD4
 from mpfem.results.files import HISTORY, read_history
 from mpfem.results.recorder import FieldSnapshot
 
-_QUAD_EDGES = np.array([[0, 1], [1, 2], [2, 3], [3, 0]])
-
 
 class AnalysisError(ValueError):
     """Input the analysis cannot work on (named in the message)."""
@@ -217,7 +215,7 @@ def boundary_of_quads(quads: np.ndarray, element_body: np.ndarray) -> Boundary:
     element_body : ndarray of int, shape (n_elements,)
         Body of each quad.
     """
-    edges = quads[:, _QUAD_EDGES].reshape(-1, 2)
+    edges = quads[:, QUAD4.facets].reshape(-1, 2)
     owner = np.repeat(element_body, 4)
     _, inverse, counts = np.unique(
         np.sort(edges, axis=1), axis=0, return_inverse=True, return_counts=True
@@ -266,9 +264,12 @@ def read_snapshot(path: str | os.PathLike, **context) -> Snapshot:
     points = np.asarray(mesh.points, dtype=float)
     if points.shape[1] == 3 and np.any(points[:, 2] != 0.0):
         raise AnalysisError(f"{path}: 3D snapshots are not analysed yet (points have z != 0)")
-    blocks = [k for k, block in enumerate(mesh.cells) if block.type == "quad"]
-    if len(blocks) != 1 or len(mesh.cells) != 1:
-        raise AnalysisError(f"{path}: expected one block of quad cells")
+    kinds = [block.type for block in mesh.cells]
+    if kinds != [QUAD4.meshio_cell]:
+        raise AnalysisError(
+            f"{path}: the particle analysis reads one block of {QUAD4.meshio_cell!r} cells (2D "
+            f"snapshots), got {kinds}"
+        )
     cells = {name: np.asarray(values[0]) for name, values in mesh.cell_data.items()}
     if "body_id" not in cells:
         raise AnalysisError(f"{path}: no cell field 'body_id'")
