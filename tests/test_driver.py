@@ -22,6 +22,7 @@ from mpfem.compaction import CompactionError, LoadingProgram
 from mpfem.compaction.bookkeeping import RunLog
 from mpfem.compaction.driver import Stage, Step, StepFailure, drive, record_start
 from mpfem.compaction.state import SolverState
+from mpfem.element import QUAD4
 from mpfem.results import MemoryRecorder
 
 STIFFNESS, YIELD_FORCE, DT = 4.0, 0.5, 1.0 / 32.0
@@ -35,7 +36,15 @@ MESH = SimpleNamespace(
     n_nodes=4,
 )
 # a unit square "die" of width 1 mm: pressure = force, relative density = 1 / height
-MODEL = SimpleNamespace(mesh=MESH, width=1.0, initial_height=1.0, solid_area=1.0, disc_area=1.0)
+MODEL = SimpleNamespace(
+    mesh=MESH,
+    element=QUAD4,
+    width=1.0,
+    punch_area=1.0,
+    initial_height=1.0,
+    solid_area=1.0,
+    disc_area=1.0,
+)
 
 
 def _program(**changes) -> LoadingProgram:

@@ -75,9 +75,9 @@ class RunLog:
 
     @property
     def punch_area(self) -> float:
-        """Area of the punch face, mm^2: per mm thickness in 2D, the die width W (mm); pressure
-        = force / punch_area (MPa)."""
-        return self.model.width
+        """Area of the punch face, mm^2: per mm thickness in 2D, the die width W (mm); in 3D
+        the model's punch area (width x depth); pressure = force / punch_area (MPa)."""
+        return self.model.punch_area
 
     def warn(self, message: str, kind: str | None = None) -> None:
         """Keep a warning and print it, once per ``kind`` (default: per message text)."""
@@ -103,6 +103,7 @@ class RunLog:
         """The history row of a step (HISTORY_COLUMNS and extra columns)."""
         model = self.model
         height = model.initial_height - travel
+        area = self.punch_area
         internal = energy.internal
         row = {
             "step": step,
@@ -110,7 +111,7 @@ class RunLog:
             "stage": stage,
             "punch_displacement_mm": travel,
             "cavity_height_mm": height,
-            "relative_density": relative_density(model.solid_area, model.width, height),
+            "relative_density": relative_density(model.solid_area, area, height),
             "punch_pressure_MPa": contacts.top_force / self.punch_area,
             "bottom_pressure_MPa": contacts.bottom_force / self.punch_area,
             "wall_force_N_per_mm": contacts.wall_force,
@@ -123,8 +124,10 @@ class RunLog:
             "iterations": iterations,
             "time_step_s": time_step,
             "wall_time_s": self.wall_time,
-            "relative_density_mesh": mesh_area(nodes, model.mesh.elements) / (model.width * height),
-            "relative_density_disc": model.disc_area / (model.width * height),
+            "relative_density_mesh": (
+                mesh_area(nodes, model.mesh.elements, model.element) / (area * height)
+            ),
+            "relative_density_disc": model.disc_area / (area * height),
             "penalty_energy": energy.penalty,
             "numerical_dissipation": energy.numerical,
             "energy_balance_error": energy.balance_error,
@@ -160,8 +163,8 @@ class RunLog:
     ) -> None:
         """Write a field snapshot of the current configuration.
 
-        ``contact_force`` (n_nodes, 2) N/mm, the contact force on each node, is written as the
-        point field of the same name (the analysis reads force chains from it).
+        ``contact_force`` (n_nodes, d) N/mm (3D: N), the contact force on each node, is written
+        as the point field of the same name (the analysis reads force chains from it).
         """
         mesh = self.model.mesh
         cell_data = dict(cell_fields)

@@ -15,6 +15,13 @@ Bulk viscosity (Abaqus/Explicit): a pressure q = b1 rho c_d L eps_v' + rho (b2 L
 eps_v' = (A - A_n) / (A_mid dt), L = sqrt(A), added to the mean stress: f_a = -q A b_a with the
 mean gradient b_a of the one-point quad; here q is taken positive in compression.
 
+Hex8 (3D single bodies): the element bound L_e / c_d with L_e = V / (sqrt 3 A_max)
+(:func:`mpfem.solver.explicit.hex_characteristic_lengths`), current density rho_0 V_0 / V; the
+penalty spring of a slave of tributary area A is eps_N A = factor E* sqrt(A), doubled as in
+2D. Bulk viscosity: the same q with eps_v' = (V - V_n) / (V_mid dt) and L = V^(1/3), acting
+as f_a = -q dV/dx_a, the exact derivative of the (Gauss-integrated, exact) element volume:
+dV/dx_a,i = sum_g w_g cof(J_g)_ir dN_a/dxi_r.
+
 Mass scaling: a uniform density factor, or per-element factors (target / (safety dt_e))^2 >= 1
 that bring every element's step up to a target, then a uniform factor if the penalty springs
 still limit it.
@@ -25,13 +32,18 @@ from __future__ import annotations
 import numpy as np
 
 from mpfem.compaction.model import CompactionModel
+from mpfem.contact import tributary_measures
 from mpfem.element.mass import lumped_mass
-from mpfem.solver.explicit import stable_time_step
+from mpfem.element.measures import element_measures
+from mpfem.element.types import HEX8, QUAD4
+from mpfem.material.flow_stress import poisson_ratio, youngs_modulus
+from mpfem.solver.explicit import hex_characteristic_lengths, stable_time_step
 
 
 def p_wave_modulus(params: np.ndarray) -> np.ndarray:
-    """Plane-strain P-wave modulus lambda + 2 mu per element, MPa, from packed laws (m, 9)."""
-    young, poisson = params[:, 1], params[:, 2]
+    """P-wave modulus lambda + 2 mu per element (the same in plane strain and 3D), MPa, from
+    packed laws (m, 9)."""
+    young, poisson = youngs_modulus(params), poisson_ratio(params)
     return young * (1.0 - poisson) / ((1.0 + poisson) * (1.0 - 2.0 * poisson))
 
 
@@ -82,19 +94,29 @@ def _shoelace(x, y, x_next, y_next) -> np.ndarray:
     return 0.5 * (((terms[:, 0] + terms[:, 1]) + terms[:, 2]) + terms[:, 3])
 
 
-def element_time_steps(nodes, elements, params, density) -> np.ndarray:
-    """Element bound L_e / c_d (m,), s, with L_e = area / longest diagonal."""
+def element_time_steps(nodes, elements, params, density, element=QUAD4) -> np.ndarray:
+    """Element bound L_e / c_d (m,), s, with L_e = area / longest diagonal (Q4) or
+    V / (sqrt 3 A_max) (Hex8)."""
+    if element is HEX8:
+        length = hex_characteristic_lengths(nodes, elements)
+        return length / np.sqrt(p_wave_modulus(params) / density)
     xe = nodes[elements]
     d1, d2 = xe[:, 2] - xe[:, 0], xe[:, 3] - xe[:, 1]
     diagonal = np.maximum(np.linalg.norm(d1, axis=1), np.linalg.norm(d2, axis=1))
     return quad_areas(nodes, elements) / diagonal / np.sqrt(p_wave_modulus(params) / density)
 
 
-def contact_springs(model: CompactionModel) -> np.ndarray:
-    """Penalty spring stiffness bound at every node, N/mm per mm (zero inside the bodies)."""
+def contact_springs(model: CompactionModel, nodes: np.ndarray | None = None) -> np.ndarray:
+    """Penalty spring stiffness bound at every node, N/mm per mm (zero inside the bodies); 3D
+    (N/mm) with the tributary areas at ``nodes`` (default: the initial mesh)."""
     boundary = model.boundary
     springs = np.zeros(model.mesh.n_nodes)
     factor = model.settings.normal.stiffness_factor
+    if model.dim == 3:
+        nodes = model.mesh.nodes if nodes is None else nodes
+        area = tributary_measures(boundary, nodes)
+        springs[boundary.slave_nodes] = 2.0 * factor * boundary.slave_modulus * np.sqrt(area)
+        return springs
     modulus = boundary.body_modulus[boundary.segment_body]
     springs[boundary.slave_nodes] = 2.0 * factor * modulus
     return springs
@@ -108,10 +130,10 @@ def scaled_density(
     if target <= 0.0:
         return density
     mesh = model.mesh
-    dt_e = element_time_steps(mesh.nodes, mesh.elements, model.params, density)
+    dt_e = element_time_steps(mesh.nodes, mesh.elements, model.params, density, model.element)
     reduction = np.sqrt(1.0 + bulk_linear**2) - bulk_linear
     density = density * np.maximum(1.0, (target / (safety * reduction * dt_e)) ** 2)
-    mass = lumped_mass(mesh.nodes, mesh.elements, density)
+    mass = lumped_mass(mesh.nodes, mesh.elements, density, model.element)
     dt = safety * stable_step(model, mesh.nodes, density, mass, bulk_linear)
     return density * max(1.0, (target / dt) ** 2)
 
@@ -125,6 +147,12 @@ def stable_step(
 ) -> float:
     """Critical step (s) in the current configuration (see the module docstring)."""
     mesh = model.mesh
+    if model.element is HEX8:
+        current = density * element_measures(HEX8, mesh.nodes, mesh.elements)
+        current = current / element_measures(HEX8, nodes, mesh.elements)
+        springs = contact_springs(model, nodes)
+        dt = stable_time_step(nodes, mesh.elements, model.params, current, mass, springs, HEX8)
+        return dt * (np.sqrt(1.0 + bulk_linear**2) - bulk_linear)
     current = density * quad_areas(mesh.nodes, mesh.elements) / quad_areas(nodes, mesh.elements)
     dt = stable_time_step(nodes, mesh.elements, model.params, current, mass, contact_springs(model))
     return dt * (np.sqrt(1.0 + bulk_linear**2) - bulk_linear)
@@ -172,3 +200,57 @@ def bulk_viscosity_force(
     if with_areas:
         return force, area
     return force
+
+
+def hex_volume_gradients(nodes: np.ndarray, elements: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Volumes V (m,) mm^3 and their nodal derivatives dV/dx (m, 8, 3) mm^2 of Hex8 elements.
+
+    V = sum_g w_g det J_g (exact for the trilinear hexahedron) and
+    dV/dx_a,i = sum_g w_g cof(J_g)_ir dN_a/dxi_r, J_ir = dx_i/dxi_r.
+    """
+    xe = np.asarray(nodes, dtype=np.float64)[elements]  # (m, 8, 3)
+    dn = HEX8.natural_derivatives(HEX8.gauss_points)  # (g, 3, 8)
+    volume = np.zeros(len(elements))
+    gradient = np.zeros(xe.shape)
+    for g in range(dn.shape[0]):
+        jacobian = np.einsum("ra,mai->mir", dn[g], xe)  # (m, i, r)
+        c0, c1, c2 = jacobian[:, :, 0], jacobian[:, :, 1], jacobian[:, :, 2]
+        cofactor = np.stack([np.cross(c1, c2), np.cross(c2, c0), np.cross(c0, c1)], axis=2)
+        weight = HEX8.gauss_weights[g]
+        volume += weight * np.einsum("mi,mi->m", c0, cofactor[:, :, 0])
+        gradient += weight * np.einsum("mir,ra->mai", cofactor, dn[g])
+    return volume, gradient
+
+
+def bulk_viscosity_force_solid(
+    nodes: np.ndarray,
+    nodes_n: np.ndarray,
+    elements: np.ndarray,
+    density0: np.ndarray,
+    volume0: np.ndarray,
+    modulus: np.ndarray,
+    dt: float,
+    linear: float,
+    quadratic: float,
+    volumes_n: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Nodal bulk-viscosity force (n, 3), N, of Hex8 elements and their volumes (m,) at
+    ``nodes`` (the next step's ``volumes_n``), mm^3 (see the module docstring).
+
+    density0, volume0, modulus : (m,) initial density (tonne/mm^3), volume (mm^3), P-wave
+        modulus (MPa); volumes_n : (m,) the volumes at ``nodes_n`` when the caller has them.
+    """
+    volume, gradient = hex_volume_gradients(nodes, elements)
+    if volumes_n is None:
+        volumes_n = element_measures(HEX8, nodes_n, elements)
+    rate = (volume - volumes_n) / (0.5 * (volume + volumes_n) * dt)
+    rho = density0 * volume0 / volume
+    length = np.cbrt(volume)
+    q = -linear * rho * np.sqrt(modulus / rho) * length * rate
+    q += np.where(rate < 0.0, rho * (quadratic * length * rate) ** 2, 0.0)
+    element_force = -q[:, None, None] * gradient  # (m, 8, 3)
+    force = np.empty((nodes.shape[0], 3))
+    corners = elements.ravel()
+    for i in range(3):
+        force[:, i] = np.bincount(corners, element_force[:, :, i].ravel(), minlength=len(nodes))
+    return force, volume

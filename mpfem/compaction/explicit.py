@@ -22,6 +22,11 @@ The step is :func:`mpfem.solver.explicit.central_difference_step`; :class:`Expli
 the explicit stepper of the loading driver (:mod:`mpfem.compaction.driver`), which owns the
 stages, rows, snapshots and checkpoints. Its own stage rules: the last load step is shortened
 to end at the target travel, and the release waits for the bottom punch to unload too.
+
+Hex8 models (3D, ``model.element`` HEX8) take the F-bar Hex8 with 2x2x2 Gauss points
+(internal force only) and the Hex8 stable step and bulk viscosity of
+:mod:`mpfem.compaction.dynamics`; there is no one-point hexahedron, so ``element =
+"onepoint"`` is refused in 3D.
 """
 
 from __future__ import annotations
@@ -34,6 +39,7 @@ from mpfem.compaction.driver import Stage, Step, StepFailure
 from mpfem.compaction.dynamics import (
     QuadCorners,
     bulk_viscosity_force,
+    bulk_viscosity_force_solid,
     p_wave_modulus,
     quad_areas,
     scaled_density,
@@ -45,9 +51,13 @@ from mpfem.compaction.options import ExplicitOptions
 from mpfem.compaction.quasi_static import check_end_of_loading, check_quasi_static
 from mpfem.compaction.state import SolverState
 from mpfem.element import (
+    HEX8,
     ElementInversionError,
+    HexState,
     OnePointState,
     QuadState,
+    element_measures,
+    fbar_hex_forces,
     fbar_quad_forces,
     onepoint_quad_forces,
 )
@@ -76,6 +86,7 @@ class ExplicitSetup:
             )
         if not model.has_density:
             raise CompactionError("the explicit solver needs density (g/cm^3) for every material")
+        _check_element(model, options)
         mesh = model.mesh
         self.density = scaled_density(
             model,
@@ -84,14 +95,19 @@ class ExplicitSetup:
             options.safety_factor,
             options.bulk_viscosity_linear,
         )
-        self.mass = lumped_mass(mesh.nodes, mesh.elements, self.density)
+        self.mass = lumped_mass(mesh.nodes, mesh.elements, self.density, model.element)
         self.added_mass_fraction = float(self.mass.sum() / model.node_mass.sum() - 1.0)
-        self.area0 = quad_areas(mesh.nodes, mesh.elements)
+        if model.element is HEX8:
+            # initial element volumes (mm^3) under the 2D name
+            self.area0 = element_measures(HEX8, mesh.nodes, mesh.elements)
+            self.corners = None
+        else:
+            self.area0 = quad_areas(mesh.nodes, mesh.elements)
+            self.corners = QuadCorners(mesh.elements)
         self.modulus = p_wave_modulus(model.params)
-        self.corners = QuadCorners(mesh.elements)
-        # velocity components held at zero: x of the cut faces of half discs (mirror planes)
-        self.held = np.zeros(mesh.nodes.shape, dtype=bool)
-        self.held[model.symmetry_nodes, 0] = True
+        # velocity components held at zero: x of the cut faces of half discs (mirror planes),
+        # the point constraints of a 3D body
+        self.held = model.held_components
         # the configuration whose signed areas were computed last, and those areas: a step's
         # current configuration is the next step's t_n (the solver never writes into it)
         self._areas_of: np.ndarray | None = None
@@ -120,10 +136,30 @@ class ExplicitSetup:
         return options.safety_factor * stable, stable
 
 
+def _check_element(model: CompactionModel, options: ExplicitOptions) -> None:
+    """Refuse an explicit element the model's element type does not have."""
+    if model.element is HEX8 and options.element != "fbar":
+        raise CompactionError(
+            f'[solver] element = "{options.element}" has no 3D counterpart (there is no '
+            'one-point hexahedron): a Hex8 model takes element = "fbar"'
+        )
+
+
 def initial_explicit_state(model: CompactionModel, options: ExplicitOptions) -> SolverState:
     """Virgin state at rest at t = 0 (material state per Gauss point for ``element = "fbar"``,
-    per element for "onepoint")."""
+    per element for "onepoint"; Hex8 models: per Gauss point of the F-bar Hex8)."""
     m = model.mesh.n_elements
+    _check_element(model, options)
+    if model.element is HEX8:
+        hexes = HexState.initial(m)
+        return SolverState.at_rest(
+            model.mesh.nodes,
+            model.boundary.n_slaves,
+            (hexes.elastic_left_cauchy_green, hexes.equivalent_plastic_strain),
+            np.zeros((m, HEX8.n_gauss, 6)),
+            time_step=0.0,
+            n_planes=len(model.plane_names),
+        )
     onepoint = OnePointState.initial(m)
     if options.element == "fbar":
         quad = QuadState.initial(m)
@@ -140,6 +176,14 @@ def initial_explicit_state(model: CompactionModel, options: ExplicitOptions) -> 
 def _internal_force(model, options, state: SolverState, nodes: np.ndarray, dt: float):
     """Nodal internal force (n, d) at ``nodes``; stores the new material state in ``state``."""
     elements = model.mesh.elements
+    if model.element is HEX8:
+        hex_n = HexState(state.elastic_left_cauchy_green, state.plastic_strain)
+        hexes = fbar_hex_forces(nodes, state.nodes, elements, model.params, hex_n, dt, False)
+        state.elastic_left_cauchy_green = hexes.state.elastic_left_cauchy_green
+        state.plastic_strain = hexes.state.equivalent_plastic_strain
+        state.stress = hexes.stress
+        f_int = assemble_vector(elements, hexes.internal_force, len(nodes), HEX8)
+        return f_int.reshape(nodes.shape)
     if options.element == "fbar":
         quad_n = QuadState(state.elastic_left_cauchy_green, state.plastic_strain)
         quad = fbar_quad_forces(
@@ -179,6 +223,17 @@ def _step(model, setup, options, stage: Stage, state: SolverState, dt: float):
         """Net nodal force f_c - f_int - f_bv at ``nodes``; the material state goes into
         ``solver_state``."""
         f_int = _internal_force(model, options, solver_state, nodes, dt)
+        if model.element is HEX8:
+            f_bv, volumes = bulk_viscosity_force_solid(
+                nodes, nodes_n, model.mesh.elements, setup.density, setup.area0, setup.modulus,
+                dt, options.bulk_viscosity_linear, options.bulk_viscosity_quadratic,
+                setup.areas_at(nodes_n),
+            )  # fmt: skip
+            setup.remember_areas(nodes, volumes)
+            contacts = evaluate_contacts(
+                model, nodes, nodes_n, height, solver_state.contacts, dt, False
+            )
+            return contacts.force - f_int - f_bv, solver_state, (f_int, f_bv, contacts)
         f_bv, areas = bulk_viscosity_force(
             nodes, nodes_n, model.mesh.elements, setup.density, setup.area0, setup.modulus, dt,
             options.bulk_viscosity_linear, options.bulk_viscosity_quadratic,

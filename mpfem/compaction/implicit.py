@@ -31,7 +31,7 @@ from mpfem.compaction.model import CompactionModel, evaluate_contacts
 from mpfem.compaction.options import ImplicitOptions
 from mpfem.compaction.state import SolverState
 from mpfem.contact import ContactParameterError
-from mpfem.element import ElementInversionError, QuadState
+from mpfem.element import HEX8, ElementInversionError, HexState, QuadState
 from mpfem.solver.static import NewtonConvergenceError
 
 # a stage remainder below this fraction of an increment is merged into it
@@ -40,17 +40,25 @@ MERGE_FRACTION = 0.01
 STABILISATION_WARNING = 0.01
 
 
+def material_state_class(model: CompactionModel) -> type[QuadState] | type[HexState]:
+    """The Gauss-point material state of the model's F-bar element (QuadState, HexState)."""
+    return HexState if model.element is HEX8 else QuadState
+
+
 def initial_implicit_state(model: CompactionModel, options: ImplicitOptions) -> SolverState:
-    """Virgin state at t = 0: undeformed mesh, no stress, no contact history."""
+    """Virgin state at t = 0: undeformed mesh, no stress, no contact history (material state
+    and stress per Gauss point of the model's element: (m, 4, 4) Q4, (m, 8, 6) Hex8)."""
     m = model.mesh.n_elements
-    quad = QuadState.initial(m)
+    quad = material_state_class(model).initial(m)
     initial, _, _ = options.increments(model.initial_height)
+    components = 6 if model.dim == 3 else 4
     return SolverState.at_rest(
         model.mesh.nodes,
-        model.boundary.n_segments,
+        model.boundary.n_slaves,
         (quad.elastic_left_cauchy_green, quad.equivalent_plastic_strain),
-        np.zeros((m, 4, 4)),
+        np.zeros((m, model.element.n_gauss, components)),
         time_step=initial / model.nominal_speed,
+        n_planes=len(model.plane_names),
     )
 
 
@@ -148,7 +156,7 @@ class ImplicitStepper:
     def begin(self, state: SolverState, program: LoadingProgram, log: RunLog) -> None:
         """Sparsity pattern, stabilisation and the increment sizes of the stages."""
         model, options = self.model, self.options
-        self.pattern = sparsity_pattern(model.mesh.elements, model.mesh.n_nodes)
+        self.pattern = sparsity_pattern(model.mesh.elements, model.mesh.n_nodes, model.element)
         self.stabilisation = stabilisation_stiffness(model, options.stabilisation)
         self.speed = program.speed
         self.release_dt = self.initial / 4.0 / self.speed
@@ -166,7 +174,9 @@ class ImplicitStepper:
             start = (scale * state.previous_increment).ravel()
             if state.step == 0 and state.stage == LOAD:
                 start = _affine_predictor(model, state.nodes, travel - state.travel)
-            quad_state = QuadState(state.elastic_left_cauchy_green, state.plastic_strain)
+            quad_state = material_state_class(model)(
+                state.elastic_left_cauchy_green, state.plastic_strain
+            )
             try:
                 inc = solve_increment(
                     model, state.nodes, quad_state, state.contacts, height, dt, start,

@@ -1,16 +1,17 @@
 """One implicit quasi-static increment: Newton–Raphson on the residual with contact.
 
-Unknown u = x - x_n (mm, all nodes free but the cut faces of half discs on mirror walls, whose
-x displacement is held at zero: the punches and walls act through penalty contact).
-Residual and tangent
+Unknown u = x - x_n (mm, all nodes free but the model's symmetry dofs, held at zero: the x
+displacement of the cut faces of half discs on mirror walls, the point constraints of a 3D
+body; the punches and walls act through penalty contact). Residual and tangent
 
     r(u) = f_int(x) - f_c(x) + S u,   K = K_int + K_c + S,
 
-with f_int the F-bar Q4 internal force, f_c the contact force (walls, punches, particles) and S
-the stabilisation: a diagonal, mass-proportional pseudo-viscous term c M (u - u_n) / dt with
-c = beta E_max dt / m_mean, i.e. S_a = beta E_max m_a / m_mean per dof (beta = the
-``stabilisation`` option). It removes the rigid-body singularity of a particle that has lost
-all contacts; its work 1/2 u . S u per increment is reported as numerical dissipation.
+with f_int the F-bar internal force of the model's element (Q4, or Hex8 in 3D), f_c the
+contact force (walls, punches, particles) and S the stabilisation: a diagonal,
+mass-proportional pseudo-viscous term c M (u - u_n) / dt with c = beta E_max dt / m_mean, i.e.
+S_a = beta E_max m_a / m_mean per dof (beta = the ``stabilisation`` option). It removes the
+rigid-body singularity of a particle that has lost all contacts; its work 1/2 u . S u per
+increment is reported as numerical dissipation.
 """
 
 from __future__ import annotations
@@ -26,7 +27,7 @@ import scipy.sparse.linalg as spla
 from mpfem.assembly import SparsityPattern, internal_force_and_tangent
 from mpfem.compaction.model import CompactionModel, Contacts, ContactStates, evaluate_contacts
 from mpfem.compaction.options import ImplicitOptions
-from mpfem.element import QuadResult, QuadState
+from mpfem.element import HexResult, HexState, QuadResult, QuadState
 from mpfem.solver.augmented import augmented_lagrangian
 from mpfem.solver.static import newton_solve
 
@@ -36,7 +37,7 @@ class Increment:
     """A converged increment: new coordinates, element results, contacts and iterations."""
 
     nodes: np.ndarray
-    elements: QuadResult
+    elements: QuadResult | HexResult
     internal_force: np.ndarray
     contacts: Contacts
     iterations: int
@@ -84,7 +85,7 @@ def krylov_solver(tolerance: float):
 def solve_increment(
     model: CompactionModel,
     nodes_n: np.ndarray,
-    quad_state: QuadState,
+    quad_state: QuadState | HexState,
     contact_states: ContactStates,
     height: float,
     dt: float,
@@ -110,13 +111,18 @@ def solve_increment(
     normal = model.settings.normal
     augmented = model.settings.augmented
     predictor = [start]  # each multiplier update starts from the last solution
+    # force scale E x reference area: h0 per mm thickness (2D, N/mm), h0^2 in 3D (N)
+    reference_area = model.initial_height
+    if dim == 3:
+        reference_area = model.initial_height * model.initial_height
 
     def solve(states: ContactStates):
         def residual(u):
             x = nodes_n + u.reshape(n, dim)
             f_int, k_int, quad = internal_force_and_tangent(
-                x, nodes_n, elements, model.params, quad_state, dt, pattern, options.fbar
-            )
+                x, nodes_n, elements, model.params, quad_state, dt, pattern, options.fbar,
+                model.element,
+            )  # fmt: skip
             contacts = evaluate_contacts(model, x, nodes_n, height, states, dt, True)
             r = f_int - contacts.force.ravel() + stabilisation * u
             k_contact = sp.csr_matrix(
@@ -133,7 +139,7 @@ def solve_increment(
             residual_tolerance=options.residual_tolerance,
             energy_tolerance=options.energy_tolerance,
             max_iterations=options.max_iterations,
-            force_floor=1e-9 * model.largest_modulus * model.initial_height,
+            force_floor=1e-9 * model.largest_modulus * reference_area,
             step=step,
             reference_force=lambda r, aux: max(
                 float(np.linalg.norm(aux[2])), float(np.linalg.norm(aux[1].force))

@@ -2,7 +2,8 @@
 
 - relative density rho = A_s / (W h): A_s the initial meshed particle area (the solid), W the die
   width, h the current top punch height; the current-mesh area gives ``relative_density_mesh``
-  (they differ by the elastic volume change only);
+  (they differ by the elastic volume change only); in 3D V_s / (A_p h), V_s the solid volume
+  and A_p the punch area;
 - punch pressure = vertical force of the compact on the top punch / W (MPa, 2D per unit
   thickness), bottom pressure likewise on the bottom punch;
 - true strain ln(h0 / h);
@@ -23,6 +24,8 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from mpfem.element.measures import element_measures
+from mpfem.element.types import QUAD4, ElementType
 from mpfem.mesh import quad_signed_areas
 
 
@@ -31,19 +34,27 @@ def relative_density(solid_area: float, width: float, height: float) -> float:
     return solid_area / (width * height)
 
 
-def mesh_area(nodes: np.ndarray, elements: np.ndarray) -> float:
-    """Current meshed solid area, mm^2."""
-    return float(quad_signed_areas(nodes, elements).sum())
+def mesh_area(nodes: np.ndarray, elements: np.ndarray, element: ElementType = QUAD4) -> float:
+    """Current meshed solid measure: area (Quad4, mm^2) or volume (Hex8, mm^3)."""
+    if element is QUAD4:
+        return float(quad_signed_areas(nodes, elements).sum())
+    return float(element_measures(element, nodes, elements).sum())
 
 
 def von_mises(stress: np.ndarray) -> np.ndarray:
-    """Von Mises stress (MPa) of plane-strain stresses [s11, s22, s33, s12], shape (..., 4)."""
+    """Von Mises stress (MPa) of plane-strain stresses [s11, s22, s33, s12], shape (..., 4),
+    or of 3D stresses [s11, s22, s33, s12, s23, s13], shape (..., 6)."""
+    if stress.shape[-1] == 6:
+        s11, s22, s33, s12, s23, s13 = np.moveaxis(stress, -1, 0)
+        shear = s12**2 + s23**2 + s13**2
+        return np.sqrt(0.5 * ((s11 - s22) ** 2 + (s22 - s33) ** 2 + (s33 - s11) ** 2) + 3.0 * shear)
     s11, s22, s33, s12 = np.moveaxis(stress, -1, 0)
     return np.sqrt(0.5 * ((s11 - s22) ** 2 + (s22 - s33) ** 2 + (s33 - s11) ** 2) + 3.0 * s12**2)
 
 
 def mean_pressure(stress: np.ndarray) -> np.ndarray:
-    """Pressure -trace(sigma) / 3 (MPa) of stresses [s11, s22, s33, s12], shape (..., 4)."""
+    """Pressure -trace(sigma) / 3 (MPa) of stresses [s11, s22, s33, ...], shape (..., 4) or
+    (..., 6)."""
     return -(stress[..., 0] + stress[..., 1] + stress[..., 2]) / 3.0
 
 
@@ -52,7 +63,8 @@ def element_fields(stress: np.ndarray, plastic_strain: np.ndarray) -> dict[str, 
 
     Parameters
     ----------
-    stress : (m, 4) or (m, g, 4) Cauchy stress per element (Gauss point), MPa.
+    stress : (m, c) or (m, g, c) Cauchy stress per element (Gauss point), MPa, c = 4
+        (plane strain) or 6 (3D).
     plastic_strain : (m,) or (m, g) equivalent plastic strain.
     """
     if stress.ndim == 2:

@@ -9,6 +9,12 @@ prescribes for the particle-punch interface). The die's planes are its named pla
 (:data:`mpfem.contact.DIE_PLANE_NAMES`, left_wall, right_wall, bottom_punch, top_punch), and
 the contact history is one :class:`mpfem.contact.ContactState` with a column per plane in
 that order.
+
+A 3D single body (:func:`solid_model`: a brick of Hex8 elements) is the same model with
+``element`` HEX8: pressed along z between the bottom punch z = 0 and the top punch z = h(t), no
+side walls (its lateral faces are free), its rigid-body motion in x and y held by point
+constraints (``symmetry_nodes`` with ``symmetry_axes``), its slaves on a quadrilateral contact
+surface (node-to-plane contact only: 3D body-body contact is not implemented).
 """
 
 from __future__ import annotations
@@ -36,11 +42,15 @@ from mpfem.contact import (
     RigidPlane,
     contact_boundary,
     die_planes,
+    quadrilateral_surface,
     tributary_lengths,
+    tributary_measures,
 )
 from mpfem.contact.assemble import check_nodes, check_time_increment, unchecked_contact_forces
 from mpfem.contact.settings import ContactParameterError, FrictionLaw
 from mpfem.element.mass import GRAM_PER_CUBIC_CENTIMETRE, lumped_mass
+from mpfem.element.measures import element_measures
+from mpfem.element.types import HEX8, QUAD4, ElementType
 from mpfem.mesh import MultiBodyMesh, mesh_packing
 from mpfem.scene import ContactSpec, Scene, SceneError
 
@@ -51,6 +61,8 @@ LEFT_WALL, RIGHT_WALL, BOTTOM_PUNCH, TOP_PUNCH = range(4)
 # surface pair of each die plane: the walls first, then the punches (the order of the sums)
 DIE_PAIR_NAMES = (WALL_PAIR, PUNCH_PAIR)
 DIE_PAIRS = np.array([0, 0, 1, 1], dtype=np.int64)
+# the planes of a die without side walls (the 3D brick): the punches only, one pair
+PUNCH_PLANE_NAMES = ("bottom_punch", "top_punch")
 # Contact depth limit (master edge lengths; the contact default is 1). Penetrations stay near
 # 1e-3 element sizes, and the search radius (1 + depth_limit) edge lengths keeps far slaves out:
 # on flattened, non-convex particle faces the smoothed-normal projection of a slave about one
@@ -78,19 +90,27 @@ class CompactionModel:
     params : (m, 9) packed material law per element.
     element_density : (m,) mass density, tonne/mm^3 (1 g/cm^3 where the scene gives none).
     has_density : whether every material of the scene gives its density.
-    node_mass : (n,) lumped nodal mass, tonne per mm thickness.
+    node_mass : (n,) lumped nodal mass, tonne per mm thickness (3D: tonne).
     boundary : contact boundary of the mesh.
     settings : contact settings (normal law, particle and wall friction).
     punch_friction : friction law of the punch faces ([contact] punch_friction, by default
         the particle friction).
     width : die width W, mm.
     initial_height : cavity height h0 at the start, mm.
-    solid_area : initial meshed particle area, mm^2 (per unit thickness).
-    disc_area : exact area sum(pi R^2) of the discs, mm^2 (the polygonal mesh has less).
+    solid_area : initial meshed particle area, mm^2 (per unit thickness); 3D: volume, mm^3.
+    disc_area : exact area sum(pi R^2) of the discs, mm^2 (the polygonal mesh has less); 3D:
+        the body's exact volume, mm^3.
     nominal_speed : punch speed of the loading (or mean speed of the curve), mm/s.
-    symmetry_nodes : (p,) nodes on the cut faces of half discs on mirror walls: their x
-        displacement is held at zero (the symmetry condition of the mirror plane; the reaction
-        there is not part of the wall force).
+    symmetry_nodes : (p,) nodes with one displacement component held at zero: 2D the cut
+        faces of half discs on mirror walls, x held (the symmetry condition of the mirror
+        plane; the reaction there is not part of the wall force); 3D the brick's point
+        constraints.
+    element : the element descriptor of the mesh (QUAD4 for particle meshes, HEX8).
+    depth : extent of the punch face along y in 3D, mm (the punch area is width x depth);
+        unused in 2D (per mm thickness).
+    side_walls : whether the die has side walls (2D particle compacts); without them the
+        planes are the two punches only (PUNCH_PLANE_NAMES).
+    symmetry_axes : (p,) the held component (0 x, 1 y, 2 z) of each symmetry node; None: x.
     """
 
     mesh: MultiBodyMesh
@@ -107,16 +127,48 @@ class CompactionModel:
     disc_area: float
     nominal_speed: float
     symmetry_nodes: np.ndarray
+    element: ElementType = QUAD4
+    depth: float = 1.0
+    side_walls: bool = True
+    symmetry_axes: np.ndarray | None = None
+
+    @property
+    def dim(self) -> int:
+        """Spatial dimension (2 or 3)."""
+        return self.element.dim
 
     @property
     def symmetry_dofs(self) -> np.ndarray:
-        """x dofs (p,) of the symmetry nodes, held at zero displacement."""
-        return 2 * self.symmetry_nodes
+        """The held dofs (p,) of the symmetry nodes (d node + axis), zero displacement."""
+        if self.symmetry_axes is None:
+            return 2 * self.symmetry_nodes
+        return self.dim * self.symmetry_nodes + self.symmetry_axes
+
+    @property
+    def held_components(self) -> np.ndarray:
+        """(n_nodes, d) bool: the displacement components held at zero (symmetry_dofs)."""
+        held = np.zeros(self.mesh.nodes.shape, dtype=bool)
+        axes = 0 if self.symmetry_axes is None else self.symmetry_axes
+        held[self.symmetry_nodes, axes] = True
+        return held
 
     @property
     def n_dofs(self) -> int:
-        """Number of degrees of freedom (2 per node)."""
-        return 2 * self.mesh.n_nodes
+        """Number of degrees of freedom (d per node)."""
+        return self.dim * self.mesh.n_nodes
+
+    @property
+    def punch_area(self) -> float:
+        """Area of the punch face, mm^2: 2D the die width W (per mm thickness), 3D
+        width x depth. Pressure = punch force / punch_area (MPa)."""
+        if self.dim == 2:
+            return self.width
+        return self.width * self.depth
+
+    @property
+    def plane_names(self) -> tuple[str, ...]:
+        """Names of the model's rigid planes in the contact state's column order."""
+        return DIE_PLANE_NAMES if self.side_walls else PUNCH_PLANE_NAMES
 
     @property
     def wall_planes(self) -> np.ndarray:
@@ -149,9 +201,19 @@ class CompactionModel:
         """The die's four planes with the top punch at ``height`` (mm), packed for the contact
         kernels: geometry (4, 4) in DIE_PLANE_NAMES order (the rows of :attr:`wall_planes`
         and :meth:`punch_planes`), each plane's friction law, pairs "wall" (the walls) then
-        "punch" (the punches). Built directly: the solvers ask for it every step."""
+        "punch" (the punches). Built directly: the solvers ask for it every step. Without side
+        walls: the two punches normal to the last axis (PUNCH_PLANE_NAMES), pair "punch"."""
         if not math.isfinite(height):
             raise ContactParameterError("plane 'top_punch': point and normal must match")
+        if not self.side_walls:
+            d = self.dim
+            geometry = np.zeros((2, 2 * d))
+            geometry[0, 2 * d - 1] = 1.0
+            geometry[1, d - 1] = float(height)
+            geometry[1, 2 * d - 1] = -1.0
+            punch = self.punch_friction.pack()
+            friction = np.stack([punch, punch])
+            return PackedPlanes(geometry, friction, np.zeros(2, dtype=np.int64), (PUNCH_PAIR,))
         geometry = np.array(
             [
                 [0.0, 0.0, 1.0, 0.0],
@@ -257,14 +319,97 @@ def build_model(scene: Scene, packing) -> CompactionModel:
     )
 
 
+def solid_model(
+    mesh: MultiBodyMesh,
+    law,
+    density: float | None = None,
+    speed: float = IMPLICIT_PUNCH_SPEED,
+    settings: ContactSettings | None = None,
+    punch_friction: FrictionLaw | None = None,
+) -> CompactionModel:
+    """The model of one 3D body of Hex8 elements pressed along z between two rigid planes.
+
+    The bottom punch is the plane z = 0 (the mesh's lowest node must lie on it), the top punch
+    starts on the mesh's highest node (h0 = max z) and moves down; there are no side walls
+    (the lateral faces are free: uniaxial stress for a brick). Frictionless punches (the
+    default) do not hold the rigid-body motion in x and y: the x displacement of the nodes
+    on the plane x = min x and the y displacement of those on y = min y are held at zero,
+    the symmetry conditions of a brick in uniaxial stress (the mesh is a quarter of a brick
+    twice as wide and deep). The punch area is the extent of the mesh in x times that in y.
+
+    Parameters
+    ----------
+    mesh : a one-body 3D MultiBodyMesh of Hex8 elements (:func:`mpfem.mesh.brick.brick_mesh`).
+    law : the body's material law (:mod:`mpfem.material.laws`), MPa.
+    density : g/cm^3 (needed by the explicit stepper); None: 1 g/cm^3 and ``has_density``
+        False.
+    speed : punch speed of the loading, mm/s.
+    settings : contact settings (normal law; wall friction unused); default penalty
+        ContactSettings().
+    punch_friction : friction of both punches (Frictionless or ArctanCoulomb); default
+        Frictionless.
+    """
+    if mesh.dim != 3 or mesh.elements.shape[1] != HEX8.nodes_per_element:
+        raise SceneError(
+            f"solid_model takes a 3D mesh of Hex8 elements, got {mesh.dim}D nodes and "
+            f"{mesh.elements.shape[1]}-node elements (2D compacts: build_model)"
+        )
+    if mesh.n_bodies != 1:
+        raise NotImplementedError(
+            f"3D models hold one body: the mesh has {mesh.n_bodies}, and 3D body-body contact "
+            "needs a quadrilateral projection kernel that is not implemented"
+        )
+    nodes = mesh.nodes
+    if nodes[:, 2].min() != 0.0:
+        raise SceneError(
+            f"the body must rest on the bottom punch z = 0: its lowest node is at "
+            f"z = {nodes[:, 2].min():g} mm"
+        )
+    settings = ContactSettings() if settings is None else settings
+    punch_friction = Frictionless() if punch_friction is None else punch_friction
+    if density is not None and not (math.isfinite(density) and density > 0.0):
+        raise SceneError(f"density must be positive and finite in g/cm^3, got {density!r}")
+    params = np.ascontiguousarray(np.tile(law.pack(), (mesh.n_elements, 1)))
+    element_density = np.full(mesh.n_elements, (density or 1.0) * GRAM_PER_CUBIC_CENTIMETRE)
+    modulus = law.youngs_modulus / (1.0 - law.poisson_ratio**2)
+    boundary = quadrilateral_surface(
+        mesh.n_nodes, mesh.boundary_segments, mesh.segment_body, np.array([modulus])
+    )
+    x_face = np.flatnonzero(nodes[:, 0] == nodes[:, 0].min())
+    y_face = np.flatnonzero(nodes[:, 1] == nodes[:, 1].min())
+    held = np.concatenate([3 * x_face, 3 * y_face + 1])
+    held.sort()
+    volume = float(element_measures(HEX8, nodes, mesh.elements).sum())
+    return CompactionModel(
+        mesh=mesh,
+        params=params,
+        element_density=element_density,
+        has_density=density is not None,
+        node_mass=lumped_mass(nodes, mesh.elements, element_density, HEX8),
+        boundary=boundary,
+        settings=settings,
+        punch_friction=punch_friction,
+        width=float(np.ptp(nodes[:, 0])),
+        initial_height=float(nodes[:, 2].max()),
+        solid_area=volume,
+        disc_area=volume,
+        nominal_speed=float(speed),
+        symmetry_nodes=held // 3,
+        element=HEX8,
+        depth=float(np.ptp(nodes[:, 1])),
+        side_walls=False,
+        symmetry_axes=held % 3,
+    )
+
+
 # the compaction's contact history is the contact package's state, one column per die plane
 # (increment.py still imports this name)
 ContactStates = ContactState
 
 
 def initial_contact_state(model: CompactionModel) -> ContactState:
-    """No contact history: a state for the model's slaves and the four die planes."""
-    return ContactState.initial(model.boundary.n_segments, len(DIE_PLANE_NAMES))
+    """No contact history: a state for the model's slaves and its planes."""
+    return ContactState.initial(model.boundary.n_slaves, len(model.plane_names))
 
 
 @dataclass(frozen=True, eq=False)
@@ -273,14 +418,16 @@ class Contacts:
 
     Attributes
     ----------
-    force : (n_nodes, 2) contact force on the nodes, N/mm.
+    force : (n_nodes, d) contact force on the nodes, N/mm (3D: N).
     rows, cols, values : COO tangent -d force / d x (empty without tangent).
-    top_force, bottom_force : vertical force of the compact on the top punch (upwards) and on
-        the bottom punch (downwards), N/mm, >= 0 in compression.
-    wall_force : mean normal force on the two die walls, N/mm.
-    wall_friction_force : total vertical force of the compact on the walls, N/mm.
+    top_force, bottom_force : force of the compact along the punch axis (the last) on the top
+        punch (upwards) and on the bottom punch (downwards), N/mm (3D: N), >= 0 in
+        compression.
+    wall_force : mean normal force on the two die walls, N/mm (0 without side walls).
+    wall_friction_force : total punch-axis force of the compact on the walls, N/mm.
     max_penetration_fraction, penalty_energy : over all contacts.
-    result : the ContactResult of particles and die planes (planes in DIE_PLANE_NAMES order).
+    result : the ContactResult of particles and die planes (planes in the model's
+        ``plane_names`` order).
     """
 
     force: np.ndarray
@@ -307,7 +454,7 @@ class Contacts:
 
     @property
     def plane_pressure(self) -> np.ndarray:
-        """(n_slaves, 4) die plane pressures, MPa (read by ContactState.with_multipliers)."""
+        """(n_slaves, n_planes) die plane pressures, MPa (read by ContactState.with_multipliers)."""
         return self.result.plane_pressure
 
     def next_states(self, augmented: bool) -> ContactState:
@@ -337,7 +484,7 @@ def evaluate_contacts(
 ) -> Contacts:
     """Contact forces of particles, walls and punches with the top punch at ``height`` (mm).
 
-    ``nodes``, ``nodes_n`` (n, 2) mm: current coordinates and those at the start of the step;
+    ``nodes``, ``nodes_n`` (n, d) mm: current coordinates and those at the start of the step;
     ``states``: the history at t_n (:func:`initial_contact_state` at the start); ``dt`` (s): the
     step duration; ``tangent``: also build the COO tangent. One contact evaluation serves all
     three surface pairs; forces are summed particles + walls + punches.
@@ -345,7 +492,10 @@ def evaluate_contacts(
     boundary = model.boundary
     # validated once here (tributary_lengths checks nodes_n); the contact then takes the fast
     # path, which computes the same numbers
-    lengths = tributary_lengths(boundary, nodes_n)
+    if model.dim == 2:
+        lengths = tributary_lengths(boundary, nodes_n)
+    else:
+        lengths = tributary_measures(boundary, nodes_n)
     nodes_n = np.ascontiguousarray(nodes_n, dtype=np.float64)
     nodes = check_nodes(boundary, nodes, "nodes")
     check_time_increment(dt)
@@ -354,6 +504,20 @@ def evaluate_contacts(
         tangent,
     )  # fmt: skip
     reactions = result.plane_reactions
+    if not model.side_walls:
+        return Contacts(
+            force=result.force,
+            rows=result.rows,
+            cols=result.cols,
+            values=result.values,
+            top_force=float(reactions[1, -1]),
+            bottom_force=float(-reactions[0, -1]),
+            wall_force=0.0,
+            wall_friction_force=0.0,
+            max_penetration_fraction=result.max_penetration_fraction,
+            penalty_energy=result.penalty_energy,
+            result=result,
+        )
     return Contacts(
         force=result.force,
         rows=result.rows,

@@ -26,7 +26,7 @@ class ExplicitMasses(Protocol):
     which imports this module)."""
 
     mass: np.ndarray  # scaled lumped nodal masses, tonne / mm
-    area0: np.ndarray  # initial element areas, mm^2
+    area0: np.ndarray  # initial element areas, mm^2 (3D: volumes, mm^3)
     added_mass_fraction: float  # mass added by scaling / the model's own mass
 
 
@@ -62,11 +62,13 @@ def kinetic_estimate(
 
     ``1/2 M v^2 / (sigma_0 A_s ln(h0 / (h0 - d)))``: M the scaled lumped mass (tonne / mm),
     v ``speed`` (mm/s), sigma_0 the area-weighted initial flow stress (MPa), A_s the solid
-    area (mm^2), d the punch ``travel`` (mm, capped at full density). The numerator bounds the
+    area (mm^2), d the punch ``travel`` (mm, capped at full density in a die with side walls).
+    3D: volumes (mm^3) for areas, energies in N mm. The numerator bounds the
     kinetic energy of the compact moving with the punch, the denominator is the plastic work of
     a true strain of the cavity at the initial flow stress (per mm thickness both).
     """
-    travel = min(travel, model.initial_height - model.solid_area / model.width)
+    if model.side_walls:  # in a die: at most to full density
+        travel = min(travel, model.initial_height - model.solid_area / model.punch_area)
     strain = np.log(model.initial_height / (model.initial_height - travel))
     laws, which = np.unique(model.params, axis=0, return_inverse=True)
     flow = np.array([flow_stress_kernel(law, 0.0, 0.0)[0] for law in laws])[which.ravel()]

@@ -164,7 +164,9 @@ def _summary(scene, model, state: SolverState, log: RunLog, status: str, stepper
             "elements": int(model.mesh.n_elements),
             "solid_area_mm2": model.solid_area,
             "disc_area_mm2": model.disc_area,
-            "initial_relative_density": model.solid_area / (model.width * model.initial_height),
+            "initial_relative_density": (
+                model.solid_area / (model.punch_area * model.initial_height)
+            ),
             "die_width_mm": model.width,
             "initial_height_mm": model.initial_height,
         },
@@ -173,8 +175,8 @@ def _summary(scene, model, state: SolverState, log: RunLog, status: str, stepper
             "time_s": state.time,
             "stage": state.stage,
             "punch_displacement_mm": state.travel,
-            "relative_density": model.solid_area / (model.width * height),
-            "punch_pressure_MPa": state.top_force / model.width,
+            "relative_density": model.solid_area / (model.punch_area * height),
+            "punch_pressure_MPa": state.top_force / model.punch_area,
             "compact_height_mm": compact,
             "max_von_mises_MPa": float(vm.max()),
             "mean_von_mises_MPa": float(vm.mean()),

@@ -34,16 +34,18 @@ class SolverState:
 
     Attributes
     ----------
-    nodes : (n, 2) coordinates, mm.
-    velocity : (n, 2) mm/s (explicit; zeros for implicit).
-    previous_increment : (n, 2) x_n - x_{n-1} of the last step, mm (implicit predictor).
+    nodes : (n, d) coordinates, mm (d = 2, or 3 for a Hex8 model).
+    velocity : (n, d) mm/s (explicit; zeros for implicit).
+    previous_increment : (n, d) x_n - x_{n-1} of the last step, mm (implicit predictor).
     elastic_left_cauchy_green, plastic_strain, stress : material state and Cauchy stress
-        (implicit per Gauss point (m, 4, ...); explicit per element (m, ...)).
+        (per Gauss point (m, g, ...): Q4 F-bar g = 4, 4 stress components; Hex8 g = 8, 6
+        components; per element (m, ...) for the one-point Q4).
     hourglass_force, hourglass_work : (m, 2), (m,) explicit hourglass state (zeros implicit).
-    internal_force, contact_force : (n, 2) at the last step, N/mm.
-    viscous_force : (n, 2) explicit bulk-viscosity nodal force at the last step (zeros implicit).
-    top_force : vertical force on the top punch at the last step, N/mm.
-    contacts : contact history (particle pairs and the die planes, DIE_PLANE_NAMES order).
+    internal_force, contact_force : (n, d) at the last step, N/mm (3D: N).
+    viscous_force : (n, d) explicit bulk-viscosity nodal force at the last step (zeros implicit).
+    top_force : force on the top punch along the punch axis at the last step, N/mm (3D: N).
+    contacts : contact history (particle pairs and the model's planes, its ``plane_names``
+        order: DIE_PLANE_NAMES for the 2D die).
     time, stage_start, travel, peak_travel : s, s, mm, mm.
     stage : "load", "hold", "release" or "done".
     step : steps done; time_step : current step / increment duration, s;
@@ -82,10 +84,12 @@ class SolverState:
         material: tuple[np.ndarray, np.ndarray],
         stress: np.ndarray,
         time_step: float,
+        n_planes: int = len(DIE_PLANE_NAMES),
     ) -> SolverState:
-        """Virgin state at t = 0: undeformed ``nodes`` (n, 2) mm at rest, the given virgin
-        material state (be, ebar) and stress layout, no hourglass or contact history, zero
-        forces and energies, loading stage, first step duration ``time_step`` s."""
+        """Virgin state at t = 0: undeformed ``nodes`` (n, d) mm at rest, the given virgin
+        material state (be, ebar) and stress layout, no hourglass or contact history for
+        ``n_segments`` slaves and ``n_planes`` planes, zero forces and energies, loading stage,
+        first step duration ``time_step`` s."""
         zeros = np.zeros_like(nodes)
         m = len(stress)
         return cls(
@@ -101,7 +105,7 @@ class SolverState:
             contact_force=zeros.copy(),
             viscous_force=zeros.copy(),
             top_force=0.0,
-            contacts=ContactState.initial(n_segments, len(DIE_PLANE_NAMES)),
+            contacts=ContactState.initial(n_segments, n_planes),
             time=0.0,
             stage_start=0.0,
             travel=0.0,

@@ -1,9 +1,11 @@
 """Meshes of the particles: one quad mesh per disc, joined into a multi-body mesh.
 
+:func:`mpfem.mesh.brick.brick_mesh` is the structured Hex8 mesh of one brick (3D, one body).
 gmsh meshes come from :func:`mpfem.mesh.gmsh_disc.gmsh_unit_disc` (imported on demand, so that
 ``import mpfem.mesh`` does not load gmsh).
 """
 
+from mpfem.mesh.brick import brick_mesh
 from mpfem.mesh.disc import (
     DiscMesh,
     MeshParameterError,
@@ -43,6 +45,7 @@ __all__ = [
     "MeshTopologyError",
     "MultiBodyMesh",
     "boundary_loop",
+    "brick_mesh",
     "corner_scaled_jacobians",
     "divisions_for_element_count",
     "divisions_for_fineness",

@@ -9,6 +9,14 @@ LS-DYNA 2D characteristic length, h / sqrt 2 for a square of side h) and the pla
 dilatational wave speed c = sqrt((lambda + 2 mu) / rho); penalty springs k at nodes of mass m
 add k / m to omega_max^2.
 
+Hex8 (fully integrated, lumped mass): L_e = V / (sqrt 3 A_max), V the element volume and A_max
+its largest face area (face area |d1 x d2| / 2 from the face diagonals), h / sqrt 3 for a cube
+of side h. V / A_max alone (LS-DYNA's solid length) is the 1D bar's exact limit c dt / L = 1
+only for nu = 0: the free cube's largest lumped-mass eigenvalue is (2 c / h)^2 x 1.86 at
+nu = 0.3 and tends to (2 c sqrt 3 / h)^2 as nu -> 1/2 (all modes of the cube then travel at
+c_d along its space diagonal), so the sqrt 3 makes the bound hold for every nu (tested on
+cubes, flat and distorted hexahedra in tests/test_brick3d.py).
+
 One step is :func:`central_difference_step` (the explicit compaction solver takes its steps
 there); :func:`central_difference` repeats it at a fixed dt.
 """
@@ -21,7 +29,9 @@ from typing import Any
 
 import numpy as np
 
+from mpfem.element.measures import element_measures
 from mpfem.element.shape import check_mesh_arrays
+from mpfem.element.types import HEX8, QUAD4, ElementType
 
 # force(x_{n+1}, x_n, state_n) -> (net nodal force (n, dim) N, state_{n+1}, record)
 ForceFunction = Callable[[np.ndarray, np.ndarray, Any], tuple[np.ndarray, Any, Any]]
@@ -52,6 +62,19 @@ class ExplicitResult:
     records: list
 
 
+def hex_characteristic_lengths(nodes: np.ndarray, elements: np.ndarray) -> np.ndarray:
+    """Hex8 element lengths L_e = V / (sqrt 3 A_max) (m,), mm (see the module docstring);
+    nodes (n, 3) mm, elements (m, 8) in the HEX8 order."""
+    volume = element_measures(HEX8, nodes, elements)
+    xe = np.asarray(nodes, dtype=np.float64)[elements]  # (m, 8, 3)
+    largest = np.zeros(len(elements))
+    for face in HEX8.facets:
+        d1 = xe[:, face[2]] - xe[:, face[0]]
+        d2 = xe[:, face[3]] - xe[:, face[1]]
+        largest = np.maximum(largest, 0.5 * np.linalg.norm(np.cross(d1, d2), axis=1))
+    return volume / (np.sqrt(3.0) * largest)
+
+
 def stable_time_step(
     nodes: np.ndarray,
     elements: np.ndarray,
@@ -59,28 +82,34 @@ def stable_time_step(
     density: float | np.ndarray,
     node_mass: np.ndarray | None = None,
     spring_stiffness: np.ndarray | None = None,
+    element: ElementType = QUAD4,
 ) -> float:
     """Critical central-difference time step, s (see the module docstring).
 
     Parameters
     ----------
-    nodes : (n, 2) coordinates, mm.
-    elements : (m, 4) quads.
+    nodes : (n, d) coordinates, mm.
+    elements : (m, 4) quads or (m, 8) hexahedra (``element`` HEX8).
     params : (m, 9) packed material laws (E at index 1, nu at 2), MPa.
     density : float or (m,), tonne/mm^3.
     node_mass, spring_stiffness : optional (n,) nodal masses (tonne/mm) and the stiffness of
-        penalty springs acting on them (N/mm per mm), e.g. eps_N L at contact nodes.
+        penalty springs acting on them (N/mm per mm; 3D N/mm), e.g. eps_N L at contact nodes.
+    element : the element descriptor (QUAD4 default, or HEX8).
     """
-    nodes, elements = check_mesh_arrays(nodes, elements)
+    nodes, elements = check_mesh_arrays(nodes, elements, element)
     params = np.asarray(params, dtype=float)
     rho = np.broadcast_to(np.asarray(density, dtype=float), (elements.shape[0],))
     young, poisson = params[:, 1], params[:, 2]
     p_modulus = young * (1.0 - poisson) / ((1.0 + poisson) * (1.0 - 2.0 * poisson))
-    xe = nodes[elements]
-    d1, d2 = xe[:, 2] - xe[:, 0], xe[:, 3] - xe[:, 1]
-    diagonal = np.maximum(np.linalg.norm(d1, axis=1), np.linalg.norm(d2, axis=1))
-    area = 0.5 * np.abs(d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0])
-    dt_element = float(np.min(area / diagonal / np.sqrt(p_modulus / rho)))
+    if element is HEX8:
+        length = hex_characteristic_lengths(nodes, elements)
+        dt_element = float(np.min(length / np.sqrt(p_modulus / rho)))
+    else:
+        xe = nodes[elements]
+        d1, d2 = xe[:, 2] - xe[:, 0], xe[:, 3] - xe[:, 1]
+        diagonal = np.maximum(np.linalg.norm(d1, axis=1), np.linalg.norm(d2, axis=1))
+        area = 0.5 * np.abs(d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0])
+        dt_element = float(np.min(area / diagonal / np.sqrt(p_modulus / rho)))
     omega2 = (2.0 / dt_element) ** 2
     if spring_stiffness is not None:
         if node_mass is None:
