@@ -25,15 +25,14 @@ import numpy as np
 import pytest
 import scipy.linalg
 
-from mpfem.compaction.bookkeeping import CompactionError, RunLog
-from mpfem.compaction.driver import drive, record_start
-from mpfem.compaction.dynamics import hex_volume_gradients
+from mpfem.compaction.bookkeeping import CompactionError
+from mpfem.compaction.dynamics import bulk_viscosity_force_solid, hex_volume_gradients
 from mpfem.compaction.explicit import ExplicitStepper
-from mpfem.compaction.implicit import ImplicitStepper
 from mpfem.compaction.loading import LoadingProgram
 from mpfem.compaction.measures import von_mises
-from mpfem.compaction.model import evaluate_contacts, solid_model
+from mpfem.compaction.model import solid_model
 from mpfem.compaction.options import ExplicitOptions, ImplicitOptions
+from mpfem.compaction.run import run_model
 from mpfem.contact import ContactSettings, PenaltyNormal
 from mpfem.element import HEX8, HexState, element_measures, fbar_hex_forces
 from mpfem.element.mass import lumped_mass
@@ -81,7 +80,8 @@ class TeeRecorder(MemoryRecorder):
 
 
 def press(law, kind: str, folder=None):
-    """Press the brick to STRAIN through :func:`drive`; returns (model, recorder, state).
+    """Press the brick to STRAIN through :func:`mpfem.compaction.run.run_model` (the loading
+    driver with the stepper of the options); returns (model, recorder, state).
 
     implicit: 2 x 2 x 2 elements, penalty factor 1000 (penetration ~ 2e-6 of the element size,
     so the top face stays flat to ~1e-6 mm), Newton tolerance 1e-8, no stabilisation (the
@@ -98,9 +98,7 @@ def press(law, kind: str, folder=None):
     model = solid_model(mesh, law, density=DENSITY, speed=speed, settings=settings)
     if kind == "implicit":
         program = LoadingProgram(1.0, speed, np.array([]), np.array([]), TRAVEL, np.inf, 0.0, False)
-        stepper = ImplicitStepper(
-            model, ImplicitOptions(residual_tolerance=1e-8, stabilisation=0.0)
-        )
+        options = ImplicitOptions(residual_tolerance=1e-8, stabilisation=0.0)
     else:
         ramp = 0.2 * TRAVEL / speed  # s
         total = TRAVEL / speed + 0.5 * ramp
@@ -109,15 +107,9 @@ def press(law, kind: str, folder=None):
             times <= ramp, 0.5 * speed * times**2 / ramp, speed * (times - 0.5 * ramp)
         )
         program = LoadingProgram(1.0, TRAVEL / total, times, travel, TRAVEL, np.inf, 0.0, False)
-        stepper = ExplicitStepper(model, ExplicitOptions(element="fbar", mass_scaling=25.0))
+        options = ExplicitOptions(element="fbar", mass_scaling=25.0)
     recorder = MemoryRecorder() if folder is None else TeeRecorder(FileRecorder(folder))
-    log = RunLog(model, recorder, None, 1, 1, 1e9, program=program)
-    state = stepper.initial_state()
-    at_rest = evaluate_contacts(
-        model, state.nodes, state.nodes, model.initial_height, state.contacts, 1.0, False
-    )
-    record_start(log, state, at_rest)
-    state, status = drive(stepper, program, log, state)
+    state, status, _ = run_model(model, program, options, recorder)
     assert status == "completed"
     return model, recorder, state
 
@@ -306,3 +298,32 @@ def test_3d_refusals_name_what_is_missing():
     )
     with pytest.raises(NotImplementedError, match="body-body contact"):
         solid_model(two, LAWS["perfect"])
+
+
+def test_hex_bulk_viscosity_is_the_pressure_q_on_the_faces():
+    """A brick squeezed uniformly along z over dt gets the bulk-viscosity pressure
+    q = b1 rho c L eps_v' + rho (b2 L eps_v')^2 (L = V^(1/3), eps_v' = (V - V_n) / (V_mid dt),
+    rho the current density) as a uniform mean-stress addition: the force on the top face's
+    nodes sums to -q A_top along z and to zero in x and y (f = -q dV/dx, the internal-force
+    convention), and the force on the whole brick sums to zero (a pressure is self-equilibrated).
+    Round-off only: 1e-12 relative."""
+    mesh = brick_mesh((1.0, 2.0, 1.5), (1, 1, 1))
+    squeeze = 0.01
+    nodes = mesh.nodes * np.array([1.0, 1.0, 1.0 - squeeze])
+    dt, b1, b2 = 1e-6, 0.06, 1.2
+    density = np.array([7.8e-9])
+    volume0 = np.array([3.0])
+    modulus = np.array([1.3e5])
+    force, volume = bulk_viscosity_force_solid(
+        nodes, mesh.nodes, mesh.elements, density, volume0, modulus, dt, b1, b2
+    )
+    v_n, v = 3.0, 3.0 * (1.0 - squeeze)
+    rate = (v - v_n) / (0.5 * (v + v_n) * dt)
+    rho = density[0] * v_n / v
+    length = v ** (1.0 / 3.0)
+    q = -b1 * rho * np.sqrt(modulus[0] / rho) * length * rate + rho * (b2 * length * rate) ** 2
+    assert q > 0.0
+    np.testing.assert_allclose(volume, v, rtol=1e-14)
+    top = mesh.nodes[:, 2] == 1.5
+    np.testing.assert_allclose(force[top].sum(axis=0), [0.0, 0.0, -q * 2.0], atol=1e-12 * q)
+    np.testing.assert_allclose(force.sum(axis=0), 0.0, atol=1e-12 * q)

@@ -51,6 +51,7 @@ from mpfem.contact.settings import ContactParameterError, FrictionLaw
 from mpfem.element.mass import GRAM_PER_CUBIC_CENTIMETRE, lumped_mass
 from mpfem.element.measures import element_measures
 from mpfem.element.types import HEX8, QUAD4, ElementType
+from mpfem.material.flow_stress import youngs_modulus
 from mpfem.mesh import MultiBodyMesh, mesh_packing
 from mpfem.scene import ContactSpec, Scene, SceneError
 
@@ -180,7 +181,7 @@ class CompactionModel:
     @property
     def largest_modulus(self) -> float:
         """Largest Young's modulus of the materials, MPa."""
-        return float(self.params[:, 1].max())
+        return float(youngs_modulus(self.params).max())
 
     def punch_planes(self, height: float) -> np.ndarray:
         """Packed (2, 4) punches: bottom at y = 0 and top at y = height (mm), normals inwards

@@ -5,6 +5,8 @@ model, picks the stepper by ``[solver] kind`` (:class:`~mpfem.compaction.implici
 or :class:`~mpfem.compaction.explicit.ExplicitStepper`), records the start (row and snapshot),
 lets the loading driver (:mod:`mpfem.compaction.driver`) step it to the end (or continue a
 checkpoint given as ``resume``) and returns the summary it also hands to ``recorder.finish``.
+:func:`run_model` runs a model built without a scene (the 3D brick of
+:func:`mpfem.compaction.model.solid_model`) the same way.
 """
 
 from __future__ import annotations
@@ -12,6 +14,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import asdict
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -22,13 +25,16 @@ from mpfem.compaction.explicit import ExplicitStepper
 from mpfem.compaction.implicit import ImplicitStepper, run_implicit
 from mpfem.compaction.loading import LoadingProgram
 from mpfem.compaction.measures import von_mises
-from mpfem.compaction.model import build_model, evaluate_contacts
+from mpfem.compaction.model import CompactionModel, build_model, evaluate_contacts
 from mpfem.compaction.options import ExplicitOptions, parse_options
 from mpfem.compaction.state import SolverState
 from mpfem.progress import ProgressSink
 from mpfem.results.files import ResumeError
 from mpfem.results.recorder import Recorder
 from mpfem.scene import Scene
+
+if TYPE_CHECKING:
+    from mpfem.compaction.options import ImplicitOptions
 
 
 def run_scene(
@@ -89,10 +95,7 @@ def run_compaction(
         output.checkpoint_every,
         program=program,
     )
-    if isinstance(options, ExplicitOptions):
-        stepper = ExplicitStepper(model, options)
-    else:
-        stepper = ImplicitStepper(model, options)
+    stepper = make_stepper(model, options)
     if resume is not None:
         try:
             state = SolverState.from_checkpoint(resume)
@@ -108,11 +111,7 @@ def run_compaction(
                 f"{model.mesh.n_nodes}: it belongs to another scene or mesh"
             )
     else:
-        state = stepper.initial_state()
-        at_rest = evaluate_contacts(
-            model, state.nodes, state.nodes, model.initial_height, state.contacts, 1.0, False
-        )
-        record_start(log, state, at_rest)
+        state = fresh_start(stepper, log)
     try:
         if isinstance(stepper, ImplicitStepper):
             # by its name: tests interrupt a run by replacing run_implicit
@@ -127,6 +126,56 @@ def run_compaction(
     summary = _summary(scene, model, state, log, status, stepper)
     recorder.finish(summary)
     return summary
+
+
+def make_stepper(
+    model: CompactionModel, options: ImplicitOptions | ExplicitOptions
+) -> ImplicitStepper | ExplicitStepper:
+    """The stepper of ``options`` (ExplicitOptions: central differences, else Newton
+    increments) for ``model``."""
+    if isinstance(options, ExplicitOptions):
+        return ExplicitStepper(model, options)
+    return ImplicitStepper(model, options)
+
+
+def fresh_start(stepper: ImplicitStepper | ExplicitStepper, log: RunLog) -> SolverState:
+    """The stepper's virgin state, its first row and "start" snapshot recorded (the contacts
+    evaluated with the punch at rest at the initial height)."""
+    model = log.model
+    state = stepper.initial_state()
+    at_rest = evaluate_contacts(
+        model, state.nodes, state.nodes, model.initial_height, state.contacts, 1.0, False
+    )
+    record_start(log, state, at_rest)
+    return state
+
+
+def run_model(
+    model: CompactionModel,
+    program: LoadingProgram,
+    options: ImplicitOptions | ExplicitOptions,
+    recorder: Recorder,
+    record_every: int = 1,
+    fields_every: int = 1,
+    checkpoint_every: float = math.inf,
+    progress: ProgressSink | Callable[[str], None] | None = None,
+) -> tuple[SolverState, str, RunLog]:
+    """Run a model built without a scene (a 3D body of :func:`mpfem.compaction.model.
+    solid_model`, say) through the loading driver, as :func:`run_compaction` runs a scene's:
+    the stepper of ``options``, the start recorded, then :func:`mpfem.compaction.driver.drive`.
+
+    ``record_every`` (rows every so many steps, times the stepper's stride), ``fields_every``
+    (a snapshot every so many rows) and ``checkpoint_every`` (s of wall time) are those of a
+    scene's [output]. Returns the final state, "completed" or "max_steps", and the run log
+    (statistics, warnings). A failed step raises CompactionError (a checkpoint first).
+    """
+    log = RunLog(
+        model, recorder, progress, record_every, fields_every, checkpoint_every, program=program
+    )
+    stepper = make_stepper(model, options)
+    state = fresh_start(stepper, log)
+    state, status = drive(stepper, program, log, state)
+    return state, status, log
 
 
 def _number(value: float) -> float | None:
