@@ -20,6 +20,8 @@ face's area in the deformed mesh, at the strain ln(h0 / h) of the mean heights o
 bottom faces.
 """
 
+import dataclasses
+
 import meshio
 import numpy as np
 import pytest
@@ -34,7 +36,7 @@ from mpfem.compaction.model import solid_model
 from mpfem.compaction.options import ExplicitOptions, ImplicitOptions
 from mpfem.compaction.run import run_model
 from mpfem.contact import ContactSettings, PenaltyNormal
-from mpfem.element import HEX8, HexState, element_measures, fbar_hex_forces
+from mpfem.element import HEX8, QUAD4, HexState, element_measures, fbar_hex_forces
 from mpfem.element.mass import lumped_mass
 from mpfem.material.laws import PerfectlyPlastic, PowerLaw
 from mpfem.mesh import MultiBodyMesh, brick_mesh
@@ -275,11 +277,16 @@ def test_hex_volume_gradient_matches_finite_differences():
 
 def test_3d_refusals_name_what_is_missing():
     """What 3D lacks is refused by name: the one-point element (no hexahedron counterpart),
-    several bodies (3D body-body contact), a 2D mesh given to solid_model."""
+    a 3D die with side walls, several bodies (3D body-body contact); a model whose element
+    does not fit its mesh."""
     mesh = brick_mesh((1.0, 1.0, 1.0), (1, 1, 1))
     model = solid_model(mesh, LAWS["perfect"], density=DENSITY)
     with pytest.raises(CompactionError, match="one-point hexahedron"):
         ExplicitStepper(model, ExplicitOptions(element="onepoint"))
+    with pytest.raises(NotImplementedError, match="3D die with side walls"):
+        dataclasses.replace(model, side_walls=True)
+    with pytest.raises(ValueError, match="Quad4 takes 2D nodes"):
+        dataclasses.replace(model, element=QUAD4)
     two = MultiBodyMesh(
         nodes=np.concatenate([mesh.nodes, mesh.nodes + np.array([2.0, 0.0, 0.0])]),
         elements=np.concatenate([mesh.elements, mesh.elements + 8]),

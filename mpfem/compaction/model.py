@@ -133,6 +133,21 @@ class CompactionModel:
     side_walls: bool = True
     symmetry_axes: np.ndarray | None = None
 
+    def __post_init__(self) -> None:
+        nodes, elements = self.mesh.nodes, self.mesh.elements
+        element = self.element
+        if nodes.shape[1] != element.dim or elements.shape[1] != element.nodes_per_element:
+            raise ValueError(
+                f"the model's element {element.name} takes {element.dim}D nodes and "
+                f"{element.nodes_per_element}-node elements; the mesh has {nodes.shape[1]}D "
+                f"nodes and {elements.shape[1]}-node elements"
+            )
+        if element.dim == 3 and self.side_walls:
+            raise NotImplementedError(
+                "a 3D die with side walls is not implemented: a 3D model is one body between "
+                "the two punches (solid_model, side_walls = False)"
+            )
+
     @property
     def dim(self) -> int:
         """Spatial dimension (2 or 3)."""
@@ -173,7 +188,7 @@ class CompactionModel:
 
     @property
     def wall_planes(self) -> np.ndarray:
-        """Packed (2, 4) die walls x = 0 and x = W, normals inwards (the rows that
+        """2D die: packed (2, 4) die walls x = 0 and x = W, normals inwards (the rows that
         ``pack_planes`` makes of the RigidPlanes "left_wall" and "right_wall", built directly:
         the solvers ask for them every step and their unit normals need no validation)."""
         return np.array([[0.0, 0.0, 1.0, 0.0], [float(self.width), 0.0, -1.0, 0.0]])
@@ -184,8 +199,8 @@ class CompactionModel:
         return float(youngs_modulus(self.params).max())
 
     def punch_planes(self, height: float) -> np.ndarray:
-        """Packed (2, 4) punches: bottom at y = 0 and top at y = height (mm), normals inwards
-        (as ``pack_planes`` packs the RigidPlanes "bottom_punch" and "top_punch", built
+        """2D die: packed (2, 4) punches: bottom at y = 0 and top at y = height (mm), normals
+        inwards (as ``pack_planes`` packs the RigidPlanes "bottom_punch" and "top_punch", built
         directly: the solvers ask for them every step)."""
         if not math.isfinite(height):
             raise ContactParameterError("plane 'top_punch': point and normal must match")
@@ -280,7 +295,11 @@ def contact_settings(spec: ContactSpec, speed: float) -> tuple[ContactSettings, 
 def build_model(scene: Scene, packing) -> CompactionModel:
     """Mesh the packing and gather materials, masses and contact data of the scene."""
     if packing.dim != 2:
-        raise SceneError("only 2D packings can be compacted so far")
+        raise SceneError(
+            f"only 2D packings can be compacted so far (this one is {packing.dim}D): 3D "
+            "particles need sphere meshes and 3D body-body contact, neither implemented; a "
+            "single 3D body is modelled by solid_model"
+        )
     mesh = mesh_packing(
         packing, fineness=scene.mesh.fineness, kind=scene.mesh.kind, rotation=scene.mesh.rotation
     )
