@@ -32,7 +32,6 @@ import packings
 from mpfem.compaction.dynamics import quad_areas
 from mpfem.compaction.loading import LoadingProgram
 from mpfem.compaction.model import build_model, nominal_speed
-from mpfem.compaction.options import ExplicitOptions, ImplicitOptions, parse_options
 from mpfem.mesh import accuracy
 from mpfem.mesh.accuracy import (  # noqa: F401 (the accuracy figures are part of a plan)
     DATA_DIR,
@@ -50,6 +49,7 @@ from mpfem.mesh.disc import (
 )
 from mpfem.mesh.multibody import half_disc
 from mpfem.scene import Scene, SceneError
+from mpfem.scene.solver import ExplicitOptions, ImplicitOptions
 
 # The measured constants (benchmark results, shipped as data files of mpfem/data that name the
 # benchmark, its command line, the date and the machine; read once, on first use):
@@ -314,7 +314,7 @@ def implicit_increment_seconds(elements: int) -> float:
 
 def plan_scene(scene: Scene, packing: packings.Packing) -> Plan:
     """Estimate the run of ``scene`` on ``packing`` without running it (see the module doc)."""
-    options = parse_options(scene.solver.kind, scene.solver.options)
+    options = scene.solver.options
     costs = measured_costs()
     if packing.dim != 2:
         raise SceneError("only 2D packings can be compacted so far")
@@ -356,7 +356,7 @@ def _count(value: float) -> int:
 
 def with_fineness(scene: Scene, fineness: float, rotation: float | None = None) -> Scene:
     """The same scene at another mesh fineness (and mesh rotation, if given)."""
-    mesh = dataclasses.replace(scene.mesh, fineness=fineness)
+    mesh = dataclasses.replace(scene.mesh, fineness=fineness, accuracy=None)
     if rotation is not None:
         mesh = dataclasses.replace(mesh, rotation=rotation)
     return dataclasses.replace(scene, mesh=mesh)

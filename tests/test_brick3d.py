@@ -33,7 +33,6 @@ from mpfem.compaction.explicit import ExplicitStepper
 from mpfem.compaction.loading import LoadingProgram
 from mpfem.compaction.measures import von_mises
 from mpfem.compaction.model import solid_model
-from mpfem.compaction.options import ExplicitOptions, ImplicitOptions
 from mpfem.compaction.run import run_model
 from mpfem.contact import ContactSettings, PenaltyNormal
 from mpfem.element import HEX8, QUAD4, HexState, element_measures, fbar_hex_forces
@@ -42,6 +41,7 @@ from mpfem.material.laws import PerfectlyPlastic, PowerLaw
 from mpfem.mesh import MultiBodyMesh, brick_mesh
 from mpfem.results.files import FileRecorder
 from mpfem.results.recorder import MemoryRecorder
+from mpfem.scene.solver import ExplicitOptions, ImplicitOptions
 from mpfem.solver.explicit import hex_characteristic_lengths
 
 E, NU = 1.0e5, 0.3  # MPa

@@ -1,9 +1,11 @@
 """Flow-stress laws: parameter validation, closed-form flow stress, kernel vs NumPy."""
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
+from cu_material import CU as CU_MATERIAL
 
 from mpfem.material import (
     JohnsonCook,
@@ -13,19 +15,12 @@ from mpfem.material import (
     PowerLaw,
     flow_stress_kernel,
 )
+from mpfem.scene import paper_material
 
-# Ti-6Al-4V of paper ti64-hvc-2d3d (materials.toml), E in MPa.
-TI64 = {
-    "youngs_modulus": 112e3,
-    "poisson_ratio": 0.34,
-    "yield_stress": 870.0,
-    "hardening_coefficient": 632.0,
-    "hardening_exponent": 0.45,
-    "rate_sensitivity": 0.032,
-    "reference_strain_rate": 1e-3,
-}
-# Cu of paper cu-packings-2d.
-CU = {"youngs_modulus": 120e3, "poisson_ratio": 0.30, "strength_coefficient": 448.0}
+# The papers' laws, from their one copy (mpfem/data/materials.toml; MPa, 1/s): the Cu of
+# cu-packings-2d (power law) and the Ti-6Al-4V of ti64-hvc-2d3d (Johnson-Cook).
+CU = CU_MATERIAL.law
+TI64 = paper_material("ti64-hvc-2d3d", "Ti64").law
 
 
 def all_laws():
@@ -33,9 +28,9 @@ def all_laws():
     return [
         PerfectlyPlastic(100e3, 0.3, 250.0),
         LinearHardening(100e3, 0.3, 250.0, 1500.0),
-        PowerLaw(**CU, hardening_exponent=0.126),
-        PowerLaw(**CU, hardening_exponent=0.126, rate_coefficient=20.0, rate_exponent=0.2),
-        JohnsonCook(**TI64),
+        CU,
+        replace(CU, rate_coefficient=20.0, rate_exponent=0.2),
+        TI64,
     ]
 
 
@@ -80,7 +75,7 @@ def test_power_law_initial_yield_strain_meets_elastic_line():
 
     Tolerance 1e-12 relative: one power and one division in float64.
     """
-    law = PowerLaw(**CU, hardening_exponent=0.126)
+    law = CU
     eps0 = law.initial_yield_strain
     assert law.youngs_modulus * eps0 == pytest.approx(448.0 * eps0**0.126, rel=1e-12)
     assert float(law.flow_stress(0.0)) == pytest.approx(law.youngs_modulus * eps0, rel=1e-12)
@@ -92,7 +87,7 @@ def test_johnson_cook_rate_factor_and_floor():
 
     Tolerance 1e-13 relative: a handful of float64 operations.
     """
-    law = JohnsonCook(**TI64)
+    law = TI64
     ebar = 0.3
     static = 870.0 + 632.0 * 0.3**0.45
     expected_fast = static * (1.0 + 0.032 * math.log(10.0))
@@ -108,7 +103,7 @@ def test_power_law_rate_term():
 
     Tolerance 1e-13 relative: a handful of float64 operations.
     """
-    law = PowerLaw(**CU, hardening_exponent=0.126, rate_coefficient=20.0, rate_exponent=0.2)
+    law = replace(CU, rate_coefficient=20.0, rate_exponent=0.2)
     eps0 = (448.0 / 120e3) ** (1.0 / (1.0 - 0.126))
     expected = 448.0 * (eps0 + 0.2) ** 0.126 + 20.0 * 50.0**0.2
     assert float(law.flow_stress(0.2, 50.0)) == pytest.approx(expected, rel=1e-13)
@@ -136,10 +131,10 @@ def test_flow_stress_kernel_matches_numpy_and_its_slope(law):
 
 def test_pack_layout():
     """pack() writes [law_id, E, nu, p0..p5] as documented in kernels.py; exact values."""
-    law = JohnsonCook(**TI64)
+    law = TI64
     expected = [3.0, 112e3, 0.34, 870.0, 632.0, 0.45, 0.032, 1e-3, 0.0]
     np.testing.assert_array_equal(law.pack(), expected)
-    power = PowerLaw(**CU, hardening_exponent=0.126)
+    power = CU
     packed = power.pack()
     assert packed.shape == (9,) and packed.dtype == np.float64
     np.testing.assert_array_equal(
@@ -153,8 +148,38 @@ def test_pack_layout():
 
 def test_flow_stress_refuses_negative_strain():
     """Negative ebar or ebardot is refused with a ValueError naming the quantity."""
-    law = JohnsonCook(**TI64)
+    law = TI64
     with pytest.raises(ValueError, match="equivalent plastic strain ebar"):
         law.flow_stress(-0.1)
     with pytest.raises(ValueError, match="strain rate ebardot"):
         law.flow_stress(0.1, -1.0)
+
+
+def test_p_wave_modulus_matches_the_time_step_code_and_lame_constants():
+    """p_wave_modulus gives the bits of compaction.dynamics.p_wave_modulus (the explicit time
+    step's modulus: same arithmetic order, np.array_equal) and equals lambda + 2 mu and
+    K + 4 G / 3 of the Lame constants computed independently; rel 1e-14 allows the rounding of
+    the few operations of each route (a few ulp), far below a wrong formula's error."""
+    from mpfem.compaction.dynamics import p_wave_modulus as dynamics_p_wave_modulus
+    from mpfem.material.flow_stress import bulk_modulus, p_wave_modulus, shear_modulus
+
+    stack = np.array(
+        [
+            JohnsonCook(**TI64).pack(),
+            PowerLaw(**CU, hardening_exponent=0.126).pack(),
+            LinearHardening(1e5, 0.3, 250.0, 1500.0).pack(),
+            PerfectlyPlastic(2.1e5, 0.49, 250.0).pack(),
+        ]
+    )
+    modulus = p_wave_modulus(stack)
+    assert np.array_equal(modulus, dynamics_p_wave_modulus(stack))
+    young, nu = stack[:, 1], stack[:, 2]
+    lame = young * nu / ((1.0 + nu) * (1.0 - 2.0 * nu))
+    mu = young / (2.0 * (1.0 + nu))
+    np.testing.assert_allclose(modulus, lame + 2.0 * mu, rtol=1e-14, atol=0.0)
+    np.testing.assert_allclose(
+        modulus, bulk_modulus(stack) + 4.0 / 3.0 * shear_modulus(stack), rtol=1e-14, atol=0.0
+    )
+    assert p_wave_modulus(stack[1]) == modulus[1]  # one packed vector: a scalar
+    with pytest.raises(ValueError, match="packed material parameters"):
+        p_wave_modulus(np.zeros(8))

@@ -22,6 +22,9 @@ penalty spring of a slave of tributary area A is eps_N A = factor E* sqrt(A), do
 as f_a = -q dV/dx_a, the exact derivative of the (Gauss-integrated, exact) element volume:
 dV/dx_a,i = sum_g w_g cof(J_g)_ir dN_a/dxi_r.
 
+The P-wave modulus lambda + 2 mu is :func:`mpfem.material.flow_stress.p_wave_modulus`
+(imported here, where the explicit stepper takes it with the other ingredients).
+
 Mass scaling: a uniform density factor, or per-element factors (target / (safety dt_e))^2 >= 1
 that bring every element's step up to a target, then a uniform factor if the penalty springs
 still limit it.
@@ -36,16 +39,8 @@ from mpfem.contact import tributary_measures
 from mpfem.element.mass import lumped_mass
 from mpfem.element.measures import element_measures
 from mpfem.element.types import HEX8, QUAD4
-from mpfem.material.flow_stress import poisson_ratio, youngs_modulus
+from mpfem.material.flow_stress import p_wave_modulus
 from mpfem.solver.explicit import hex_characteristic_lengths, stable_time_step
-
-
-def p_wave_modulus(params: np.ndarray) -> np.ndarray:
-    """P-wave modulus lambda + 2 mu per element (the same in plane strain and 3D), MPa, from
-    packed laws (m, 9)."""
-    young, poisson = youngs_modulus(params), poisson_ratio(params)
-    return young * (1.0 - poisson) / ((1.0 + poisson) * (1.0 - 2.0 * poisson))
-
 
 # corner a's successor a + 1 and predecessor a - 1 around a quad (np.roll by -1 and +1)
 NEXT_CORNER = np.array([1, 2, 3, 0])

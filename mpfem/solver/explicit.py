@@ -32,6 +32,7 @@ import numpy as np
 from mpfem.element.measures import element_measures
 from mpfem.element.shape import check_mesh_arrays
 from mpfem.element.types import HEX8, QUAD4, ElementType
+from mpfem.material.flow_stress import p_wave_modulus
 
 # force(x_{n+1}, x_n, state_n) -> (net nodal force (n, dim) N, state_{n+1}, record)
 ForceFunction = Callable[[np.ndarray, np.ndarray, Any], tuple[np.ndarray, Any, Any]]
@@ -99,8 +100,7 @@ def stable_time_step(
     nodes, elements = check_mesh_arrays(nodes, elements, element)
     params = np.asarray(params, dtype=float)
     rho = np.broadcast_to(np.asarray(density, dtype=float), (elements.shape[0],))
-    young, poisson = params[:, 1], params[:, 2]
-    p_modulus = young * (1.0 - poisson) / ((1.0 + poisson) * (1.0 - 2.0 * poisson))
+    p_modulus = p_wave_modulus(params)
     if element is HEX8:
         length = hex_characteristic_lengths(nodes, elements)
         dt_element = float(np.min(length / np.sqrt(p_modulus / rho)))
