@@ -334,3 +334,30 @@ def test_hex_bulk_viscosity_is_the_pressure_q_on_the_faces():
     top = mesh.nodes[:, 2] == 1.5
     np.testing.assert_allclose(force[top].sum(axis=0), [0.0, 0.0, -q * 2.0], atol=1e-12 * q)
     np.testing.assert_allclose(force.sum(axis=0), 0.0, atol=1e-12 * q)
+
+
+def test_implicit_brick_hold_and_release_spring_back_elastically():
+    """Pressed to 5% strain (perfect plasticity), held, released: the hold keeps the punch
+    force (a rate-independent law at a fixed punch; to the Newton residual tolerance 1e-5 of
+    the default options, measured 4e-9), and once the punch has let go the brick
+    has recovered exactly its elastic axial strain, h = h_peak exp(J sigma_y / E) (Hencky
+    unloading of the Kirchhoff stress J sigma_y, J = exp(-(1 - 2 nu) J sigma_y / E)), h_peak
+    the brick's height at the peak load (the punch's penalty penetration included). The
+    default stabilisation (1e-6) holds the rigid-body motion along z once the punch is gone;
+    its pseudo-viscous force biases the height by ~beta (measured 5e-7 relative): 5e-6."""
+    law = LAWS["perfect"]
+    model = solid_model(brick_mesh((1.0, 1.0, 1.0), (2, 2, 2)), law, density=DENSITY)
+    program = LoadingProgram(1.0, 10.0, np.array([]), np.array([]), 0.05, np.inf, 0.001, True)
+    recorder = MemoryRecorder()
+    state, status, log = run_model(model, program, ImplicitOptions(), recorder)
+    assert status == "completed" and state.stage == "done"
+    hold = np.array([row["punch_pressure_MPa"] for row in recorder.rows if row["stage"] == "hold"])
+    assert len(hold) >= 2
+    np.testing.assert_allclose(hold, hold[0], rtol=1e-5)  # the Newton residual tolerance
+    assert recorder.rows[-1]["stage"] == "release" and recorder.rows[-1]["punch_pressure_MPa"] == 0
+    sigma = float(law.yield_stress)
+    jacobian = 1.0
+    for _ in range(50):
+        jacobian = np.exp(-(1.0 - 2.0 * NU) * jacobian * sigma / E)
+    expected = log.stats.peak_compact_height * np.exp(jacobian * sigma / E)
+    np.testing.assert_allclose(np.ptp(state.nodes[:, 2]), expected, rtol=5e-6)

@@ -52,6 +52,7 @@ from mpfem.element.mass import GRAM_PER_CUBIC_CENTIMETRE, lumped_mass
 from mpfem.element.measures import element_measures
 from mpfem.element.types import HEX8, QUAD4, ElementType
 from mpfem.material.flow_stress import youngs_modulus
+from mpfem.material.laws import FlowStressLaw
 from mpfem.mesh import MultiBodyMesh, mesh_packing
 from mpfem.scene import ContactSpec, Scene, SceneError
 
@@ -341,7 +342,7 @@ def build_model(scene: Scene, packing) -> CompactionModel:
 
 def solid_model(
     mesh: MultiBodyMesh,
-    law,
+    law: FlowStressLaw,
     density: float | None = None,
     speed: float = IMPLICIT_PUNCH_SPEED,
     settings: ContactSettings | None = None,
