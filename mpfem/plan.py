@@ -29,9 +29,10 @@ from dataclasses import dataclass
 import numpy as np
 
 import packings
-from mpfem.compaction.dynamics import quad_areas
 from mpfem.compaction.loading import LoadingProgram
 from mpfem.compaction.model import build_model, nominal_speed
+from mpfem.element.measures import element_measures
+from mpfem.element.types import QUAD4
 from mpfem.mesh import accuracy
 from mpfem.mesh.accuracy import (  # noqa: F401 (the accuracy figures are part of a plan)
     DATA_DIR,
@@ -200,7 +201,7 @@ def mesh_sizes(scene: Scene, packing: packings.Packing) -> MeshSizes:
                 len(u.elements),
                 len(u.nodes),
                 len(u.boundary),
-                quad_areas(u.nodes, u.elements).sum(),
+                element_measures(QUAD4, u.nodes, u.elements).sum(),
                 _element_lengths(u.nodes[u.elements]).min(),
             )
             for u in units

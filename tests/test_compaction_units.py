@@ -6,7 +6,7 @@ from cu_material import CU, cu_scene
 
 import packings
 from mpfem.compaction import LoadingProgram, build_model, parse_options
-from mpfem.compaction.dynamics import bulk_viscosity_force, element_time_steps, quad_areas
+from mpfem.compaction.dynamics import bulk_viscosity_force, element_time_steps
 from mpfem.compaction.state import SolverState
 from mpfem.contact import (
     ArctanCoulomb,
@@ -20,6 +20,8 @@ from mpfem.contact import (
     tributary_lengths,
 )
 from mpfem.element import QuadState, fbar_quad_forces
+from mpfem.element.measures import element_measures
+from mpfem.element.types import QUAD4
 from mpfem.scene import SceneError
 
 
@@ -89,7 +91,7 @@ def test_fbar_element_frequency_is_below_the_stable_step_bound():
         rotation = np.array([[np.cos(angle), -np.sin(angle)], [np.sin(angle), np.cos(angle)]])
         nodes = ((square + rng.uniform(-0.25, 0.25, (4, 2))) * stretch) @ rotation.T
         quad = fbar_quad_forces(nodes, nodes, elements, params, QuadState.initial(1), 1e-9)
-        mass = density * quad_areas(nodes, elements)[0] / 4.0
+        mass = density * element_measures(QUAD4, nodes, elements)[0] / 4.0
         omega2 = np.max(np.linalg.eigvals(quad.stiffness[0] / mass).real)
         dt_element = element_time_steps(nodes, elements, params, np.array([density]))[0]
         worst = max(worst, omega2 * (dt_element / 2.0) ** 2)
@@ -259,7 +261,7 @@ def test_bulk_viscosity_of_uniform_compression():
     expected = -q * 0.5 * shrink * np.array([-1.0, -1.0])
     np.testing.assert_allclose(force[0], expected, rtol=1e-12)
     np.testing.assert_allclose(force.sum(axis=0), 0.0, atol=1e-12 * abs(expected[0]))
-    assert quad_areas(nodes, elements)[0] == pytest.approx(area, rel=1e-12)
+    assert element_measures(QUAD4, nodes, elements)[0] == pytest.approx(area, rel=1e-12)
 
 
 def test_scene_material_missing_from_packing_materials_is_named():

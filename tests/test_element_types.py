@@ -7,7 +7,6 @@ from element_twin import block_mesh
 from test_mesh_multibody import small_packing
 
 from mpfem.assembly import assemble_matrix, assemble_vector, sparsity_pattern
-from mpfem.compaction.dynamics import quad_areas
 from mpfem.element.mass import lumped_mass
 from mpfem.element.measures import element_measures
 from mpfem.element.types import HEX8, QUAD4, element_type_of
@@ -123,16 +122,24 @@ def test_descriptor_lookup_and_dofs():
         HEX8.element_dofs(np.zeros((2, 4), dtype=int))
 
 
+def old_shoelace(nodes, elements):
+    """The explicit solver's former quad areas (compaction.dynamics.quad_areas), verbatim."""
+    x, y = nodes[elements, 0], nodes[elements, 1]
+    x_next, y_next = x[:, [1, 2, 3, 0]], y[:, [1, 2, 3, 0]]
+    terms = x * y_next - x_next * y
+    return 0.5 * (((terms[:, 0] + terms[:, 1]) + terms[:, 2]) + terms[:, 3])
+
+
 def test_q4_measures_masses_and_assembly_are_bit_identical_to_the_earlier_code():
     """On a distorted block and a multi-body disc mesh, the Q4 path through the descriptor gives
-    the same bits as before: element_measures equals compaction.dynamics.quad_areas (the
-    shoelace the explicit solver evaluates on its own), lumped_mass equals the hand-coded 2x2
-    loop it replaced, and assembly matches a dense reference summed with np.add.at
-    (np.array_equal, no tolerance)."""
+    the same bits as before: element_measures equals the shoelace the explicit solver
+    evaluated before it (written out above, corner terms added in np.sum's order), lumped_mass
+    equals the hand-coded 2x2 loop it replaced, and assembly matches a dense reference summed
+    with np.add.at (np.array_equal, no tolerance)."""
     rng = np.random.default_rng(0)
     for nodes, elements in q4_meshes():
         areas = element_measures(QUAD4, nodes, elements)
-        assert np.array_equal(areas, quad_areas(nodes, elements))
+        assert np.array_equal(areas, old_shoelace(nodes, elements))
         rho = rng.uniform(1e-9, 9e-9, len(elements))
         assert np.array_equal(
             lumped_mass(nodes, elements, rho), old_q4_lumped_mass(nodes, elements, rho)

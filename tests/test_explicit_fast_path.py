@@ -14,12 +14,14 @@ from cu_material import CU_MATERIAL
 
 import packings
 from mpfem.compaction import build_model
-from mpfem.compaction.dynamics import QuadCorners, bulk_viscosity_force, quad_areas
+from mpfem.compaction.dynamics import QuadCorners, bulk_viscosity_force
 from mpfem.compaction.model import NO_PLANES
 from mpfem.contact import ContactState, RigidPlane, contact_forces, tributary_lengths
 from mpfem.contact.assemble import unchecked_contact_forces
 from mpfem.contact.rigid import pack_planes
 from mpfem.contact.settings import ContactParameterError
+from mpfem.element.measures import element_measures
+from mpfem.element.types import QUAD4
 from mpfem.scene import parse_scene
 
 SCENE = (
@@ -85,14 +87,14 @@ def test_bulk_viscosity_and_areas_equal_their_roll_twins_bit_for_bit(model, seed
     elements = model.mesh.elements
     m = elements.shape[0]
     density0 = np.full(m, 8.96e-9)
-    area0 = quad_areas(model.mesh.nodes, elements)
+    area0 = element_measures(QUAD4, model.mesh.nodes, elements)
     modulus = np.full(m, 1.6e5)
-    assert np.array_equal(quad_areas(nodes, elements), _areas_twin(nodes, elements))
+    assert np.array_equal(element_measures(QUAD4, nodes, elements), _areas_twin(nodes, elements))
     args = (nodes, nodes_n, elements, density0, area0, modulus, 3e-8, 0.06, 1.2)
     expected = _bulk_viscosity_twin(*args)
     corners = QuadCorners(elements)
     force, areas = bulk_viscosity_force(
-        *args, quad_areas(nodes_n, elements), with_areas=True, corners=corners
+        *args, element_measures(QUAD4, nodes_n, elements), with_areas=True, corners=corners
     )
     assert np.array_equal(force, expected)
     assert np.array_equal(areas, _areas_twin(nodes, elements))

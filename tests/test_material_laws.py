@@ -155,24 +155,22 @@ def test_flow_stress_refuses_negative_strain():
         law.flow_stress(0.1, -1.0)
 
 
-def test_p_wave_modulus_matches_the_time_step_code_and_lame_constants():
-    """p_wave_modulus gives the bits of compaction.dynamics.p_wave_modulus (the explicit time
-    step's modulus: same arithmetic order, np.array_equal) and equals lambda + 2 mu and
-    K + 4 G / 3 of the Lame constants computed independently; rel 1e-14 allows the rounding of
-    the few operations of each route (a few ulp), far below a wrong formula's error."""
-    from mpfem.compaction.dynamics import p_wave_modulus as dynamics_p_wave_modulus
+def test_p_wave_modulus_matches_the_lame_constants():
+    """p_wave_modulus (the explicit time step's modulus, the only implementation) equals
+    lambda + 2 mu and K + 4 G / 3 of the Lame constants computed independently; rel 1e-14
+    allows the rounding of the few operations of each route (a few ulp), far below a wrong
+    formula's error."""
     from mpfem.material.flow_stress import bulk_modulus, p_wave_modulus, shear_modulus
 
     stack = np.array(
         [
-            JohnsonCook(**TI64).pack(),
-            PowerLaw(**CU, hardening_exponent=0.126).pack(),
+            TI64.pack(),
+            CU.pack(),
             LinearHardening(1e5, 0.3, 250.0, 1500.0).pack(),
             PerfectlyPlastic(2.1e5, 0.49, 250.0).pack(),
         ]
     )
     modulus = p_wave_modulus(stack)
-    assert np.array_equal(modulus, dynamics_p_wave_modulus(stack))
     young, nu = stack[:, 1], stack[:, 2]
     lame = young * nu / ((1.0 + nu) * (1.0 - 2.0 * nu))
     mu = young / (2.0 * (1.0 + nu))

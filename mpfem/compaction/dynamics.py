@@ -47,13 +47,6 @@ NEXT_CORNER = np.array([1, 2, 3, 0])
 PREVIOUS_CORNER = np.array([3, 0, 1, 2])
 
 
-def quad_areas(nodes: np.ndarray, elements: np.ndarray) -> np.ndarray:
-    """Signed areas of quads (m,), mm^2 (shoelace)."""
-    x = nodes[elements, 0]
-    y = nodes[elements, 1]
-    return _shoelace(x, y, x[:, NEXT_CORNER], y[:, NEXT_CORNER])
-
-
 class QuadCorners:
     """Where the corner coordinates of quads lie in ``nodes.ravel()``, fixed for a mesh.
 
@@ -98,7 +91,11 @@ def element_time_steps(nodes, elements, params, density, element=QUAD4) -> np.nd
     xe = nodes[elements]
     d1, d2 = xe[:, 2] - xe[:, 0], xe[:, 3] - xe[:, 1]
     diagonal = np.maximum(np.linalg.norm(d1, axis=1), np.linalg.norm(d2, axis=1))
-    return quad_areas(nodes, elements) / diagonal / np.sqrt(p_wave_modulus(params) / density)
+    return (
+        element_measures(QUAD4, nodes, elements)
+        / diagonal
+        / np.sqrt(p_wave_modulus(params) / density)
+    )
 
 
 def contact_springs(model: CompactionModel, nodes: np.ndarray | None = None) -> np.ndarray:
@@ -148,7 +145,8 @@ def stable_step(
         springs = contact_springs(model, nodes)
         dt = stable_time_step(nodes, mesh.elements, model.params, current, mass, springs, HEX8)
         return dt * (np.sqrt(1.0 + bulk_linear**2) - bulk_linear)
-    current = density * quad_areas(mesh.nodes, mesh.elements) / quad_areas(nodes, mesh.elements)
+    current = density * element_measures(QUAD4, mesh.nodes, mesh.elements)
+    current = current / element_measures(QUAD4, nodes, mesh.elements)
     dt = stable_time_step(nodes, mesh.elements, model.params, current, mass, contact_springs(model))
     return dt * (np.sqrt(1.0 + bulk_linear**2) - bulk_linear)
 
@@ -170,8 +168,9 @@ def bulk_viscosity_force(
     """Nodal bulk-viscosity force (n, 2), N/mm, acting like an internal force (see module doc).
 
     density0, area0, modulus : (m,) initial density (tonne/mm^3), area (mm^2), P-wave modulus.
-    areas_n : (m,) the signed areas at ``nodes_n`` (``quad_areas(nodes_n, elements)``) when
-        the caller has them (the explicit solver: the areas of its previous step), mm^2.
+    areas_n : (m,) the signed areas at ``nodes_n`` (``element_measures(QUAD4, nodes_n,
+        elements)``) when the caller has them (the explicit solver: the areas of its previous
+        step), mm^2.
     with_areas : also return the signed areas (m,) at ``nodes``, mm^2 (the next step's areas_n).
     corners : ``QuadCorners(elements)``, when the caller keeps one for its mesh.
     """
@@ -180,7 +179,7 @@ def bulk_viscosity_force(
         nodes, ("x", "y", "x_next", "y_next", "x_previous", "y_previous")
     )
     area = _shoelace(x, y, x_next, y_next)
-    area_n = quad_areas(nodes_n, elements) if areas_n is None else areas_n
+    area_n = element_measures(QUAD4, nodes_n, elements) if areas_n is None else areas_n
     rate = (area - area_n) / (0.5 * (area + area_n) * dt)
     rho = density0 * area0 / area
     length = np.sqrt(area)

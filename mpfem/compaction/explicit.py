@@ -40,8 +40,6 @@ from mpfem.compaction.dynamics import (
     QuadCorners,
     bulk_viscosity_force,
     bulk_viscosity_force_solid,
-    p_wave_modulus,
-    quad_areas,
     scaled_density,
     stable_step,
 )
@@ -61,6 +59,7 @@ from mpfem.element import (
     onepoint_quad_forces,
 )
 from mpfem.element.mass import lumped_mass
+from mpfem.material.flow_stress import p_wave_modulus
 from mpfem.scene.solver import ExplicitOptions
 from mpfem.solver.explicit import TimeStepError, central_difference_step, kinetic_energy
 
@@ -97,13 +96,9 @@ class ExplicitSetup:
         )
         self.mass = lumped_mass(mesh.nodes, mesh.elements, self.density, model.element)
         self.added_mass_fraction = float(self.mass.sum() / model.node_mass.sum() - 1.0)
-        if model.element is HEX8:
-            # initial element volumes (mm^3) under the 2D name
-            self.area0 = element_measures(HEX8, mesh.nodes, mesh.elements)
-            self.corners = None
-        else:
-            self.area0 = quad_areas(mesh.nodes, mesh.elements)
-            self.corners = QuadCorners(mesh.elements)
+        # initial element areas (mm^2) or volumes (mm^3)
+        self.area0 = element_measures(model.element, mesh.nodes, mesh.elements)
+        self.corners = None if model.element is HEX8 else QuadCorners(mesh.elements)
         self.modulus = p_wave_modulus(model.params)
         # velocity components held at zero: x of the cut faces of half discs (mirror planes),
         # the point constraints of a 3D body

@@ -26,7 +26,6 @@ import numpy as np
 
 from mpfem.element.measures import element_measures
 from mpfem.element.types import QUAD4, ElementType
-from mpfem.mesh import quad_signed_areas
 
 
 def relative_density(solid_area: float, width: float, height: float) -> float:
@@ -36,8 +35,6 @@ def relative_density(solid_area: float, width: float, height: float) -> float:
 
 def mesh_area(nodes: np.ndarray, elements: np.ndarray, element: ElementType = QUAD4) -> float:
     """Current meshed solid measure: area (Quad4, mm^2) or volume (Hex8, mm^3)."""
-    if element is QUAD4:
-        return float(quad_signed_areas(nodes, elements).sum())
     return float(element_measures(element, nodes, elements).sum())
 
 

@@ -32,7 +32,6 @@ from mpfem.mesh.topology import (
     MeshTopologyError,
     boundary_loop,
     orient_counter_clockwise,
-    quad_signed_areas,
 )
 
 __all__ = [
@@ -55,6 +54,5 @@ __all__ = [
     "mesh_quality",
     "node_count",
     "orient_counter_clockwise",
-    "quad_signed_areas",
     "structured_unit_disc",
 ]

@@ -12,27 +12,6 @@ class MeshTopologyError(ValueError):
     """A mesh whose topology is not what a particle mesh must be (e.g. boundary not one loop)."""
 
 
-def quad_signed_areas(nodes: np.ndarray, quads: np.ndarray) -> np.ndarray:
-    """Signed areas of straight-sided quads (shoelace), positive when counter-clockwise.
-
-    The Quad4 case of :func:`mpfem.element.measures.element_measures` (the one implementation,
-    which every other caller uses); kept for :mod:`mpfem.compaction.measures`.
-
-    Parameters
-    ----------
-    nodes : ndarray, shape (n_nodes, 2)
-        Node coordinates, mm.
-    quads : ndarray of int, shape (n_elements, 4)
-        Connectivity.
-
-    Returns
-    -------
-    ndarray, shape (n_elements,)
-        Signed areas, mm^2 (exact for bilinear quads).
-    """
-    return element_measures(QUAD4, nodes, quads)
-
-
 def orient_counter_clockwise(nodes: np.ndarray, quads: np.ndarray) -> np.ndarray:
     """Quads reordered (0, 3, 2, 1) where their signed area is negative, shape (n_elements, 4)."""
     flipped = element_measures(QUAD4, nodes, quads) < 0.0
