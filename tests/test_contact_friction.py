@@ -36,7 +36,7 @@ def block_problem(friction):
     pattern = sparsity_pattern(elements, len(nodes))
     material = QuadState.initial(len(elements))
     floor = [RigidPlane("floor", (0.0, 0.0), (0.0, 1.0))]
-    settings = ContactSettings(wall_friction=friction)
+    settings = ContactSettings(plane_friction=friction)
     top = index[-1]
     share = np.full(top.size, 1.0 / (top.size - 1))
     share[[0, -1]] *= 0.5

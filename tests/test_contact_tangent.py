@@ -66,7 +66,7 @@ def test_tangent_matches_finite_differences(friction):
     entry. Central differences carry an O(step^2 f''') truncation (~1e-9 relative here) and a
     round-off 1e-16 |f| / step (~1e-9), so 1e-6 leaves margin only for a wrong linearisation."""
     boundary, x, x_n, planes = pressed_pair(slide=0.01)
-    settings = ContactSettings(particle_friction=friction, wall_friction=friction)
+    settings = ContactSettings(particle_friction=friction, plane_friction=friction)
     state = ContactState.initial(boundary.n_segments, len(planes))
     result, error = finite_difference_check(boundary, x, x_n, planes, settings, state)
     assert np.count_nonzero(result.body_master >= 0) >= 4
@@ -85,7 +85,7 @@ def test_tangent_penalty_stick():
     complex-step tangent against central differences to 1e-6 (as above)."""
     boundary, x, x_n, planes = pressed_pair(slide=1e-6)
     friction = PenaltyCoulomb(0.3)
-    settings = ContactSettings(particle_friction=friction, wall_friction=friction)
+    settings = ContactSettings(particle_friction=friction, plane_friction=friction)
     state = ContactState.initial(boundary.n_segments, len(planes))
     result, error = finite_difference_check(boundary, x, x_n, planes, settings, state)
     active = result.body_pressure > 0

@@ -157,10 +157,10 @@ def test_interrupt_before_the_first_checkpoint_keeps_the_earlier_run(old_run, mo
     is left beside it."""
     import mpfem.compaction.run as run_module
 
-    def interrupted(model, program, options, log, state):
+    def interrupted(stepper, program, log, state):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(run_module, "run_implicit", interrupted)
+    monkeypatch.setattr(run_module, "drive", interrupted)
     old, scene = old_run
     before = _tree(old)
     assert main(["run", str(scene), "-o", str(old), "--overwrite", "--quiet"]) == 130
@@ -173,11 +173,11 @@ def test_interrupt_after_the_first_checkpoint_leaves_a_resumable_new_run(old_run
     folder lost, none left beside it) and ``--resume`` finishes it (exit 0, completed)."""
     import mpfem.compaction.run as run_module
 
-    def checkpoint_then_interrupt(model, program, options, log, state):
+    def checkpoint_then_interrupt(stepper, program, log, state):
         log.checkpoint(state.to_checkpoint())
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(run_module, "run_implicit", checkpoint_then_interrupt)
+    monkeypatch.setattr(run_module, "drive", checkpoint_then_interrupt)
     old, scene = old_run
     assert main(["run", str(scene), "-o", str(old), "--overwrite", "--quiet"]) == 130
     assert (old / "scene.toml").read_text() == scene.read_text()
@@ -324,22 +324,22 @@ def test_a_sweep_replaces_an_earlier_run_as_mpfem_run_does(old_run, tmp_path, mo
         )
         return plan_runs(spec)[0]
 
-    def interrupted(model, program, options, log, state):
+    def interrupted(stepper, program, log, state):
         raise KeyboardInterrupt
 
-    def checkpoint_then_interrupt(model, program, options, log, state):
+    def checkpoint_then_interrupt(stepper, program, log, state):
         log.checkpoint(state.to_checkpoint())
         raise KeyboardInterrupt
 
     run = planned(0.3)
     before = _tree(old)
-    monkeypatch.setattr(run_module, "run_implicit", interrupted)
+    monkeypatch.setattr(run_module, "drive", interrupted)
     with pytest.raises(KeyboardInterrupt):
         execute_run(run, str(old), False, None)
     assert _tree(old) == before
     assert sorted(p.name for p in old.parent.iterdir()) == ["old"]
 
-    monkeypatch.setattr(run_module, "run_implicit", checkpoint_then_interrupt)
+    monkeypatch.setattr(run_module, "drive", checkpoint_then_interrupt)
     with pytest.raises(KeyboardInterrupt):
         execute_run(run, str(old), False, None)
     assert tomllib.loads((old / "scene.toml").read_text())["contact"]["friction"] == 0.3

@@ -17,7 +17,7 @@ import numpy as np
 
 from mpfem.compaction.loading import LoadingProgram
 from mpfem.compaction.measures import EnergyLedger, mesh_area, relative_density
-from mpfem.compaction.model import CompactionModel, Contacts
+from mpfem.compaction.model import CompactionModel, ContactEvaluation
 from mpfem.progress import ProgressSink, as_sink, stage_fraction
 from mpfem.results.recorder import FieldSnapshot, Recorder
 
@@ -94,7 +94,7 @@ class RunLog:
         stage: str,
         travel: float,
         nodes: np.ndarray,
-        contacts: Contacts,
+        contacts: ContactEvaluation,
         energy: EnergyLedger,
         iterations: int,
         time_step: float,

@@ -20,7 +20,7 @@ import numpy as np
 
 from mpfem.assembly import sparsity_pattern
 from mpfem.compaction.bookkeeping import RunLog
-from mpfem.compaction.driver import Stage, Step, StepFailure, drive
+from mpfem.compaction.driver import Stage, Step, StepFailure
 from mpfem.compaction.increment import (
     SingularTangentError,
     solve_increment,
@@ -234,19 +234,3 @@ class ImplicitStepper:
                 f"{STABILISATION_WARNING:.0%}): lower [solver] stabilisation"
             )
         return {}
-
-
-def run_implicit(
-    model: CompactionModel,
-    program: LoadingProgram,
-    options: ImplicitOptions,
-    log: RunLog,
-    state: SolverState,
-) -> tuple[SolverState, str]:
-    """Step the implicit solver from ``state`` to the end of the program: the driver
-    (:func:`mpfem.compaction.driver.drive`) with an :class:`ImplicitStepper`.
-
-    Returns the final state and how the run ended: "completed" or "max_steps" (a checkpoint is
-    written then). Raises CompactionError after too many cutbacks (a checkpoint first).
-    """
-    return drive(ImplicitStepper(model, options), program, log, state)

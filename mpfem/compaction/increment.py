@@ -25,7 +25,8 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from mpfem.assembly import SparsityPattern, internal_force_and_tangent
-from mpfem.compaction.model import CompactionModel, Contacts, ContactStates, evaluate_contacts
+from mpfem.compaction.model import CompactionModel, ContactEvaluation, evaluate_contacts
+from mpfem.contact import ContactState
 from mpfem.element import HexResult, HexState, QuadResult, QuadState
 from mpfem.scene.solver import ImplicitOptions
 from mpfem.solver.augmented import augmented_lagrangian
@@ -39,10 +40,10 @@ class Increment:
     nodes: np.ndarray
     elements: QuadResult | HexResult
     internal_force: np.ndarray
-    contacts: Contacts
+    contacts: ContactEvaluation
     iterations: int
     stabilisation_work: float
-    contact_states: ContactStates
+    contact_states: ContactState
 
 
 def stabilisation_stiffness(model: CompactionModel, beta: float) -> np.ndarray:
@@ -86,7 +87,7 @@ def solve_increment(
     model: CompactionModel,
     nodes_n: np.ndarray,
     quad_state: QuadState | HexState,
-    contact_states: ContactStates,
+    contact_states: ContactState,
     height: float,
     dt: float,
     start: np.ndarray,
@@ -116,7 +117,7 @@ def solve_increment(
     if dim == 3:
         reference_area = model.initial_height * model.initial_height
 
-    def solve(states: ContactStates):
+    def solve(states: ContactState):
         def residual(u):
             x = nodes_n + u.reshape(n, dim)
             f_int, k_int, quad = internal_force_and_tangent(

@@ -211,7 +211,7 @@ class CompactionModel:
     def plane_friction(self) -> np.ndarray:
         """Packed (4, 3) friction laws of the die planes: wall_friction on the walls,
         punch_friction on the punches (DIE_PLANE_NAMES order)."""
-        wall, punch = self.settings.wall_friction.pack(), self.punch_friction.pack()
+        wall, punch = self.settings.plane_friction.pack(), self.punch_friction.pack()
         return np.stack([wall, wall, punch, punch])
 
     def packed_die(self, height: float) -> PackedPlanes:
@@ -247,7 +247,7 @@ class CompactionModel:
         return die_planes(
             self.width,
             height,
-            wall_friction=self.settings.wall_friction,
+            wall_friction=self.settings.plane_friction,
             punch_friction=self.punch_friction,
         )
 
@@ -285,11 +285,10 @@ def contact_settings(spec: ContactSpec, speed: float) -> tuple[ContactSettings, 
     settings = ContactSettings(
         normal=normal_cls(stiffness_factor=spec.penalty_factor),
         particle_friction=friction(spec.friction),
-        wall_friction=friction(spec.wall_friction),
+        plane_friction=friction(spec.wall_friction),
         depth_limit=SEARCH_DEPTH_LIMIT,
     )
-    if spec.punch_friction is None:
-        return settings, settings.particle_friction
+    # ContactSpec gives punch_friction = friction where the scene names none
     return settings, friction(spec.punch_friction)
 
 
@@ -423,18 +422,13 @@ def solid_model(
     )
 
 
-# the compaction's contact history is the contact package's state, one column per die plane
-# (increment.py still imports this name)
-ContactStates = ContactState
-
-
 def initial_contact_state(model: CompactionModel) -> ContactState:
     """No contact history: a state for the model's slaves and its planes."""
     return ContactState.initial(model.boundary.n_slaves, len(model.plane_names))
 
 
 @dataclass(frozen=True, eq=False)
-class Contacts:
+class ContactEvaluation:
     """All contact forces in one configuration.
 
     Attributes
@@ -502,7 +496,7 @@ def evaluate_contacts(
     states: ContactState,
     dt: float,
     tangent: bool,
-) -> Contacts:
+) -> ContactEvaluation:
     """Contact forces of particles, walls and punches with the top punch at ``height`` (mm).
 
     ``nodes``, ``nodes_n`` (n, d) mm: current coordinates and those at the start of the step;
@@ -526,7 +520,7 @@ def evaluate_contacts(
     )  # fmt: skip
     reactions = result.plane_reactions
     if not model.side_walls:
-        return Contacts(
+        return ContactEvaluation(
             force=result.force,
             rows=result.rows,
             cols=result.cols,
@@ -539,7 +533,7 @@ def evaluate_contacts(
             penalty_energy=result.penalty_energy,
             result=result,
         )
-    return Contacts(
+    return ContactEvaluation(
         force=result.force,
         rows=result.rows,
         cols=result.cols,

@@ -21,7 +21,7 @@ import packings
 from mpfem.compaction.bookkeeping import CompactionError, RunLog
 from mpfem.compaction.driver import drive, record_start
 from mpfem.compaction.explicit import ExplicitStepper
-from mpfem.compaction.implicit import ImplicitStepper, run_implicit
+from mpfem.compaction.implicit import ImplicitStepper
 from mpfem.compaction.loading import LoadingProgram
 from mpfem.compaction.measures import von_mises
 from mpfem.compaction.model import CompactionModel, build_model, evaluate_contacts
@@ -109,11 +109,7 @@ def run_compaction(
     else:
         state = fresh_start(stepper, log)
     try:
-        if isinstance(stepper, ImplicitStepper):
-            # by its name: tests interrupt a run by replacing run_implicit
-            state, status = run_implicit(model, program, options, log, state)
-        else:
-            state, status = drive(stepper, program, log, state)
+        state, status = drive(stepper, program, log, state)
     except CompactionError as error:
         summary = _summary(scene, model, state, log, "failed", stepper)
         summary["error"] = str(error)

@@ -401,7 +401,7 @@ def contact_forces(
         mm; they give the tributary measures, the penalty element sizes and the slip increments.
     planes : RigidPlanes (die walls, punches: :func:`mpfem.contact.die_planes`) in the order of
         the state's columns, or a PackedPlanes. A plane without a friction law takes the
-        default plane friction ``settings.wall_friction``.
+        default plane friction ``settings.plane_friction``.
     settings : ContactSettings (normal law; particle_friction for body pairs).
     state : ContactState at t_n (multipliers, penalty-friction tractions).
     dt : step duration, s, > 0 (arctan friction: v_r = slip increment / dt).
@@ -415,7 +415,7 @@ def contact_forces(
     nodes_n = check_nodes(boundary, nodes_n, "nodes_n")
     check_time_increment(dt)
     if not isinstance(planes, PackedPlanes):
-        planes = pack_plane_set(planes, boundary.dim, settings.wall_friction)
+        planes = pack_plane_set(planes, boundary.dim, settings.plane_friction)
     elif planes.geometry.shape[1:] != (2 * boundary.dim,):
         raise ContactParameterError(f"planes must be packed for {boundary.dim}D")
     n_slaves, n_planes = boundary.n_slaves, planes.n_planes
@@ -468,13 +468,13 @@ def unchecked_contact_forces(
     """:func:`contact_forces` on inputs the caller has validated already (the solvers' fast
     path, every step): ``nodes``, ``nodes_n`` finite contiguous float64 (n_nodes, d) arrays,
     ``planes`` a PackedPlanes (or a bare (n_planes, 2 d) geometry array: one pair, all with the
-    default plane friction ``settings.wall_friction``), ``lengths`` the
+    default plane friction ``settings.plane_friction``), ``lengths`` the
     :func:`tributary_measures` at ``nodes_n``, ``state`` shaped for them, ``dt`` > 0 s."""
     if not isinstance(planes, PackedPlanes):
         n = planes.shape[0]
         planes = PackedPlanes(
             planes,
-            np.tile(settings.wall_friction.pack(), (n, 1)),
+            np.tile(settings.plane_friction.pack(), (n, 1)),
             np.zeros(n, dtype=np.int64),
             (DEFAULT_PAIR,) if n else (),
         )

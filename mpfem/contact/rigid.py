@@ -122,7 +122,7 @@ def die_planes(
         3D die: its depth D along z, mm, > 0 (front wall z = 0, back wall z = D); None: 2D.
     wall_friction, punch_friction : FrictionLaw or None
         Friction of the side walls (pair "wall") and of the punches (pair "punch"); None: the
-        settings' default plane friction (``ContactSettings.wall_friction``) at evaluation.
+        settings' default plane friction (``ContactSettings.plane_friction``) at evaluation.
 
     Returns
     -------

@@ -201,7 +201,7 @@ class ContactSettings:
         Normal law.
     particle_friction : Frictionless, ArctanCoulomb or PenaltyCoulomb
         Friction between two particles.
-    wall_friction : Frictionless, ArctanCoulomb or PenaltyCoulomb
+    plane_friction : Frictionless, ArctanCoulomb or PenaltyCoulomb
         Default plane friction: the law between a particle and every rigid plane given
         without one of its own (a RigidPlane whose ``friction`` is None, or a bare packed
         plane geometry), whatever the plane is (side wall, punch, mirror plane).
@@ -217,7 +217,7 @@ class ContactSettings:
 
     normal: PenaltyNormal = field(default_factory=PenaltyNormal)
     particle_friction: FrictionLaw = field(default_factory=Frictionless)
-    wall_friction: FrictionLaw = field(default_factory=Frictionless)
+    plane_friction: FrictionLaw = field(default_factory=Frictionless)
     two_pass_weight: float = 0.5
     search_margin: float = 1.0
     depth_limit: float = 1.0
@@ -227,7 +227,7 @@ class ContactSettings:
             raise ContactParameterError(
                 f"normal must be PenaltyNormal or AugmentedLagrangianNormal, got {self.normal!r}"
             )
-        for name in ("particle_friction", "wall_friction"):
+        for name in ("particle_friction", "plane_friction"):
             if not isinstance(getattr(self, name), _FRICTION_TYPES):
                 raise ContactParameterError(
                     f"{name} must be Frictionless, ArctanCoulomb or PenaltyCoulomb, "
