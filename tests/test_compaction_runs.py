@@ -9,58 +9,43 @@ import math
 
 import numpy as np
 import pytest
-from cu_material import CU_MATERIAL
+from cu_material import cu_scene
 
 import packings
 from mpfem.compaction import CompactionError, run_compaction
 from mpfem.compaction.measures import element_fields
 from mpfem.results import MemoryRecorder
-from mpfem.scene import parse_scene
 
-SCENE = (
-    """
-[packing]
-file = "unused.json"
-"""
-    + CU_MATERIAL
-    + """[contact]
-friction = 0.2
-wall_friction = 0.0
-penalty_factor = {penalty}
-[mesh]
-fineness = 8
-[loading]
-{loading}
-[solver]
-kind = "{kind}"
-{options}
-[output]
-record_every = 1
-fields_every = {fields_every}
-checkpoint_every = {checkpoint_every}
-"""
-)
 # initial yield stress C eps0^n, eps0 = (C / E)^(1 / (1 - n)), MPa
 YIELD = 448.0 * (448.0 / 120000.0) ** (0.126 / (1.0 - 0.126))
 # implicit increments small enough to resolve P(rho) for the comparison (h0 / 400)
-IMPLICIT_OPTIONS = "max_increment = 0.01"
+IMPLICIT_OPTIONS = {"max_increment": 0.01}
 # explicit: 2 m/s punch, ~3.4e-4 s to rho = 0.97, about 100 periods 4 h0 / c (c = 4.6 km/s)
-EXPLICIT_LOADING = "target_density = 0.97\npunch_speed = 2000.0"
+EXPLICIT_LOADING = {"target_density": 0.97, "punch_speed": 2000.0}
+
+
+def _scene(kind, loading, options=None, fields_every=10, checkpoint_every=60.0, penalty=10):
+    """The 2 x 2 Cu scene: mu = 0.2 between particles and against the punches, a smooth die
+    wall, fineness 8, every step recorded; ``loading`` and ``options`` (of the solver ``kind``)
+    as dicts of their scene-file keys."""
+    return cu_scene(
+        "unused.json",
+        contact={"friction": 0.2, "wall_friction": 0.0, "penalty_factor": penalty},
+        mesh={"fineness": 8},
+        loading=loading,
+        solver={"kind": kind, **(options or {})},
+        output={
+            "record_every": 1,
+            "fields_every": fields_every,
+            "checkpoint_every": checkpoint_every,
+        },
+    )
 
 
 def _run(
-    kind, loading, options="", fields_every=10, checkpoint_every=60.0, resume=None, penalty=10
+    kind, loading, options=None, fields_every=10, checkpoint_every=60.0, resume=None, penalty=10
 ):
-    scene = parse_scene(
-        SCENE.format(
-            penalty=penalty,
-            kind=kind,
-            loading=loading,
-            options=options,
-            fields_every=fields_every,
-            checkpoint_every=checkpoint_every,
-        )
-    )
+    scene = _scene(kind, loading, options, fields_every, checkpoint_every, penalty)
     packing = packings.tetragonal(n=4, diameter=2.0, material="Cu")
     recorder = MemoryRecorder()
     summary = run_compaction(scene, packing, recorder, resume=resume, progress=None)
@@ -69,7 +54,7 @@ def _run(
 
 @pytest.fixture(scope="module")
 def implicit_run():
-    return _run("implicit", "target_density = 0.97\npunch_speed = 1.0", IMPLICIT_OPTIONS)
+    return _run("implicit", {"target_density": 0.97, "punch_speed": 1.0}, IMPLICIT_OPTIONS)
 
 
 @pytest.fixture(scope="module")
@@ -182,15 +167,15 @@ def _comparable(rows):
     return [{k: v for k, v in row.items() if k != "wall_time_s"} for row in rows]
 
 
-EXPLICIT_SHORT = "punch_displacement = 0.03\npunch_speed = 2000.0\nunload = false"
+EXPLICIT_SHORT = {"punch_displacement": 0.03, "punch_speed": 2000.0, "unload": False}
 
 
 @pytest.mark.parametrize(
     "kind,loading,options,stop",
     [
-        ("implicit", "target_density = 0.9\npunch_speed = 1.0", "", "max_steps = 6"),
-        ("explicit", EXPLICIT_SHORT, 'element = "fbar"', "max_steps = 700"),
-        ("explicit", EXPLICIT_SHORT, 'element = "onepoint"', "max_steps = 700"),
+        ("implicit", {"target_density": 0.9, "punch_speed": 1.0}, {}, {"max_steps": 6}),
+        ("explicit", EXPLICIT_SHORT, {"element": "fbar"}, {"max_steps": 700}),
+        ("explicit", EXPLICIT_SHORT, {"element": "onepoint"}, {"max_steps": 700}),
     ],
 )
 def test_resume_gives_the_same_history(kind, loading, options, stop):
@@ -198,7 +183,7 @@ def test_resume_gives_the_same_history(kind, loading, options, stop):
     for bit, wall time aside) the rows and summary figures of the run left alone (both
     explicit elements: per Gauss point and per element material state)."""
     whole, whole_summary = _run(kind, loading, options, checkpoint_every=1e-9)
-    first, summary = _run(kind, loading, f"{options}\n{stop}", checkpoint_every=1e-9)
+    first, summary = _run(kind, loading, {**options, **stop}, checkpoint_every=1e-9)
     assert summary["status"] == "max_steps"
     checkpoint = first.checkpoints[-1]
     resumed, resumed_summary = _run(
@@ -215,20 +200,11 @@ def test_explicit_refuses_a_step_above_the_stable_one():
     """A fixed time step above the stable step (penalty included) is refused with a message
     naming both steps; forced, a step 3x the stable one blows up and is stopped with a clear
     error, nothing non-finite recorded."""
-    loading = "punch_displacement = 0.05\npunch_speed = 2000.0"
+    loading = {"punch_displacement": 0.05, "punch_speed": 2000.0}
     with pytest.raises(CompactionError, match="exceeds the stable step"):
-        _run("explicit", loading, "time_step = 1e-6")
+        _run("explicit", loading, {"time_step": 1e-6})
     recorder = MemoryRecorder()
-    scene = parse_scene(
-        SCENE.format(
-            kind="explicit",
-            loading=loading,
-            penalty=10,
-            options="time_step = 6e-8\nforce_time_step = true",
-            fields_every=10,
-            checkpoint_every=60.0,
-        )
-    )
+    scene = _scene("explicit", loading, {"time_step": 6e-8, "force_time_step": True})
     packing = packings.tetragonal(n=4, diameter=2.0, material="Cu")
     with pytest.raises(CompactionError, match="explicit step"):
         run_compaction(scene, packing, recorder, progress=None)
@@ -242,16 +218,8 @@ def test_implicit_gives_up_with_advice_and_a_checkpoint():
     stops with a CompactionError naming the increment and what to change, and the last good
     state is checkpointed."""
     recorder = MemoryRecorder()
-    scene = parse_scene(
-        SCENE.format(
-            kind="implicit",
-            loading="target_density = 0.9\npunch_speed = 1.0",
-            penalty=10,
-            options="max_iterations = 1\nmax_cutbacks = 2\nresidual_tolerance = 1e-14",
-            fields_every=10,
-            checkpoint_every=60.0,
-        )
-    )
+    options = {"max_iterations": 1, "max_cutbacks": 2, "residual_tolerance": 1e-14}
+    scene = _scene("implicit", {"target_density": 0.9, "punch_speed": 1.0}, options)
     packing = packings.tetragonal(n=4, diameter=2.0, material="Cu")
     with pytest.raises(CompactionError, match="implicit increment 1 .*Try a smaller"):
         run_compaction(scene, packing, recorder, progress=None)
@@ -285,9 +253,9 @@ def test_krylov_linear_solver_matches_direct():
     cut back in one solver only (Newton failing in it on some machine) halves the later ones,
     whose travels still include every travel of the other run: asserted, the common travels
     are no further apart than the largest increment of either run, at least 10 of them."""
-    loading = "punch_displacement = 0.1\npunch_speed = 1.0\nunload = false"
-    direct, _ = _run("implicit", loading, "growth = 1.0")
-    krylov, _ = _run("implicit", loading, 'growth = 1.0\nlinear_solver = "krylov"')
+    loading = {"punch_displacement": 0.1, "punch_speed": 1.0, "unload": False}
+    direct, _ = _run("implicit", loading, {"growth": 1.0})
+    krylov, _ = _run("implicit", loading, {"growth": 1.0, "linear_solver": "krylov"})
     travel = direct.column("punch_displacement_mm")
     travel_krylov = krylov.column("punch_displacement_mm")
     common = travel[np.abs(travel[:, None] - travel_krylov[None, :]).min(axis=1) <= 1e-12]
@@ -303,8 +271,8 @@ def test_hold_keeps_the_punch_in_place():
     constant position) and ends exactly hold_time later; the material being rate-independent,
     the pressure can only relax (the arctan friction creeps below v_c and the pseudo-viscous
     stabilisation lets go of its force): it does not rise during the hold."""
-    loading = "punch_displacement = 0.1\npunch_speed = 1.0\nhold_time = 0.5\nunload = false"
-    recorder, summary = _run("implicit", loading, "hold_increments = 2")
+    loading = {"punch_displacement": 0.1, "punch_speed": 1.0, "hold_time": 0.5, "unload": False}
+    recorder, summary = _run("implicit", loading, {"hold_increments": 2})
     stages = recorder.column("stage")
     hold = stages == "hold"
     assert np.count_nonzero(hold) == 2
@@ -321,7 +289,7 @@ def test_excessive_penetration_is_warned():
     """A penalty 1000 times softer than the default lets contacts sink in by more than 10% of
     the element size at ~100 MPa (penetration ~ p h / (factor E*)); the run warns once, naming
     the penetration and the remedy."""
-    loading = "punch_displacement = 0.1\npunch_speed = 1.0\nunload = false"
+    loading = {"punch_displacement": 0.1, "punch_speed": 1.0, "unload": False}
     _, summary = _run("implicit", loading, penalty=0.01)
     assert summary["statistics"]["max_penetration"] > 0.1
     warned = [w for w in summary["warnings"] if w.startswith("[penetration]")]
@@ -359,8 +327,8 @@ def test_explicit_release_waits_for_the_compact_to_unload():
     (the compact is free), and the height recovered must be positive."""
     recorder, summary = _run(
         "explicit",
-        "target_density = 0.9\npunch_speed = 2000.0",
-        'target_time_step = 6e-8\nelement = "fbar"',
+        {"target_density": 0.9, "punch_speed": 2000.0},
+        {"target_time_step": 6e-8, "element": "fbar"},
     )
     peak = summary["peak"]["punch_pressure_MPa"]
     assert recorder.rows[-1]["stage"] == "release"

@@ -16,7 +16,7 @@ import warnings
 import numpy as np
 import pytest
 import scipy.sparse.linalg as spla
-from cu_material import CU_MATERIAL
+from cu_material import cu_scene
 
 import packings
 from mpfem.compaction import CompactionError, LoadingProgram, build_model, run_compaction
@@ -25,45 +25,29 @@ from mpfem.compaction.implicit import MERGE_FRACTION
 from mpfem.element.mass import lumped_mass
 from mpfem.results import MemoryRecorder
 from mpfem.results.files import FileRecorder, open_for_resume, read_history
-from mpfem.scene import SceneError, parse_scene
+from mpfem.scene import SceneError
 from mpfem.scene.solver import ImplicitOptions
 from packings.model import Die, Packing
 
-SCENE = (
-    """
-[packing]
-file = "unused.json"
-"""
-    + CU_MATERIAL
-    + """[contact]
-friction = 0.2
-wall_friction = 0.0
-penalty_factor = {penalty}
-[mesh]
-fineness = {fineness}
-[loading]
-{loading}
-[solver]
-kind = "{kind}"
-{options}
-[output]
-record_every = 1
-fields_every = 10
-checkpoint_every = 60.0
-"""
-)
 YOUNG, POISSON, DENSITY = 120000.0, 0.3, 8.96e-9  # MPa, -, tonne/mm^3
 BULK_LINEAR = 0.06  # the default linear bulk viscosity b1
 SAFETY = 0.8  # the default safety factor of the explicit step
 # the punch touches the top nodes from the start at fineness 4 (polygon vertices on the disc tops)
-SHORT_PRESS = "punch_displacement = 0.02\npunch_speed = 2000.0\nunload = false"
+SHORT_PRESS = {"punch_displacement": 0.02, "punch_speed": 2000.0, "unload": False}
 
 
-def _scene(kind, loading, options="", penalty=10.0, fineness=4):
-    text = SCENE.format(
-        kind=kind, loading=loading, options=options, penalty=penalty, fineness=fineness
+def _scene(kind, loading, options=None, penalty=10.0, fineness=4, mesh=None):
+    """The 2 x 2 Cu scene: mu = 0.2 between particles and against the punches, a smooth die
+    wall, every step recorded; ``loading``, ``options`` (of the solver ``kind``) and ``mesh``
+    (keys besides the fineness) as dicts of their scene-file keys."""
+    return cu_scene(
+        "unused.json",
+        contact={"friction": 0.2, "wall_friction": 0.0, "penalty_factor": penalty},
+        mesh={"fineness": fineness, **(mesh or {})},
+        loading=loading,
+        solver={"kind": kind, **(options or {})},
+        output={"record_every": 1, "fields_every": 10, "checkpoint_every": 60.0},
     )
-    return parse_scene(text)
 
 
 def _tetragonal():
@@ -87,7 +71,7 @@ def _stable_step(penalty, fineness, springs=True):
     mpfem.compaction.dynamics: dt = 2 / sqrt((2 / dt_e)^2 + max_a k_a / m_a) x (sqrt(1 + b1^2)
     - b1), dt_e = min L_e / c_d (L_e = area / longest diagonal, c_d^2 = (lambda + 2 mu) / rho),
     k_a = 2 x penalty_factor x E / (1 - nu^2) at every boundary node, m_a the lumped mass."""
-    model = build_model(_scene("explicit", SHORT_PRESS, "", penalty, fineness), _tetragonal())
+    model = build_model(_scene("explicit", SHORT_PRESS, {}, penalty, fineness), _tetragonal())
     nodes, elements = model.mesh.nodes, model.mesh.elements
     xe = nodes[elements]
     d1, d2 = xe[:, 2] - xe[:, 0], xe[:, 3] - xe[:, 1]
@@ -117,7 +101,7 @@ def test_explicit_step_above_the_stable_one_is_refused_with_the_limit():
     giving the stable step the solver computed; it equals the documented relation (elements,
     penalty springs, bulk viscosity; :func:`_stable_step`) to the 4 printed digits."""
     stable = _stable_step(10.0, 4)
-    scene = _scene("explicit", SHORT_PRESS, f"time_step = {2.0 * stable!r}")
+    scene = _scene("explicit", SHORT_PRESS, {"time_step": 2.0 * stable})
     _, summary, error = _run(scene)
     assert error is not None
     assert f"exceeds the stable step {stable:.4e} s" in str(error)
@@ -133,8 +117,8 @@ def test_forced_step_breaks_the_energy_balance_and_stops_cleanly(tmp_path):
     step runs through with its balance error below 1e-3 of the external work (measured
     3.1e-5), so the forced step, not the scene, broke the balance."""
     stable = _stable_step(10.0, 6)
-    loading = "punch_displacement = 0.05\npunch_speed = 2000.0"
-    forced = f"time_step = {3.0 * stable!r}\nforce_time_step = true"
+    loading = {"punch_displacement": 0.05, "punch_speed": 2000.0}
+    forced = {"time_step": 3.0 * stable, "force_time_step": True}
     folder = tmp_path / "forced"
     scene = _scene("explicit", loading, forced, fineness=6)
     _, _, error = _run(scene, recorder=FileRecorder(folder))
@@ -151,9 +135,7 @@ def test_forced_step_breaks_the_energy_balance_and_stops_cleanly(tmp_path):
     assert summary["final"]["step"] == step
     with np.load(folder / "checkpoint.npz") as checkpoint:
         assert int(checkpoint["step"]) == step - 1
-    _, control, error = _run(
-        _scene("explicit", loading, f"time_step = {0.9 * stable!r}", fineness=6)
-    )
+    _, control, error = _run(_scene("explicit", loading, {"time_step": 0.9 * stable}, fineness=6))
     assert error is None and control["status"] == "completed"
     energies = control["energies"]
     assert abs(energies["balance_error"]) < 1e-3 * energies["external_work"]
@@ -190,7 +172,7 @@ def test_non_finite_values_stop_the_run_and_stay_out_of_the_files(tmp_path, monk
         assert np.all(np.isfinite(checkpoint["velocity"]))
 
 
-MASS_SCALED = "target_density = 0.97\npunch_speed = 2000.0\nunload = false"
+MASS_SCALED = {"target_density": 0.97, "punch_speed": 2000.0, "unload": False}
 
 
 def test_heavy_mass_scaling_is_warned_not_quasi_static():
@@ -205,7 +187,7 @@ def test_heavy_mass_scaling_is_warned_not_quasi_static():
     0.0016 (test_unscaled_run_of_the_same_scene_is_quasi_static)."""
     lines = []
     recorder, summary, error = _run(
-        _scene("explicit", MASS_SCALED, "mass_scaling = 100"), progress=lines.append
+        _scene("explicit", MASS_SCALED, {"mass_scaling": 100}), progress=lines.append
     )
     assert error is None and summary["status"] == "completed"
     energies = summary["energies"]
@@ -233,7 +215,7 @@ def test_absurd_mass_scaling_is_refused_before_the_first_step():
     above QUASI_STATIC_ESTIMATE_LIMIT 0.1 (message: 3 digits, 2e-3); the message names the
     speed that would pass (2000 mm/s x sqrt(0.1 / 2.8e26), its 3 digits: 1%) and the summary is
     failed at step 0."""
-    scene = _scene("explicit", MASS_SCALED, "mass_scaling = 1e30")
+    scene = _scene("explicit", MASS_SCALED, {"mass_scaling": 1e30})
     model = build_model(scene, _tetragonal())
     flow = 448.0 * ((448.0 / YOUNG) ** (1.0 / (1.0 - 0.126))) ** 0.126  # sigma_y(0) of Cu
     height = model.solid_area / (model.width * 0.97)
@@ -265,7 +247,7 @@ def test_kinetic_energy_at_the_end_of_the_loading_decides():
     test_heavy_mass_scaling_is_warned_not_quasi_static), so a stop of 0.005 fails it at the
     last loading row (its step, its ratio to the 3 printed digits) at rho 0.97 (1e-9); with
     quasi_static = false the same run is a dynamic one and completes."""
-    options = "mass_scaling = 100\nkinetic_ratio_stop = 0.005"
+    options = {"mass_scaling": 100, "kinetic_ratio_stop": 0.005}
     recorder, summary, error = _run(_scene("explicit", MASS_SCALED, options))
     assert error is not None
     match = re.match(
@@ -282,7 +264,7 @@ def test_kinetic_energy_at_the_end_of_the_loading_decides():
     assert 0.005 < ratio < 0.25
     assert last["relative_density"] == pytest.approx(0.97, abs=1e-9)
     assert summary["status"] == "failed"
-    _, summary, error = _run(_scene("explicit", MASS_SCALED, options + "\nquasi_static = false"))
+    _, summary, error = _run(_scene("explicit", MASS_SCALED, {**options, "quasi_static": False}))
     assert error is None and summary["status"] == "completed"
 
 
@@ -309,7 +291,7 @@ def _pressed_packing(loose_radius=None):
     return Packing(Die(4.0, 4.0), np.array(centres), np.array(radii), ["Cu"] * len(radii))
 
 
-LOOSE_LOADING = "target_density = 0.85\npunch_speed = 1.0\nunload = false"
+LOOSE_LOADING = {"target_density": 0.85, "punch_speed": 1.0, "unload": False}
 
 
 def test_loose_particle_without_stabilisation_is_a_clear_error():
@@ -317,7 +299,7 @@ def test_loose_particle_without_stabilisation_is_a_clear_error():
     tangent is singular: the run stops with a CompactionError naming the increment and exactly
     the particles without contact in the checkpointed state (here the loose disc 4), and
     saying what to set; scipy's MatrixRankWarning does not escape."""
-    scene = _scene("implicit", LOOSE_LOADING, "stabilisation = 0.0", fineness=8)
+    scene = _scene("implicit", LOOSE_LOADING, {"stabilisation": 0.0}, fineness=8)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         recorder, summary, error = _run(scene, _pressed_packing(0.2))
@@ -390,8 +372,8 @@ def test_increments_too_large_are_cut_back_and_counted():
     :func:`_count_cutbacks`); with the default increments the same loading needs none. (Since
     the first increment starts from a uniform compression, 0.4 mm converges without cutbacks:
     measured 0 at 0.4 mm, 1 at 0.5, 2 at 0.6, 4 at 1.0.)"""
-    loading = "target_density = 0.9\npunch_speed = 1.0\nunload = false"
-    large = "initial_increment = 1.0\nmax_increment = 1.0"
+    loading = {"target_density": 0.9, "punch_speed": 1.0, "unload": False}
+    large = {"initial_increment": 1.0, "max_increment": 1.0}
     recorder, summary, error = _run(_scene("implicit", loading, large))
     assert error is None and summary["peak"]["relative_density"] == pytest.approx(0.9, rel=1e-12)
     options = ImplicitOptions(initial_increment=1.0, max_increment=1.0)
@@ -402,7 +384,7 @@ def test_increments_too_large_are_cut_back_and_counted():
     assert summary["statistics"]["cutbacks"] == 0 == counted
 
 
-SOFT_PRESS = "punch_displacement = 0.2\npunch_speed = 2000.0\nunload = false"
+SOFT_PRESS = {"punch_displacement": 0.2, "punch_speed": 2000.0, "unload": False}
 
 
 def test_soft_penalty_penetration_is_warned_in_explicit():
@@ -419,7 +401,7 @@ def test_soft_penalty_penetration_is_warned_in_explicit():
     warned = [w for w in summary["warnings"] if w.startswith("[penetration]")]
     assert len(warned) == 1 and "raise [contact] penalty_factor" in warned[0]
     assert f"warning: {warned[0]}" in lines
-    _, summary, _ = _run(_scene("explicit", SOFT_PRESS, "penetration_warning = 0.2", 0.01))
+    _, summary, _ = _run(_scene("explicit", SOFT_PRESS, {"penetration_warning": 0.2}, 0.01))
     assert summary["statistics"]["max_penetration"] == penetration
     assert not [w for w in summary["warnings"] if w.startswith("[penetration]")]
 
@@ -432,7 +414,7 @@ def test_explicit_step_falls_as_the_penalty_stiffens():
     factors = [0.1, 1.0, 10.0, 100.0, 1000.0]
     steps = []
     for factor in factors:
-        _, summary, _ = _run(_scene("explicit", SHORT_PRESS, "max_steps = 1", factor))
+        _, summary, _ = _run(_scene("explicit", SHORT_PRESS, {"max_steps": 1}, factor))
         steps.append(summary["statistics"]["time_step_s"])
         assert steps[-1] == pytest.approx(SAFETY * _stable_step(factor, 4), rel=1e-12)
     assert np.all(np.diff(steps) < 0.0)
@@ -445,13 +427,13 @@ def test_stiff_penalty_runs_at_its_own_step_not_the_element_step():
     breaks the energy balance. The automatic step (springs included) presses the same 0.02 mm
     with the balance closed to 1e-3 of the external work (measured 1.8e-5)."""
     element_only = _stable_step(1000.0, 4, springs=False)
-    refused = _scene("explicit", SHORT_PRESS, f"time_step = {element_only!r}", 1000.0)
+    refused = _scene("explicit", SHORT_PRESS, {"time_step": element_only}, 1000.0)
     _, _, error = _run(refused)
     assert f"exceeds the stable step {_stable_step(1000.0, 4):.4e} s" in str(error)
-    forced = f"time_step = {element_only!r}\nforce_time_step = true"
+    forced = {"time_step": element_only, "force_time_step": True}
     _, _, error = _run(_scene("explicit", SHORT_PRESS, forced, 1000.0))
     assert str(error).startswith("explicit step 1 (") and "energy balance error" in str(error)
-    _, summary, error = _run(_scene("explicit", SHORT_PRESS, "", 1000.0))
+    _, summary, error = _run(_scene("explicit", SHORT_PRESS, {}, 1000.0))
     assert error is None and summary["status"] == "completed"
     energies = summary["energies"]
     assert abs(energies["balance_error"]) < 1e-3 * energies["external_work"]
@@ -463,10 +445,11 @@ def test_inverted_element_stops_the_run_with_particle_and_checkpoint(tmp_path):
     naming the step, the element and its particle (the particle the mesh gives that element),
     and checkpoint.npz in the output folder holds the state before that step: resumed from it,
     the run fails again at the same step and element (the resume is exact)."""
-    options = (
-        f"time_step = {8.0 * _stable_step(10.0, 4)!r}\nforce_time_step = true\n"
-        "energy_balance_limit = 1e300"
-    )
+    options = {
+        "time_step": 8.0 * _stable_step(10.0, 4),
+        "force_time_step": True,
+        "energy_balance_limit": 1e300,
+    }
     scene = _scene("explicit", SHORT_PRESS, options)
     folder = tmp_path / "inverted"
     _, _, error = _run(scene, recorder=FileRecorder(folder))
@@ -488,11 +471,10 @@ def test_punch_travel_beyond_full_density_is_refused():
     packing at fineness 4 used to complete at rho = 1.13): a punch_displacement past
     h0 - A_s / W is a SceneError naming both travels; up to full density is accepted (h0 = 4,
     A_s = 12, W = 4: 1 mm, exact)."""
-    loading = "punch_displacement = {travel}\npunch_speed = 1.0"
-    scene = _scene("implicit", loading.format(travel=1.0))
+    scene = _scene("implicit", {"punch_displacement": 1.0, "punch_speed": 1.0})
     program = LoadingProgram.from_scene(scene, 4.0, 12.0, 4.0, 1.0)
     assert program.target_displacement == 1.0
-    scene = _scene("implicit", loading.format(travel=1.2))
+    scene = _scene("implicit", {"punch_displacement": 1.2, "punch_speed": 1.0})
     with pytest.raises(SceneError, match=r"travel 1\.2 mm, beyond full density .* at 1 mm"):
         LoadingProgram.from_scene(scene, 4.0, 12.0, 4.0, 1.0)
 
@@ -506,12 +488,9 @@ def test_first_increment_of_a_vertex_contact_lattice_converges():
     fails after every cutback (checked by replacing the predictor: CompactionError, the relative
     residual staying near 1).
     """
-    loading = "target_density = 0.95\npunch_speed = 1.0\nunload = false"
-    options = "initial_increment = 0.018\nmax_increment = 0.018\nmax_steps = 3"
-    text = SCENE.format(
-        kind="implicit", loading=loading, options=options, penalty=10.0, fineness=12
-    )
-    scene = parse_scene(text.replace("[mesh]\n", "[mesh]\nrotation = 0.0\n"))
+    loading = {"target_density": 0.95, "punch_speed": 1.0, "unload": False}
+    options = {"initial_increment": 0.018, "max_increment": 0.018, "max_steps": 3}
+    scene = _scene("implicit", loading, options, fineness=12, mesh={"rotation": 0.0})
     assert scene.mesh.rotation == 0.0
     _, summary, error = _run(scene, packings.hcp(20, 2.0, material="Cu"))
     assert error is None and summary["status"] == "max_steps"

@@ -10,7 +10,7 @@ import dataclasses
 
 import numpy as np
 import pytest
-from cu_material import CU_MATERIAL
+from cu_material import cu_scene
 
 import packings
 from mpfem.compaction import build_model
@@ -22,30 +22,19 @@ from mpfem.contact.rigid import pack_planes
 from mpfem.contact.settings import ContactParameterError
 from mpfem.element.measures import element_measures
 from mpfem.element.types import QUAD4
-from mpfem.scene import parse_scene
 
-SCENE = (
-    """
-[packing]
-file = "unused.json"
-"""
-    + CU_MATERIAL
-    + """[contact]
-friction = 0.3
-wall_friction = 0.1
-[mesh]
-fineness = 6
-[loading]
-target_density = 0.9
-[solver]
-kind = "explicit"
-"""
+SCENE = cu_scene(
+    "unused.json",
+    contact={"friction": 0.3, "wall_friction": 0.1},
+    mesh={"fineness": 6},
+    loading={"target_density": 0.9},
+    solver={"kind": "explicit"},
 )
 
 
 @pytest.fixture(scope="module")
 def model():
-    return build_model(parse_scene(SCENE), packings.tetragonal(n=4, diameter=2.0, material="Cu"))
+    return build_model(SCENE, packings.tetragonal(n=4, diameter=2.0, material="Cu"))
 
 
 def _pressed(model, seed):
