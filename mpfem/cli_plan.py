@@ -95,28 +95,41 @@ def _check_model_fits(scene, packing: packings.Packing) -> None:
         )
 
 
+def _short_e(value: float) -> str:
+    """``value`` in two-digit scientific notation without exponent padding (2.0e-4)."""
+    mantissa, exponent = f"{value:.1e}".split("e")
+    return f"{mantissa}e{int(exponent)}"
+
+
 def cell_note(info: packings.LatticeInfo | None, packing: packings.Packing) -> str | None:
     """The symmetry cell a lattice packing (``info``: its detect_lattice result) reduces to,
-    with its measured accuracy and cost (benchmarks/bench_unit_cell.py, fineness 12); None for
-    anything else, and for a cell."""
+    with its measured accuracy and cost (the "column_cell" part of mpfem/data/plan_notes.json,
+    written by benchmarks/bench_unit_cell.py); None for anything else, and for a cell."""
     if info is None or "unit_cell_of" in packing.meta:
         return None
+    from mpfem import plan
+
+    cell = plan.plan_notes()["column_cell"]
+    hcp = f"within {_short_e(cell['hcp_error'])}"
+    hcp_cost = f"1/{cell['hcp_wall_ratio']:g}"
     if info.kind == "hcp" and info.variant != "mirror walls":
         return (
             "note: a box-fitted HCP has no symmetry cell (its walls are no mirror planes); the "
             "mirror-walled HCP\n  ('mpfem pack hcp --mirror-walls') reduces to a column of half "
-            "discs: within 2.0e-4 of its pressure at 1/11\n  of the wall time (measured, "
+            f"discs: {hcp} of its pressure at {hcp_cost}\n  of the wall time (measured, "
             "benchmarks/bench_unit_cell.py)"
         )
     measured = (
-        "within 2.0e-4 of the compact's pressure at 1/11 of its wall time (4 rows of 5)"
+        f"{hcp} of the compact's pressure at {hcp_cost} of its wall time (4 rows of 5)"
         if info.kind == "hcp"
-        else "within 2.3e-5 of the compact's pressure at 1/5 of its wall time (4 x 4)"
+        else f"within {_short_e(cell['tetragonal_error'])} of the compact's pressure at "
+        f"1/{cell['tetragonal_wall_ratio']:g} of its wall time (4 x 4)"
     )
     return (
         f"note: the packing is a {info.kind} lattice ({info.variant}); its column cell "
         "('mpfem pack cell PACKING -o cell.json')\n  keeps the friction and ran "
-        f"{measured},\n  measured at fineness 12, [mesh] rotation = 0, wall_friction = 0 "
+        f"{measured},\n  measured at fineness {cell['fineness']:g}, [mesh] rotation = "
+        f"{cell['rotation']:g}, wall_friction = {cell['wall_friction']:g} "
         "(benchmarks/bench_unit_cell.py)"
     )
 
@@ -124,14 +137,21 @@ def cell_note(info: packings.LatticeInfo | None, packing: packings.Packing) -> s
 def chirality_note(info: packings.LatticeInfo | None, rotation: float, kind: str) -> str | None:
     """A note for an explicit run of a lattice (``info``: its detect_lattice result) on turned
     meshes: the turned meshes are chiral and the explicit run turns the discs collectively
-    (benchmarks/bench_disc_rotation.py); None otherwise."""
+    (the "turned_explicit" and "achiral_explicit" parts of mpfem/data/plan_notes.json, written
+    by benchmarks/bench_disc_rotation.py); None otherwise."""
     if info is None or kind != "explicit" or rotation == 0.0:
         return None
+    from mpfem import plan
+
+    notes = plan.plan_notes()
+    turned, achiral = notes["turned_explicit"], notes["achiral_explicit"]
     return (
         f"note: explicit run of a {info.kind} lattice on turned meshes: the turn makes every "
         "disc mesh chiral and explicit runs\n  turn the discs collectively, which the implicit "
-        "solver does not (16-disc tetragonal, fineness 12: 9.4% off the\n  implicit P at "
-        "2000 mm/s; unturned, mirror-symmetric meshes: within 1.1% at 1000-4000 mm/s; "
+        f"solver does not (16-disc tetragonal, fineness {turned['fineness']:g}: "
+        f"{turned['error']:.1%} off the\n  implicit P at {turned['punch_speed']:g} mm/s; "
+        f"unturned, mirror-symmetric meshes: within {achiral['error']:.1%} at "
+        f"{achiral['slowest_speed']:g}-{achiral['fastest_speed']:g} mm/s; "
         "benchmarks/bench_disc_rotation.py)"
     )
 

@@ -23,8 +23,10 @@ accuracy of the mesh fineness is interpolated in the table of its mesh rotation
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -36,11 +38,14 @@ from mpfem.element.types import QUAD4
 from mpfem.mesh import accuracy
 from mpfem.mesh.accuracy import (  # noqa: F401 (the accuracy figures are part of a plan)
     DATA_DIR,
+    MeasuredDataError,
     accuracy_table,
     best_charted,
     cheapest_fineness,
     expected_error,
     load_values,
+    measured_values,
+    read_measured,
 )
 from mpfem.mesh.disc import (
     DiscMesh,
@@ -81,6 +86,23 @@ PLAN_COSTS = (
 MEMORY_COSTS = ("MEMORY_BASE_BYTES", "EXPLICIT_ELEMENT_BYTES", "IMPLICIT_ELEMENT_BYTES")
 PLAN_COSTS_FILE = "plan_costs.json"
 MEMORY_COSTS_FILE = "memory_costs.json"
+# plan_notes.json: the figures the notes of ``mpfem plan`` quote, one part per measurement
+# (benchmarks/bench_unit_cell.py: column cells against their compacts; bench_disc_rotation.py:
+# explicit against implicit lattice runs on turned and on unturned meshes), the names of each:
+PLAN_NOTES_FILE = "plan_notes.json"
+PLAN_NOTE_PARTS = {
+    "column_cell": (
+        "tetragonal_error",
+        "tetragonal_wall_ratio",
+        "hcp_error",
+        "hcp_wall_ratio",
+        "fineness",
+        "rotation",
+        "wall_friction",
+    ),
+    "turned_explicit": ("error", "punch_speed", "fineness"),
+    "achiral_explicit": ("error", "slowest_speed", "fastest_speed", "fineness"),
+}
 
 
 def measured_costs() -> dict[str, float]:
@@ -94,6 +116,48 @@ def measured_costs() -> dict[str, float]:
         DATA_DIR / MEMORY_COSTS_FILE, "memory_costs", tuple(n.lower() for n in MEMORY_COSTS)
     )
     return {name.upper(): value for name, value in {**costs, **memory}.items()}
+
+
+def parse_plan_notes(
+    data: dict, path: str | Path, complete: bool = True
+) -> dict[str, dict[str, float]]:
+    """{part: {name: value}} of the content of a plan notes file (:func:`read_measured` of
+    kind "plan_notes": "tables" of {"part", "measured", "values"}); MeasuredDataError naming
+    the file for an unknown part, a part twice, a missing value or a non-number, and (with
+    ``complete``) a missing part of PLAN_NOTE_PARTS. Errors, ratios and speeds must be >= 0."""
+    tables = data.get("tables")
+    if not isinstance(tables, list):
+        raise MeasuredDataError(f"measured data file {path}: 'tables' must be a list")
+    parts: dict[str, dict[str, float]] = {}
+    for table in tables:
+        part = table.get("part")
+        if part not in PLAN_NOTE_PARTS:
+            raise MeasuredDataError(
+                f"measured data file {path}: unknown part {part!r} (expected one of "
+                f"{', '.join(PLAN_NOTE_PARTS)})"
+            )
+        if part in parts:
+            raise MeasuredDataError(f"measured data file {path}: part {part!r} twice")
+        values = measured_values(table, PLAN_NOTE_PARTS[part], path)
+        negative = [name for name, value in values.items() if value < 0.0]
+        if negative:
+            raise MeasuredDataError(
+                f"measured data file {path}: part {part!r} has negative {', '.join(negative)}"
+            )
+        parts[part] = values
+    missing = [part for part in PLAN_NOTE_PARTS if part not in parts]
+    if complete and missing:
+        raise MeasuredDataError(f"measured data file {path} lacks the parts {', '.join(missing)}")
+    return parts
+
+
+@functools.cache
+def plan_notes(path: str | Path = DATA_DIR / PLAN_NOTES_FILE) -> dict[str, dict[str, float]]:
+    """The measured figures of the notes of ``mpfem plan``, read once from ``path`` (default:
+    mpfem/data/plan_notes.json): {part: {name: value}} with the parts and names of
+    PLAN_NOTE_PARTS (errors relative, speeds mm/s, ratios and settings dimensionless);
+    MeasuredDataError (a ValueError) naming the file if it is missing or malformed."""
+    return parse_plan_notes(read_measured(path, "plan_notes"), path)
 
 
 def __getattr__(name: str) -> object:
