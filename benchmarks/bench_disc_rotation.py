@@ -1,9 +1,17 @@
 """Disc rotation in explicit and implicit runs of the turned tetragonal compact.
 
-Run: ``python -u benchmarks/bench_disc_rotation.py [speed] [--tangent] [--achiral]`` (default
-2000 mm/s; ``--achiral`` instead runs the control below; ``--tangent`` also prints, every 6th
-implicit increment from the 24th, the four lowest eigenvalues of the symmetric part of the
-converged increment's tangent without stabilisation, over the median of its diagonal). Three
+Run: ``python -u benchmarks/bench_disc_rotation.py [speed] [--tangent] [--achiral]
+[--write-data]`` (default 2000 mm/s; ``--achiral`` instead runs the control below; ``--tangent``
+also prints, every 6th implicit increment from the 24th, the four lowest eigenvalues of the
+symmetric part of the converged increment's tangent without stabilisation, over the median of
+its diagonal). ``--write-data`` writes the figures ``mpfem plan`` quotes into
+mpfem/data/plan_notes.json (atomically, with this command line, the date and the machine;
+benchmarks/measured_data.py): the largest relative difference of the explicit P (rotation
+0.25) to the implicit one at rho = 0.80, 0.85, 0.90, 0.95 (two significant digits), the speed
+and the fineness as its "turned_explicit" part, or with ``--achiral`` the largest over the
+control's speeds, the slowest and fastest speed and its fineness as "achiral_explicit". The
+shipped "turned_explicit" figure (9.37%) is bench_knobs.py's (``--only lattice``), whose runs
+press to rho = 0.96; these press to 0.95, so their 0.95 row depends on the last step. Three
 runs press the 16-disc 4 x 4 Cu compact of examples/cu_tetragonal16.toml (cu-packings-2d material,
 mu = 0.2 particle-particle and particle-punch, smooth wall) at fineness 12 to rho = 0.95:
 
@@ -67,6 +75,10 @@ from mpfem.results import MemoryRecorder
 
 GRID = np.round(np.arange(0.80, 0.951, 0.01), 2)
 SNAPSHOT_TRAVEL = 0.04  # mm of punch travel between rotation snapshots
+ACHIRAL_DENSITIES = (0.80, 0.85, 0.90, 0.95)
+ACHIRAL_FINENESS = 10
+TURNED_DENSITIES = (0.80, 0.85, 0.90, 0.95)  # the densities of the written turned figure
+FINENESS = 12
 
 
 def loading(speed: float) -> dict:
@@ -125,8 +137,9 @@ def instrument_tangent() -> None:
     implicit.solve_increment = wrapped
 
 
-def run(kind: str, rotation: float, speed: float) -> None:
-    """One run: its pressures on GRID and the disc rotations at its snapshots."""
+def run(kind: str, rotation: float, speed: float) -> np.ndarray:
+    """One run: prints its pressures on GRID and the disc rotations at its snapshots; returns
+    the pressures on GRID (MPa)."""
     packing = packings.tetragonal(n=16, diameter=2.0, material="Cu")
     increment = packing.die.height / 400.0
     if kind == "implicit":
@@ -136,7 +149,7 @@ def run(kind: str, rotation: float, speed: float) -> None:
     else:
         solver = {"kind": "explicit", "element": "fbar"}
         output = {"record_every": 1, "fields_every": 10}  # explicit rows every 100 steps
-    scene = cu_scene(12, loading(speed), solver, output, rotation=rotation)
+    scene = cu_scene(FINENESS, loading(speed), solver, output, rotation=rotation)
     recorder = MemoryRecorder()
     start = time.perf_counter()
     summary = run_compaction(scene, packing, recorder, progress=None)
@@ -147,12 +160,8 @@ def run(kind: str, rotation: float, speed: float) -> None:
         f"{kind}, rotation {rotation:g}, {speed:g} mm/s: {summary['statistics']['steps']} steps, "
         f"{wall:.1f} s"
     )
-    print(
-        "  P (MPa): "
-        + " ".join(
-            f"{r:.2f}:{p:.1f}" for r, p in zip(GRID, np.interp(GRID, rho, pressure), strict=True)
-        )
-    )
+    on_grid = np.interp(GRID, rho, pressure)
+    print("  P (MPa): " + " ".join(f"{r:.2f}:{p:.1f}" for r, p in zip(GRID, on_grid, strict=True)))
     mesh = build_model(scene, packing).mesh
     travel, last = recorder.column("punch_displacement_mm"), -np.inf
     for snapshot in recorder.snapshots:
@@ -165,14 +174,16 @@ def run(kind: str, rotation: float, speed: float) -> None:
             f"  rho {rho[k]:.3f}: disc rotation mean {angles.mean():+.2f}, largest "
             f"{np.abs(angles).max():.2f} degrees"
         )
+    return on_grid
 
 
-def achiral_control() -> None:
-    """Explicit at 4000, 2000, 1000 mm/s against implicit on the unturned column cell."""
+def achiral_control() -> dict[float, np.ndarray]:
+    """Explicit at 4000, 2000, 1000 mm/s against implicit on the unturned column cell; returns
+    {speed: relative P difference to the implicit run at ACHIRAL_DENSITIES}."""
     column = packings.column_cell(packings.tetragonal(n=16, diameter=2.0, material="Cu"))
     increment = column.die.height / 400.0
-    densities = (0.80, 0.85, 0.90, 0.95)
-    reference = None
+    densities = ACHIRAL_DENSITIES
+    reference, differences = None, {}
     for speed in (None, 4000.0, 2000.0, 1000.0):
         if speed is None:
             solver = {
@@ -183,7 +194,9 @@ def achiral_control() -> None:
         else:
             solver = {"kind": "explicit", "element": "fbar"}
         table = loading(1.0 if speed is None else speed)
-        scene = cu_scene(10, table, solver, {"record_every": 1, "fields_every": 1000000})
+        scene = cu_scene(
+            ACHIRAL_FINENESS, table, solver, {"record_every": 1, "fields_every": 1000000}
+        )
         recorder = MemoryRecorder()
         start = time.perf_counter()
         run_compaction(scene, column, recorder, progress=None)
@@ -194,6 +207,7 @@ def achiral_control() -> None:
         if reference is None:
             reference = values
         else:
+            differences[speed] = values / reference - 1.0
             line += (
                 ", against implicit "
                 + " / ".join(
@@ -202,20 +216,93 @@ def achiral_control() -> None:
                 + "%"
             )
         print(line + f" ({time.perf_counter() - start:.1f} s)")
+    return differences
+
+
+def _largest(differences: np.ndarray) -> tuple[float, str]:
+    """The largest |relative difference| to two significant digits, and it to four."""
+    largest = float(np.max(np.abs(differences)))
+    return float(f"{largest:.2g}"), f"{largest:.4f}"
+
+
+def turned_values(implicit_p: np.ndarray, explicit_p: np.ndarray, speed: float) -> dict:
+    """The "turned_explicit" figures of mpfem/data/plan_notes.json from the implicit and the
+    explicit (rotation 0.25) pressures on GRID (MPa) at punch ``speed`` (mm/s)."""
+    pick = [int(np.argmin(np.abs(GRID - r))) for r in TURNED_DENSITIES]
+    value, exact = _largest(explicit_p[pick] / implicit_p[pick] - 1.0)
+    rhos = ", ".join(f"{r:.2f}" for r in TURNED_DENSITIES)
+    return {
+        "error": {"value": value, "unit": "1", "how": "largest relative difference of the "
+                  f"explicit punch pressure to the implicit one at rho = {rhos} ({exact}), "
+                  "two significant digits"},
+        "punch_speed": {"value": float(speed), "unit": "mm/s", "how": "explicit punch speed"},
+        "fineness": {"value": float(FINENESS), "unit": "1", "how": "[mesh] fineness of both runs"},
+    }  # fmt: skip
+
+
+def achiral_values(differences: dict[float, np.ndarray]) -> dict:
+    """The "achiral_explicit" figures of mpfem/data/plan_notes.json from the control's relative
+    P differences ({speed mm/s: at ACHIRAL_DENSITIES})."""
+    value, exact = _largest(np.concatenate(list(differences.values())))
+    return {
+        "error": {"value": value, "unit": "1", "how": "largest relative difference of the "
+                  "explicit punch pressure to the implicit one at rho = "
+                  f"{', '.join(f'{r:.2f}' for r in ACHIRAL_DENSITIES)} over the speeds "
+                  f"{' / '.join(f'{v:g}' for v in differences)} mm/s ({exact}), two significant "
+                  "digits"},
+        "slowest_speed": {"value": float(min(differences)), "unit": "mm/s",
+                          "how": "the slowest explicit punch speed"},
+        "fastest_speed": {"value": float(max(differences)), "unit": "mm/s",
+                          "how": "the fastest explicit punch speed"},
+        "fineness": {"value": float(ACHIRAL_FINENESS), "unit": "1",
+                     "how": "[mesh] fineness of every run"},
+    }  # fmt: skip
+
+
+DESCRIPTIONS = {
+    "turned_explicit": "explicit runs (F-bar, no mass scaling) of the 16-disc 4 x 4 tetragonal "
+    "Cu compact on turned meshes ([mesh] rotation 0.25) against the implicit run (increments "
+    "of h0 / 400) on the same meshes, mu = 0.2 particle-particle and particle-punch, smooth wall",
+    "achiral_explicit": "explicit runs (F-bar, no mass scaling) of the column cell of the "
+    "16-disc tetragonal Cu compact (4 discs between smooth walls) on unturned, mirror-symmetric "
+    "meshes against the implicit run (increments of h0 / 400), mu = 0.2",
+}
+
+
+def write_part(part: str, values: dict, path: str | None = None) -> None:
+    """Write ``values`` as the ``part`` ("turned_explicit" or "achiral_explicit") of
+    mpfem/data/plan_notes.json (or ``path``)."""
+    import measured_data
+
+    path = path or measured_data.DATA_DIR / measured_data.PLAN_NOTES_FILE
+    measured_data.write_plan_notes_part(
+        part,
+        DESCRIPTIONS[part],
+        values,
+        measured_data.measured_block("benchmarks/bench_disc_rotation.py"),
+        path,
+    )
+    print(f"{part} figures written to {path}")
 
 
 def main() -> None:
+    write_data = "--write-data" in sys.argv[1:]
     if "--achiral" in sys.argv[1:]:
         print("column cell of the 4 x 4 tetragonal Cu compact, fineness 10, unturned, mu = 0.2")
-        achiral_control()
+        differences = achiral_control()
+        if write_data:
+            write_part("achiral_explicit", achiral_values(differences))
         return
-    arguments = [a for a in sys.argv[1:] if a not in ("--tangent", "--achiral")]
+    flags = ("--tangent", "--achiral", "--write-data")
+    arguments = [a for a in sys.argv[1:] if a not in flags]
     speed = float(arguments[0]) if arguments else 2000.0
     if "--tangent" in sys.argv[1:]:
         instrument_tangent()
-    run("implicit", 0.25, speed)
-    run("explicit", 0.25, speed)
+    implicit_p = run("implicit", 0.25, speed)
+    explicit_p = run("explicit", 0.25, speed)
     run("explicit", 0.75, speed)
+    if write_data:
+        write_part("turned_explicit", turned_values(implicit_p, explicit_p, speed))
 
 
 if __name__ == "__main__":

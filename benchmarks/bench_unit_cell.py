@@ -1,9 +1,14 @@
 """Unit and column cells vs whole compacts (tetragonal 4 x 4, mirror-walled HCP 4 x 5): P and cost.
 
-Run: ``python benchmarks/bench_unit_cell.py [fineness] [increments] [--explicit]`` (defaults
-``12 400``; HCP needs a fineness whose structured mesh has an even number of core divisions: 8,
-12, 16, 20, 24; ``--explicit`` runs only (e) and (f), explicit at 2000 mm/s, F-bar, no mass
-scaling).
+Run: ``python benchmarks/bench_unit_cell.py [fineness] [increments] [--explicit]
+[--write-data]`` (defaults ``12 400``; HCP needs a fineness whose structured mesh has an even
+number of core divisions: 8, 12, 16, 20, 24; ``--explicit`` runs only (e) and (f), explicit at
+2000 mm/s, F-bar, no mass scaling). ``--write-data`` (implicit runs only) writes the column
+cells' figures that ``mpfem plan`` quotes, the largest relative P difference of (d) to (a) and
+of (f) to (e) (two significant digits), the wall-time ratios a / d and e / f (whole numbers),
+the fineness, [mesh] rotation and wall_friction, into the "column_cell" part of
+mpfem/data/plan_notes.json (atomically, with this command line, the date and the machine;
+benchmarks/measured_data.py).
 Implicit runs press discs of d = 2 mm with the material of cu-packings-2d (E = 120 GPa,
 nu = 0.3, C = 448 MPa, n = 0.126, 8.96 g/cm^3) and a smooth die wall to rho = 0.95, without
 release:
@@ -122,9 +127,66 @@ def report(kind: str, runs: dict, pairs: list[tuple[str, str]]) -> None:
         print(f"cost ratio {a} / {c} = {runs[a][1] / runs[c][1]:.1f}")
 
 
+def column_cell_values(tetragonal: dict, hcp: dict, fineness: float, increments: int) -> dict:
+    """The "column_cell" figures of mpfem/data/plan_notes.json from the implicit runs
+    ``tetragonal`` ({"a", "d": press() results}) and ``hcp`` ({"e", "f"}) at ``fineness`` and
+    punch increments of h0 / ``increments``: {name: {"value", "unit", "how"}}."""
+    scene = cu_scene(fineness, loading(1.0), {"kind": "implicit"})
+
+    def error(cell, compact, densities):
+        largest = float(np.max(np.abs(cell[0] - compact[0]) / compact[0]))
+        return {"value": float(f"{largest:.2g}"), "unit": "1", "how": "largest relative "
+                f"difference of the punch pressure of the column cell to its compact at rho = "
+                f"{', '.join(f'{r:.2f}' for r in densities)}, two significant digits "
+                f"({largest:.3e}; increments of h0 / {increments})"}  # fmt: skip
+
+    def ratio(cell, compact):
+        return {"value": float(round(compact[1] / cell[1])), "unit": "1", "how": "wall time of "
+                f"the compact over its column cell, rounded to a whole number ({compact[1]:.2f} s "
+                f"/ {cell[1]:.2f} s)"}  # fmt: skip
+
+    return {
+        "tetragonal_error": error(tetragonal["d"], tetragonal["a"], DENSITIES["tetragonal"]),
+        "tetragonal_wall_ratio": ratio(tetragonal["d"], tetragonal["a"]),
+        "hcp_error": error(hcp["f"], hcp["e"], DENSITIES["hcp"]),
+        "hcp_wall_ratio": ratio(hcp["f"], hcp["e"]),
+        "fineness": {"value": float(fineness), "unit": "1", "how": "[mesh] fineness of every run"},
+        "rotation": {
+            "value": float(scene.mesh.rotation),
+            "unit": "1",
+            "how": "[mesh] rotation of every run",
+        },
+        "wall_friction": {
+            "value": float(scene.contact.wall_friction),
+            "unit": "1",
+            "how": "[contact] wall_friction of every run",
+        },
+    }
+
+
+def write_column_cell(values: dict, path: str | None = None) -> None:
+    """Write the "column_cell" ``values`` into mpfem/data/plan_notes.json (or ``path``)."""
+    import measured_data
+
+    path = path or measured_data.DATA_DIR / measured_data.PLAN_NOTES_FILE
+    measured_data.write_plan_notes_part(
+        "column_cell",
+        "column cells (packings.column_cell) against their compacts, implicit, fixed "
+        "increments: the 16-disc 4 x 4 tetragonal Cu compact and the mirror-walled HCP of 4 rows "
+        "of 5, mu = 0.2 particle-particle and particle-punch",
+        values,
+        measured_data.measured_block("benchmarks/bench_unit_cell.py"),
+        path,
+    )
+    print(f"column cell figures written to {path}")
+
+
 def main() -> None:
-    arguments = [a for a in sys.argv[1:] if a != "--explicit"]
+    arguments = [a for a in sys.argv[1:] if a not in ("--explicit", "--write-data")]
     explicit = "--explicit" in sys.argv[1:]
+    write_data = "--write-data" in sys.argv[1:]
+    if explicit and write_data:
+        raise SystemExit("--write-data writes the implicit figures; run it without --explicit")
     fineness = float(arguments[0]) if arguments else 12.0
     increments = int(arguments[1]) if len(arguments) > 1 else 400
     hcp = packings.hcp_mirror(4, 5, DIAMETER, material="Cu")
@@ -143,7 +205,7 @@ def main() -> None:
     print(f"Cu, d = {DIAMETER:g} mm, fineness {fineness:g}, increments of h0/{increments}")
     print("tetragonal: (a) 4 x 4, mu = 0.2  (b) 4 x 4, mu = 0  (c) unit cell, mu = 0  "
           "(d) column cell, mu = 0.2")  # fmt: skip
-    runs = {
+    tetragonal = runs = {
         "a": press(compact, 0.2, fineness, increments, "tetragonal"),
         "b": press(compact, 0.0, fineness, increments, "tetragonal"),
         "c": press(cell, 0.0, fineness, increments, "tetragonal"),
@@ -156,6 +218,8 @@ def main() -> None:
         "f": press(packings.column_cell(hcp), 0.2, fineness, increments, "hcp"),
     }
     report("hcp", runs, [("f", "e")])
+    if write_data:
+        write_column_cell(column_cell_values(tetragonal, runs, fineness, increments))
 
 
 if __name__ == "__main__":

@@ -2,9 +2,9 @@
 
 Each file holds the numbers and a ``measured`` block: the benchmark that wrote it (its path and
 command line), the date (UTC) and the machine (CPU model, cores, Python, numpy and numba
-versions). The library reads them with :func:`mpfem.mesh.accuracy.read_measured`; every
-writer here writes atomically (a temporary file in the same folder, then ``os.replace``), so
-a reader never sees half a file.
+versions). The library reads them with :func:`mpfem.mesh.accuracy.read_measured` (the plan
+notes through :func:`mpfem.plan.plan_notes`); every writer here writes atomically (a temporary
+file in the same folder, then ``os.replace``), so a reader never sees half a file.
 """
 
 from __future__ import annotations
@@ -22,6 +22,13 @@ from mpfem.mesh.accuracy import ACCURACY_FILE, DATA_DIR, parse_accuracy, read_me
 
 PLAN_COSTS_FILE = "plan_costs.json"
 MEMORY_COSTS_FILE = "memory_costs.json"
+PLAN_NOTES_FILE = "plan_notes.json"
+PLAN_NOTES_DESCRIPTION = (
+    "measured figures the notes of mpfem plan quote (mpfem.plan.plan_notes): the accuracy and "
+    "cost of a lattice's column cell against its compact, and the explicit-implicit difference "
+    "of lattice runs on turned and on unturned meshes; one part per measurement, each naming "
+    "its own"
+)
 
 
 def machine() -> dict:
@@ -152,3 +159,28 @@ def write_measured_values(
                     "carried_over_from": entry.get("carried_over_from", source),
                 }
     write_values(path, kind, description, values, measured)
+
+
+def write_plan_notes_part(
+    part: str,
+    description: str,
+    values: dict[str, dict],
+    measured: dict,
+    path: str | Path = DATA_DIR / PLAN_NOTES_FILE,
+) -> None:
+    """Put the measured figures ``values`` ({name: {"value": number, "unit": ..., "how":
+    ...}}) of ``part`` (a key of mpfem.plan.PLAN_NOTE_PARTS, described by ``description``)
+    into the plan notes file ``path``: it replaces that part and keeps the others (each names
+    its own measurement). The result is checked with the library's parser first, so a part
+    with a missing or non-numeric figure raises MeasuredDataError and nothing is written."""
+    from mpfem.plan import PLAN_NOTE_PARTS, parse_plan_notes
+
+    path = Path(path)
+    tables = []
+    if path.exists():
+        tables = [t for t in read_measured(path, "plan_notes")["tables"] if t.get("part") != part]
+    table = {"part": part, "description": description, "measured": measured, "values": values}
+    data = {"kind": "plan_notes", "description": PLAN_NOTES_DESCRIPTION, "tables": [*tables, table]}
+    parse_plan_notes(data, path, complete=False)  # refuse what the library would refuse to read
+    data["tables"].sort(key=lambda t: list(PLAN_NOTE_PARTS).index(t["part"]))
+    write_json_atomic(path, data)
