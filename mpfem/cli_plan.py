@@ -138,7 +138,8 @@ def chirality_note(info: packings.LatticeInfo | None, rotation: float, kind: str
     """A note for an explicit run of a lattice (``info``: its detect_lattice result) on turned
     meshes: the turned meshes are chiral and the explicit run turns the discs collectively
     (the "turned_explicit" and "achiral_explicit" parts of mpfem/data/plan_notes.json, written
-    by benchmarks/bench_disc_rotation.py); None otherwise."""
+    by benchmarks/bench_knobs.py and benchmarks/bench_disc_rotation.py --achiral); None
+    otherwise."""
     if info is None or kind != "explicit" or rotation == 0.0:
         return None
     from mpfem import plan
@@ -149,10 +150,10 @@ def chirality_note(info: packings.LatticeInfo | None, rotation: float, kind: str
         f"note: explicit run of a {info.kind} lattice on turned meshes: the turn makes every "
         "disc mesh chiral and explicit runs\n  turn the discs collectively, which the implicit "
         f"solver does not (16-disc tetragonal, fineness {turned['fineness']:g}: "
-        f"{turned['error']:.1%} off the\n  implicit P at {turned['punch_speed']:g} mm/s; "
-        f"unturned, mirror-symmetric meshes: within {achiral['error']:.1%} at "
-        f"{achiral['slowest_speed']:g}-{achiral['fastest_speed']:g} mm/s; "
-        "benchmarks/bench_disc_rotation.py)"
+        f"{turned['error']:.1%} off the\n  implicit P at {turned['punch_speed']:g} mm/s, "
+        "benchmarks/bench_knobs.py; unturned, mirror-symmetric meshes: within "
+        f"{achiral['error']:.1%} at\n  {achiral['slowest_speed']:g}-"
+        f"{achiral['fastest_speed']:g} mm/s, benchmarks/bench_disc_rotation.py --achiral)"
     )
 
 

@@ -53,12 +53,12 @@ OLD_CELL_MEASURED = {
     "hcp": "within 2.0e-4 of the compact's pressure at 1/11 of its wall time (4 rows of 5)",
     "tetragonal": "within 2.3e-5 of the compact's pressure at 1/5 of its wall time (4 x 4)",
 }
-OLD_CHIRALITY_NOTE = (
+CHIRALITY_NOTE = (
     "note: explicit run of a {kind} lattice on turned meshes: the turn makes every "
     "disc mesh chiral and explicit runs\n  turn the discs collectively, which the implicit "
     "solver does not (16-disc tetragonal, fineness 12: 9.4% off the\n  implicit P at "
-    "2000 mm/s; unturned, mirror-symmetric meshes: within 1.1% at 1000-4000 mm/s; "
-    "benchmarks/bench_disc_rotation.py)"
+    "2000 mm/s, benchmarks/bench_knobs.py; unturned, mirror-symmetric meshes: within 1.1% at\n"
+    "  1000-4000 mm/s, benchmarks/bench_disc_rotation.py --achiral)"
 )
 MEASURED = {"benchmark": "b.py", "command": "python b.py", "date": "2026-12-17",
             "machine": {"cpu": "x"}}  # fmt: skip
@@ -109,7 +109,7 @@ def test_notes_print_the_old_text_exactly(kind):
     expected = OLD_CELL_NOTE.format(kind=kind, variant=info.variant,
                                     measured=OLD_CELL_MEASURED[kind])  # fmt: skip
     assert cell_note(info, lattice) == expected
-    assert chirality_note(info, 0.25, "explicit") == OLD_CHIRALITY_NOTE.format(kind=kind)
+    assert chirality_note(info, 0.25, "explicit") == CHIRALITY_NOTE.format(kind=kind)
     box = packings.hcp(rows=2, columns=3, diameter=2.0)
     assert cell_note(packings.detect_lattice(box), box) == OLD_BOX_HCP_NOTE
 

@@ -46,6 +46,7 @@ WRITERS = {
     "mesh_accuracy": "benchmarks/bench_speed_accuracy.py",
     "plan_costs": "benchmarks/bench_speed_accuracy.py",
     "memory_costs": "benchmarks/bench_memory.py",
+    "plan_notes": "benchmarks/bench_unit_cell.py and benchmarks/bench_disc_rotation.py",
 }
 
 
