@@ -118,7 +118,10 @@ def press(law, kind: str, folder=None):
 
 def flow_curve(model, recorder):
     """(true strain, |sigma| = punch force / current top-face area, kinetic / internal) of
-    every recorded row but the first and the last, from the rows and their snapshots."""
+    every recorded row but the first, from the rows and their snapshots. The last row, the
+    end of loading, counts too: the explicit runs follow a displacement curve that ends at the
+    target travel, whose last step the stepper ends on the curve's end time (it was 21% low
+    when the punch stopped within that step while the nodes moved on)."""
     nodes0 = model.mesh.nodes
     top = np.flatnonzero(nodes0[:, 2] == nodes0[:, 2].max())
     bottom = np.flatnonzero(nodes0[:, 2] == 0.0)
@@ -126,7 +129,7 @@ def flow_curve(model, recorder):
     top_faces = faces[np.all(np.isin(faces, top), axis=1)]
     snapshots = {snapshot.step: snapshot for snapshot in recorder.snapshots}
     out = []
-    for row in recorder.rows[1:-1]:
+    for row in recorder.rows[1:]:
         x = snapshots[row["step"]].nodes
         height = x[top, 2].mean() - x[bottom, 2].mean()
         corners = x[top_faces]

@@ -268,13 +268,19 @@ def _last_load_step(state: SolverState, stage: Stage, dt: float) -> float:
     """The step (s) that ends the loading exactly at the target travel: shortened so that the
     punch and the nodes move together. Clamping the punch travel instead stops the punch within
     a full step while the nodes move on, relieving the penalty springs under it: that last
-    step's recorded pressure fell by 10% (one Cu disc, 2000 mm/s)."""
+    step's recorded pressure fell by 10% (one Cu disc, 2000 mm/s). A displacement curve that
+    ends at the target never passes it (the curve holds its last value), so there the step ends
+    at the curve's end time instead (the 3D brick's last load row was 21% low without it)."""
     if stage.name != LOAD:
         return dt
     target = stage.target_travel
     ahead = stage.travel(state.time + dt)
     if ahead > target > state.travel:
         return dt * (target - state.travel) / (ahead - state.travel)
+    if state.time + dt > stage.end_time > state.time:
+        # a displacement curve that ends at the target holds the punch there (np.interp clamps
+        # at the curve's end), so the travel never passes the target: end on the curve's time
+        return stage.end_time - state.time
     return dt
 
 
