@@ -31,10 +31,10 @@ from mpfem.contact import (
     WALL_PAIR,
     ArctanCoulomb,
     AugmentedLagrangianNormal,
-    ContactBoundary,
     ContactResult,
     ContactSettings,
     ContactState,
+    ContactSurface,
     Frictionless,
     PackedPlanes,
     PenaltyCoulomb,
@@ -120,7 +120,7 @@ class CompactionModel:
     element_density: np.ndarray
     has_density: bool
     node_mass: np.ndarray
-    boundary: ContactBoundary
+    boundary: ContactSurface
     settings: ContactSettings
     punch_friction: FrictionLaw
     width: float

@@ -11,7 +11,6 @@ assembly (forces and complex-step consistent tangent in COO form).
 
 from mpfem.contact.assemble import contact_forces, tributary_lengths, tributary_measures
 from mpfem.contact.boundary import (
-    ContactBoundary,
     ContactSurface,
     contact_boundary,
     quadrilateral_surface,
@@ -54,7 +53,6 @@ __all__ = [
     "WALL_PAIR",
     "ArctanCoulomb",
     "AugmentedLagrangianNormal",
-    "ContactBoundary",
     "ContactParameterError",
     "ContactResult",
     "ContactSettings",

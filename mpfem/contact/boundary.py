@@ -141,10 +141,6 @@ class ContactSurface:
         return self.body_facet_start
 
 
-# the name the 2D code has always used
-ContactBoundary = ContactSurface
-
-
 def contact_boundary(mesh: MultiBodyMesh, laws: Mapping[str, object] | Sequence) -> ContactSurface:
     """Contact surface (facet type "segment") of a 2D multi-body mesh.
 

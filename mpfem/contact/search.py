@@ -16,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from mpfem.contact.boundary import ContactBoundary
+from mpfem.contact.boundary import ContactSurface
 from mpfem.contact.geometry import project_on_segment
 from mpfem.contact.normal import penalty_stiffness
 from mpfem.contact.settings import ContactParameterError, ContactSettings
@@ -192,7 +192,7 @@ def narrow_phase_kernel(
                     gap[i] = g
 
 
-def body_boxes(boundary: ContactBoundary, nodes: np.ndarray, margin: float) -> np.ndarray:
+def body_boxes(boundary: ContactSurface, nodes: np.ndarray, margin: float) -> np.ndarray:
     """Bounding boxes of every body's boundary, inflated by ``margin`` mm.
 
     Returns
@@ -218,7 +218,7 @@ def candidate_pairs(boxes: np.ndarray) -> np.ndarray:
 
 
 def find_masters(
-    boundary: ContactBoundary,
+    boundary: ContactSurface,
     nodes: np.ndarray,
     lengths: np.ndarray,
     multiplier: np.ndarray,
@@ -229,7 +229,7 @@ def find_masters(
 
     Parameters
     ----------
-    boundary : ContactBoundary
+    boundary : ContactSurface
     nodes : (n_nodes, 2) current coordinates, mm.
     lengths : (n_slaves,) tributary boundary length of each slave, mm.
     multiplier : (n_slaves,) augmented-Lagrangian multipliers, MPa (zeros for the penalty).
@@ -247,7 +247,7 @@ def find_masters(
 
 
 def unchecked_find_masters(
-    boundary: ContactBoundary,
+    boundary: ContactSurface,
     nodes: np.ndarray,
     lengths: np.ndarray,
     multiplier: np.ndarray,
@@ -290,7 +290,7 @@ def unchecked_find_masters(
     return master, gap, pairs
 
 
-def _checked_nodes(boundary: ContactBoundary, nodes: np.ndarray) -> np.ndarray:
+def _checked_nodes(boundary: ContactSurface, nodes: np.ndarray) -> np.ndarray:
     nodes = np.ascontiguousarray(nodes, dtype=np.float64)
     if nodes.shape != (boundary.n_nodes, 2):
         raise ContactParameterError(
