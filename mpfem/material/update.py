@@ -57,6 +57,34 @@ class PointState:
         return cls(be=be, ebar=np.zeros(n_points))
 
 
+def _checked_increment(law, f, dt: float, dim: int) -> tuple[np.ndarray, bool]:
+    """``f`` as a contiguous (n, dim, dim) stack and whether one (dim, dim) gradient was given,
+    after checking the law, the shape, finiteness, det f > 0 (InvertedDeformationError) and dt."""
+    if not isinstance(law, _LAW_TYPES):
+        raise TypeError(f"law must be one of {[t.__name__ for t in _LAW_TYPES]}, got {law!r}")
+    f = np.asarray(f, dtype=np.float64)
+    shape = (dim, dim)
+    single = f.shape == shape
+    if not single and (f.ndim != 3 or f.shape[1:] != shape):
+        raise ValueError(f"f must have shape {shape} or (n, {dim}, {dim}), got {f.shape}")
+    f = np.ascontiguousarray(f.reshape(-1, dim, dim))
+    if not np.all(np.isfinite(f)):
+        raise ValueError("f contains non-finite values")
+    if dim == 2:
+        determinant = f[:, 0, 0] * f[:, 1, 1] - f[:, 0, 1] * f[:, 1, 0]
+    else:
+        determinant = np.linalg.det(f)
+    if np.any(determinant <= 0.0):
+        point = int(np.argmin(determinant))
+        raise InvertedDeformationError(
+            f"det f = {determinant[point]:.6g} <= 0 at point {point}: the increment inverts "
+            "the material (cut the increment)"
+        )
+    if not (np.isfinite(dt) and dt > 0.0):
+        raise ValueError(f"time increment dt must be finite and > 0 s, got {dt!r}")
+    return f, single
+
+
 def _validated_state(
     state: PointState, n_points: int, components: int = 4
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -126,24 +154,7 @@ def stress_update(
     new_state : PointState
         State at t_n+1.
     """
-    if not isinstance(law, _LAW_TYPES):
-        raise TypeError(f"law must be one of {[t.__name__ for t in _LAW_TYPES]}, got {law!r}")
-    f = np.asarray(f, dtype=np.float64)
-    single = f.shape == (2, 2)
-    if not single and (f.ndim != 3 or f.shape[1:] != (2, 2)):
-        raise ValueError(f"f must have shape (2, 2) or (n, 2, 2), got {f.shape}")
-    f = np.ascontiguousarray(f.reshape(-1, 2, 2))
-    if not np.all(np.isfinite(f)):
-        raise ValueError("f contains non-finite values")
-    determinant = f[:, 0, 0] * f[:, 1, 1] - f[:, 0, 1] * f[:, 1, 0]
-    if np.any(determinant <= 0.0):
-        point = int(np.argmin(determinant))
-        raise InvertedDeformationError(
-            f"det f = {determinant[point]:.6g} <= 0 at point {point}: the increment inverts "
-            "the material (cut the increment)"
-        )
-    if not (np.isfinite(dt) and dt > 0.0):
-        raise ValueError(f"time increment dt must be finite and > 0 s, got {dt!r}")
+    f, single = _checked_increment(law, f, dt, 2)
     n_points = f.shape[0]
     be_n, ebar_n = _validated_state(state, n_points)
     sigma = np.empty((n_points, 4))
@@ -186,24 +197,7 @@ def stress_update_solid(
     new_state : PointState
         State at t_n+1.
     """
-    if not isinstance(law, _LAW_TYPES):
-        raise TypeError(f"law must be one of {[t.__name__ for t in _LAW_TYPES]}, got {law!r}")
-    f = np.asarray(f, dtype=np.float64)
-    single = f.shape == (3, 3)
-    if not single and (f.ndim != 3 or f.shape[1:] != (3, 3)):
-        raise ValueError(f"f must have shape (3, 3) or (n, 3, 3), got {f.shape}")
-    f = np.ascontiguousarray(f.reshape(-1, 3, 3))
-    if not np.all(np.isfinite(f)):
-        raise ValueError("f contains non-finite values")
-    determinant = np.linalg.det(f)
-    if np.any(determinant <= 0.0):
-        point = int(np.argmin(determinant))
-        raise InvertedDeformationError(
-            f"det f = {determinant[point]:.6g} <= 0 at point {point}: the increment inverts "
-            "the material (cut the increment)"
-        )
-    if not (np.isfinite(dt) and dt > 0.0):
-        raise ValueError(f"time increment dt must be finite and > 0 s, got {dt!r}")
+    f, single = _checked_increment(law, f, dt, 3)
     n_points = f.shape[0]
     be_n, ebar_n = _validated_state(state, n_points, components=6)
     sigma = np.empty((n_points, 6))
