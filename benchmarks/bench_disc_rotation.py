@@ -69,7 +69,7 @@ from cu_scene import cu_scene
 import packings
 from mpfem.assembly import assemble_matrix
 from mpfem.compaction import build_model, implicit, run_compaction
-from mpfem.compaction.model import evaluate_contacts
+from mpfem.compaction.die_contact import evaluate_contacts
 from mpfem.element import fbar_quad_forces
 from mpfem.results import MemoryRecorder
 

@@ -15,9 +15,10 @@ from dataclasses import asdict, dataclass, field, fields
 
 import numpy as np
 
+from mpfem.compaction.die_contact import ContactEvaluation
 from mpfem.compaction.loading import LoadingProgram
 from mpfem.compaction.measures import EnergyLedger, mesh_area, relative_density
-from mpfem.compaction.model import CompactionModel, ContactEvaluation
+from mpfem.compaction.model import CompactionModel
 from mpfem.progress import ProgressSink, as_sink, stage_fraction
 from mpfem.results.recorder import FieldSnapshot, Recorder
 

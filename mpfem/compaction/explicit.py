@@ -35,6 +35,7 @@ import numpy as np
 
 from mpfem.assembly import assemble_vector
 from mpfem.compaction.bookkeeping import CompactionError, RunLog
+from mpfem.compaction.die_contact import evaluate_contacts
 from mpfem.compaction.driver import Stage, Step, StepFailure
 from mpfem.compaction.dynamics import (
     QuadCorners,
@@ -44,7 +45,7 @@ from mpfem.compaction.dynamics import (
     stable_step,
 )
 from mpfem.compaction.loading import LOAD, LoadingProgram
-from mpfem.compaction.model import CompactionModel, evaluate_contacts
+from mpfem.compaction.model import CompactionModel
 from mpfem.compaction.quasi_static import check_end_of_loading, check_quasi_static
 from mpfem.compaction.state import SolverState
 from mpfem.element import (

@@ -20,6 +20,7 @@ import numpy as np
 
 from mpfem.assembly import sparsity_pattern
 from mpfem.compaction.bookkeeping import RunLog
+from mpfem.compaction.die_contact import evaluate_contacts
 from mpfem.compaction.driver import Stage, Step, StepFailure
 from mpfem.compaction.increment import (
     SingularTangentError,
@@ -27,7 +28,7 @@ from mpfem.compaction.increment import (
     stabilisation_stiffness,
 )
 from mpfem.compaction.loading import HOLD, LOAD, RELEASE, LoadingProgram
-from mpfem.compaction.model import CompactionModel, evaluate_contacts
+from mpfem.compaction.model import CompactionModel
 from mpfem.compaction.state import SolverState
 from mpfem.contact import ContactParameterError
 from mpfem.element import HEX8, ElementInversionError, HexState, QuadState

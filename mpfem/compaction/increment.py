@@ -25,7 +25,8 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from mpfem.assembly import SparsityPattern, internal_force_and_tangent
-from mpfem.compaction.model import CompactionModel, ContactEvaluation, evaluate_contacts
+from mpfem.compaction.die_contact import ContactEvaluation, evaluate_contacts
+from mpfem.compaction.model import CompactionModel
 from mpfem.contact import ContactState
 from mpfem.element import HexResult, HexState, QuadResult, QuadState
 from mpfem.scene.solver import ImplicitOptions

@@ -19,12 +19,13 @@ import numpy as np
 
 import packings
 from mpfem.compaction.bookkeeping import CompactionError, RunLog
+from mpfem.compaction.die_contact import evaluate_contacts
 from mpfem.compaction.driver import drive, record_start
 from mpfem.compaction.explicit import ExplicitStepper
 from mpfem.compaction.implicit import ImplicitStepper
 from mpfem.compaction.loading import LoadingProgram
 from mpfem.compaction.measures import von_mises
-from mpfem.compaction.model import CompactionModel, build_model, evaluate_contacts
+from mpfem.compaction.model import CompactionModel, build_model
 from mpfem.compaction.state import SolverState
 from mpfem.progress import ProgressSink
 from mpfem.results.files import ResumeError
