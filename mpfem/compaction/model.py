@@ -38,6 +38,7 @@ from mpfem.contact import (
     PenaltyCoulomb,
     PenaltyNormal,
     RigidPlane,
+    body_areas,
     contact_boundary,
     die_planes,
     quadrilateral_surface,
@@ -281,6 +282,7 @@ def contact_settings(spec: ContactSpec, speed: float) -> tuple[ContactSettings, 
         particle_friction=friction(spec.friction),
         plane_friction=friction(spec.wall_friction),
         depth_limit=SEARCH_DEPTH_LIMIT,
+        surface=spec.surface,
     )
     # ContactSpec gives punch_friction = friction where the scene names none
     return settings, friction(spec.punch_friction)
@@ -315,18 +317,24 @@ def build_model(scene: Scene, packing) -> CompactionModel:
             f"shear: set [contact] wall_friction = 0 (it is {scene.contact.wall_friction:g})"
         )
     settings, punch_friction = contact_settings(scene.contact, speed)
+    boundary = contact_boundary(mesh, [spec.law for spec in specs])
     return CompactionModel(
         mesh=mesh,
         params=np.ascontiguousarray(params),
         element_density=element_density,
         has_density=has_density,
         node_mass=lumped_mass(mesh.nodes, mesh.elements, element_density),
-        boundary=contact_boundary(mesh, [spec.law for spec in specs]),
+        boundary=boundary,
         settings=settings,
         punch_friction=punch_friction,
         width=float(packing.die.width),
         initial_height=float(packing.die.height),
-        solid_area=float(mesh.element_areas().sum()),
+        # the solid is what contact sees: inside the smooth curves, or the meshed polygons
+        solid_area=float(
+            body_areas(boundary, mesh.nodes).sum()
+            if settings.surface == "smooth"
+            else mesh.element_areas().sum()
+        ),
         disc_area=float(mesh.body_reference_measures().sum()),
         nominal_speed=speed,
         symmetry_nodes=mesh.cut_face_nodes(),

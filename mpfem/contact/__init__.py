@@ -12,6 +12,7 @@ assembly (forces and complex-step consistent tangent in COO form).
 from mpfem.contact.assemble import contact_forces, tributary_lengths, tributary_measures
 from mpfem.contact.boundary import (
     ContactSurface,
+    body_areas,
     contact_boundary,
     quadrilateral_surface,
     segment_surface,
@@ -64,6 +65,7 @@ __all__ = [
     "PenaltyCoulomb",
     "PenaltyNormal",
     "RigidPlane",
+    "body_areas",
     "body_boxes",
     "candidate_pairs",
     "contact_boundary",

@@ -53,6 +53,7 @@ from mpfem.contact.normal import normal_pressure, penalty_stiffness
 from mpfem.contact.rigid import DEFAULT_PAIR, PackedPlanes, RigidPlane, pack_plane_set
 from mpfem.contact.search import unchecked_find_masters
 from mpfem.contact.settings import PENALTY_COULOMB, ContactParameterError, ContactSettings
+from mpfem.contact.smooth import GAUSS_POINTS, GAUSS_WEIGHTS, POINTS, gauss_segment_kernel
 from mpfem.contact.state import ContactResult, ContactState
 
 COMPLEX_STEP = 1e-30
@@ -367,6 +368,12 @@ def tributary_measures(boundary: ContactSurface, nodes: np.ndarray) -> np.ndarra
     return measure
 
 
+def segment_lengths(boundary: ContactSurface, nodes: np.ndarray) -> np.ndarray:
+    """Chord length of every boundary segment at ``nodes`` (n_nodes, 2), mm, (n_segments,)."""
+    edges = nodes[boundary.segments[:, 1]] - nodes[boundary.segments[:, 0]]
+    return np.sqrt(edges[:, 0] ** 2 + edges[:, 1] ** 2)
+
+
 def tributary_lengths(boundary: ContactSurface, nodes: np.ndarray) -> np.ndarray:
     """Tributary boundary length of every slave (half its two boundary edges), mm, (n_slaves,),
     of a 2D (segment) surface; :func:`tributary_measures` serves 3D too."""
@@ -419,7 +426,7 @@ def contact_forces(
     elif planes.geometry.shape[1:] != (2 * boundary.dim,):
         raise ContactParameterError(f"planes must be packed for {boundary.dim}D")
     n_slaves, n_planes = boundary.n_slaves, planes.n_planes
-    if state.body_multiplier.shape != (n_slaves,) or state.plane_multiplier.shape != (
+    if state.body_multiplier.shape != (n_slaves, POINTS) or state.plane_multiplier.shape != (
         n_slaves,
         n_planes,
     ):
@@ -481,16 +488,20 @@ def unchecked_contact_forces(
     dim = boundary.dim
     n_slaves, n_planes = boundary.n_slaves, planes.n_planes
     normal = settings.normal.pack()
-    slave_out = np.zeros((n_slaves, 4))
+    smooth = settings.surface == "smooth"
+    slave_out = np.zeros((n_slaves, POINTS, 4))
     if dim == 2:
         size = lengths
+        # penalty element size of body contact: the slave segment's chord (smooth), the
+        # tributary length of the slave node (faceted), at t_n
+        body_size = segment_lengths(boundary, nodes_n) if smooth else lengths
         master, _, _ = unchecked_find_masters(
-            boundary, nodes, lengths, state.body_multiplier, settings
+            boundary, nodes, body_size, state.body_multiplier, settings
         )
     else:
         check_3d_contact(boundary, planes)
         size = np.sqrt(lengths)
-        master = np.full(n_slaves, -1, dtype=np.int64)
+        master = np.full((n_slaves, POINTS), -1, dtype=np.int64)
     entries = 0
     if tangent:
         plane_pairs = n_slaves * n_planes
@@ -498,22 +509,26 @@ def unchecked_contact_forces(
             plane_pairs = _plane_contact_bound(
                 boundary, nodes, size, planes.geometry, normal, state.plane_multiplier
             )
-        entries = 100 * int(np.count_nonzero(master >= 0)) + dim * dim * plane_pairs
+        per_contact = 256 if smooth else 100
+        entries = per_contact * int(np.count_nonzero(master >= 0)) + dim * dim * plane_pairs
     rows = np.empty(entries, dtype=np.int64)
     cols = np.empty(entries, dtype=np.int64)
     values = np.empty(entries)
     force = np.zeros((boundary.n_nodes, dim))
     written, worst, energy = 0, 0.0, 0.0
-    if dim == 2:
-        written, worst, energy = segment_kernel(
+    if dim == 2 and smooth:
+        written, worst, energy = gauss_segment_kernel(
             nodes,
             nodes_n,
             boundary.segments,
             boundary.segment_previous,
             boundary.segment_next,
             boundary.segment_body,
+            boundary.corner,
             boundary.body_modulus,
-            lengths,
+            body_size,
+            GAUSS_POINTS,
+            GAUSS_WEIGHTS,
             normal,
             settings.particle_friction.pack(),
             float(settings.two_pass_weight),
@@ -528,6 +543,32 @@ def unchecked_contact_forces(
             values,
             slave_out,
         )
+    elif dim == 2:
+        node_out = np.zeros((n_slaves, 4))
+        written, worst, energy = segment_kernel(
+            nodes,
+            nodes_n,
+            boundary.segments,
+            boundary.segment_previous,
+            boundary.segment_next,
+            boundary.segment_body,
+            boundary.body_modulus,
+            lengths,
+            normal,
+            settings.particle_friction.pack(),
+            float(settings.two_pass_weight),
+            float(dt),
+            np.ascontiguousarray(state.body_multiplier[:, 0]),
+            np.ascontiguousarray(state.body_traction[:, 0]),
+            np.ascontiguousarray(master[:, 0]),
+            bool(tangent),
+            force,
+            rows,
+            cols,
+            values,
+            node_out,
+        )
+        slave_out[:, 0, :] = node_out
     pair_force = np.zeros((planes.n_pairs, boundary.n_nodes, dim))
     pair_energy = np.zeros(planes.n_pairs)
     reactions = np.zeros((n_planes, dim))
@@ -560,7 +601,7 @@ def unchecked_contact_forces(
     for g in range(planes.n_pairs):
         force = force + pair_force[g]
     energies = [float(energy), *(float(e) for e in pair_energy)]
-    active = slave_out[:, 2] > 0.0
+    active = slave_out[:, :, 2] > 0.0
     return ContactResult(
         force=force,
         rows=rows[:written],
@@ -568,10 +609,10 @@ def unchecked_contact_forces(
         values=values[:written],
         plane_reactions=reactions,
         body_master=np.where(active, master, -1),
-        body_gap=np.where(active, slave_out[:, 1], np.inf),
-        body_pressure=slave_out[:, 2],
-        body_traction=slave_out[:, 3],
-        body_coordinate=slave_out[:, 0],
+        body_gap=np.where(active, slave_out[:, :, 1], np.inf),
+        body_pressure=slave_out[:, :, 2],
+        body_traction=slave_out[:, :, 3],
+        body_coordinate=slave_out[:, :, 0],
         plane_gap=plane_out[:, :, 0],
         plane_pressure=plane_out[:, :, 1],
         plane_traction=plane_out[:, :, 2],

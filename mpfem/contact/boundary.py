@@ -18,8 +18,13 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from mpfem.contact.geometry import FACET_TYPES
+from mpfem.contact.geometry import FACET_TYPES, spline_area_kernel
 from mpfem.contact.settings import ContactParameterError
+
+# a boundary node where the boundary turns by more than this (degrees) in the initial mesh is a
+# corner: the smooth contact curve keeps it sharp. A disc meshed with at least 6 boundary nodes
+# turns by at most 60 degrees at a node; a half disc's ends on its mirror plane turn by 90
+CORNER_ANGLE = 75.0
 
 if TYPE_CHECKING:
     from mpfem.mesh.multibody import MultiBodyMesh
@@ -50,6 +55,11 @@ class ContactSurface:
         Body ``b`` owns facets ``body_facet_start[b]:body_facet_start[b + 1]``.
     body_modulus : (n_bodies,) float
         Contact modulus E* = E / (1 - nu^2) of each body, MPa.
+    corner : (n_slaves,) bool
+        2D: whether each slave node is a corner of its body's boundary (the smooth master
+        curve keeps the corner there, :func:`mpfem.contact.geometry.spline_weights`); default
+        none. :func:`contact_boundary` marks the nodes where the boundary turns by more than
+        CORNER_ANGLE in the initial mesh.
     """
 
     n_nodes: int
@@ -61,6 +71,7 @@ class ContactSurface:
     facet_body: np.ndarray
     body_facet_start: np.ndarray
     body_modulus: np.ndarray
+    corner: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         kind = FACET_TYPES.get(self.facet_type)
@@ -80,6 +91,13 @@ class ContactSurface:
             )
         if self.slave_body.shape != self.slave_nodes.shape or self.facet_body.shape != (n_facets,):
             raise ContactParameterError("slave_body and facet_body must match slaves and facets")
+        if self.corner is None:
+            object.__setattr__(self, "corner", np.zeros(len(self.slave_nodes), dtype=np.bool_))
+        else:
+            corner = np.ascontiguousarray(self.corner, dtype=np.bool_)
+            if corner.shape != self.slave_nodes.shape:
+                raise ContactParameterError("corner must hold one flag per slave node")
+            object.__setattr__(self, "corner", corner)
         # the 2D kernels read the neighbour columns as contiguous arrays
         columns = [np.ascontiguousarray(column) for column in self.facet_neighbours.T]
         object.__setattr__(self, "_neighbour_columns", tuple(columns))
@@ -185,7 +203,20 @@ def contact_boundary(mesh: MultiBodyMesh, laws: Mapping[str, object] | Sequence)
     return segment_surface(
         mesh.n_nodes, segments, previous, following, body, starts,
         moduli[np.asarray(mesh.body_material)],
+        corner=boundary_corners(np.asarray(mesh.nodes, dtype=float), segments, previous),
     )  # fmt: skip
+
+
+def boundary_corners(
+    nodes: np.ndarray, segments: np.ndarray, segment_previous: np.ndarray
+) -> np.ndarray:
+    """Corner flag of every segment's start node (n_segments,): the boundary turns there by more
+    than CORNER_ANGLE degrees between the previous segment and this one (nodes in mm)."""
+    incoming = nodes[segments[segment_previous, 1]] - nodes[segments[segment_previous, 0]]
+    outgoing = nodes[segments[:, 1]] - nodes[segments[:, 0]]
+    cross = incoming[:, 0] * outgoing[:, 1] - incoming[:, 1] * outgoing[:, 0]
+    dot = np.sum(incoming * outgoing, axis=1)
+    return np.degrees(np.abs(np.arctan2(cross, dot))) > CORNER_ANGLE
 
 
 def segment_surface(
@@ -196,13 +227,15 @@ def segment_surface(
     segment_body: np.ndarray,
     body_segment_start: np.ndarray,
     body_modulus: np.ndarray,
+    corner: np.ndarray | None = None,
 ) -> ContactSurface:
     """Contact surface (facet type "segment") from 2D boundary loops given as arrays.
 
     segments (n, 2) node pairs counter-clockwise around each body (slave i is segments[i, 0]),
     segment_previous / segment_next (n,) the neighbouring segments on the loop, segment_body
-    (n,) the body of each, body_segment_start (n_bodies + 1,) each body's first segment, and
-    body_modulus (n_bodies,) E* = E / (1 - nu^2) in MPa.
+    (n,) the body of each, body_segment_start (n_bodies + 1,) each body's first segment,
+    body_modulus (n_bodies,) E* = E / (1 - nu^2) in MPa and corner (n,) the corner flag of
+    each segment's start node (default none).
     """
     segments = np.asarray(segments, dtype=np.int64)
     body = np.asarray(segment_body, dtype=np.int64)
@@ -218,6 +251,7 @@ def segment_surface(
         facet_body=body,
         body_facet_start=np.asarray(body_segment_start, dtype=np.int64),
         body_modulus=np.asarray(body_modulus, dtype=float),
+        corner=corner,
     )
 
 
@@ -279,3 +313,23 @@ def quadrilateral_surface(
         body_facet_start=np.searchsorted(face_body, np.arange(n_bodies + 1)).astype(np.int64),
         body_modulus=body_modulus,
     )
+
+
+def body_areas(surface: ContactSurface, nodes: np.ndarray, smooth: bool = True) -> np.ndarray:
+    """Area of each body inside its contact boundary, mm^2 (per unit thickness), (n_bodies,):
+    inside the Catmull-Rom curve the smooth contact surface follows (``smooth``), or inside the
+    boundary polygon. ``nodes`` (n_nodes, 2) coordinates, mm."""
+    if surface.facet_type != "segment":
+        raise ContactParameterError("body_areas is defined for 2D (segment) surfaces")
+    nodes = np.ascontiguousarray(nodes, dtype=np.float64)
+    segments = surface.segments
+    if smooth:
+        shares = np.empty(surface.n_segments)
+        spline_area_kernel(
+            nodes, segments, surface.segment_previous, surface.segment_next, surface.corner,
+            shares,
+        )  # fmt: skip
+    else:
+        a, b = nodes[segments[:, 0]], nodes[segments[:, 1]]
+        shares = 0.5 * (a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0])
+    return np.add.reduceat(shares, surface.body_segment_start[:-1]) if len(shares) else shares

@@ -93,6 +93,155 @@ def project_on_segment(x):
     return xi, gap, nx, ny
 
 
+# Newton iterations of the spline projection: at most this many, stopping one iteration after
+# the step in xi falls below PROJECTION_TOLERANCE (Newton converges quadratically, so that last
+# iteration also converges the imaginary part of a complex step); a slave whose iterate leaves
+# PROJECTION_RANGE has no projection on this segment (its closest point lies on another one)
+PROJECTION_ITERATIONS = 30
+PROJECTION_TOLERANCE = 1e-12
+PROJECTION_RANGE = 1.0
+
+
+@njit(cache=True)
+def spline_weights(xi, corner_a, corner_b, w, dw, ddw):
+    """Catmull-Rom weights of the master nodes [p, a, b, q] at xi and their first and second
+    derivatives in xi, written into w, dw, ddw (4,).
+
+    c(xi) = sum_k w_k(xi) x_k is the cubic Hermite curve from a (xi = 0) to b (xi = 1) with the
+    end tangents c'(0) = (x_b - x_p) / 2 and c'(1) = (x_q - x_a) / 2: it passes through every
+    boundary node and its tangent is continuous (C1) where two segments meet. At a corner node
+    (a mesh corner such as where a half disc meets its mirror plane) the curve does not round
+    the corner: a phantom neighbour 2 x_a - x_b replaces x_p (likewise 2 x_b - x_a for x_q), so
+    the end tangent is the chord b - a.
+    """
+    x2 = xi * xi
+    x3 = x2 * xi
+    w[0] = 0.5 * (-xi + 2.0 * x2 - x3)
+    w[1] = 0.5 * (2.0 - 5.0 * x2 + 3.0 * x3)
+    w[2] = 0.5 * (xi + 4.0 * x2 - 3.0 * x3)
+    w[3] = 0.5 * (-x2 + x3)
+    dw[0] = 0.5 * (-1.0 + 4.0 * xi - 3.0 * x2)
+    dw[1] = 0.5 * (-10.0 * xi + 9.0 * x2)
+    dw[2] = 0.5 * (1.0 + 8.0 * xi - 9.0 * x2)
+    dw[3] = 0.5 * (-2.0 * xi + 3.0 * x2)
+    ddw[0] = 2.0 - 3.0 * xi
+    ddw[1] = -5.0 + 9.0 * xi
+    ddw[2] = 4.0 - 9.0 * xi
+    ddw[3] = -1.0 + 3.0 * xi
+    if corner_a:
+        for v in (w, dw, ddw):
+            v[1] += 2.0 * v[0]
+            v[2] -= v[0]
+            v[0] = 0.0 * v[0]
+    if corner_b:
+        for v in (w, dw, ddw):
+            v[2] += 2.0 * v[3]
+            v[1] -= v[3]
+            v[3] = 0.0 * v[3]
+
+
+@njit(cache=True)
+def project_on_spline(x, corner_a, corner_b, w):
+    """Closest-point projection of the slave x[0] on the Catmull-Rom curve of segment a -> b.
+
+    Parameters
+    ----------
+    x : (5, 2) array, float64 or complex128
+        Points [slave s, p, a, b, q] as :func:`project_on_segment`.
+    corner_a, corner_b : whether a, b are corner nodes (see :func:`spline_weights`).
+    w : (4,) array of x's dtype, filled with the weights of [p, a, b, q] at the projection.
+
+    Returns
+    -------
+    xi : local coordinate of the closest point c(xi) (NaN if Newton's iterate leaves
+        [-PROJECTION_RANGE, 1 + PROJECTION_RANGE] or does not converge).
+    gap : (x_s - c(xi)) . n(xi), mm (negative: penetration).
+    nx, ny : unit outward normal n = (c'_y, -c'_x) / |c'| at xi.
+
+    Solves (x_s - c(xi)) . c'(xi) = 0 by Newton from the projection on the chord. At the
+    solution n is normal to the curve, so the normal force p n is the gradient of the penalty
+    potential (conservative) and the gap, the normal and xi vary continuously (C1 curve) as a
+    slave slides from one segment to the next.
+    """
+    dw = np.empty_like(w)
+    ddw = np.empty_like(w)
+    dx = x[3, 0] - x[2, 0]
+    dy = x[3, 1] - x[2, 1]
+    xi = ((x[0, 0] - x[2, 0]) * dx + (x[0, 1] - x[2, 1]) * dy) / (dx * dx + dy * dy)
+    converged = -1
+    for _ in range(PROJECTION_ITERATIONS):
+        spline_weights(xi, corner_a, corner_b, w, dw, ddw)
+        cx = w[0] * x[1, 0] + w[1] * x[2, 0] + w[2] * x[3, 0] + w[3] * x[4, 0]
+        cy = w[0] * x[1, 1] + w[1] * x[2, 1] + w[2] * x[3, 1] + w[3] * x[4, 1]
+        tx = dw[0] * x[1, 0] + dw[1] * x[2, 0] + dw[2] * x[3, 0] + dw[3] * x[4, 0]
+        ty = dw[0] * x[1, 1] + dw[1] * x[2, 1] + dw[2] * x[3, 1] + dw[3] * x[4, 1]
+        kx = ddw[0] * x[1, 0] + ddw[1] * x[2, 0] + ddw[2] * x[3, 0] + ddw[3] * x[4, 0]
+        ky = ddw[0] * x[1, 1] + ddw[1] * x[2, 1] + ddw[2] * x[3, 1] + ddw[3] * x[4, 1]
+        rx = x[0, 0] - cx
+        ry = x[0, 1] - cy
+        f = rx * tx + ry * ty
+        df = rx * kx + ry * ky - (tx * tx + ty * ty)
+        if not df.real < 0.0:  # not a distance minimum (also rejects NaN)
+            break
+        step = -f / df
+        xi = xi + step
+        if not (-PROJECTION_RANGE <= xi.real <= 1.0 + PROJECTION_RANGE):
+            break
+        if converged >= 0:
+            converged += 1
+            break
+        if abs(step.real) < PROJECTION_TOLERANCE:
+            converged = 0
+    if converged < 1:
+        return np.nan + 0.0 * xi, np.nan + 0.0 * xi, np.nan + 0.0 * xi, np.nan + 0.0 * xi
+    spline_weights(xi, corner_a, corner_b, w, dw, ddw)
+    cx = w[0] * x[1, 0] + w[1] * x[2, 0] + w[2] * x[3, 0] + w[3] * x[4, 0]
+    cy = w[0] * x[1, 1] + w[1] * x[2, 1] + w[2] * x[3, 1] + w[3] * x[4, 1]
+    tx = dw[0] * x[1, 0] + dw[1] * x[2, 0] + dw[2] * x[3, 0] + dw[3] * x[4, 0]
+    ty = dw[0] * x[1, 1] + dw[1] * x[2, 1] + dw[2] * x[3, 1] + dw[3] * x[4, 1]
+    length = np.sqrt(tx * tx + ty * ty)
+    nx = ty / length
+    ny = -tx / length
+    gap = (x[0, 0] - cx) * nx + (x[0, 1] - cy) * ny
+    return xi, gap, nx, ny
+
+
+@njit(cache=True)
+def spline_area_kernel(nodes, segments, segment_previous, segment_next, corner, areas):
+    """Fill areas (n_segments,) with each segment's share 1/2 int (c x c') dxi (mm^2) of the
+    area inside its body's Catmull-Rom curve (Green's theorem; 3-point Gauss quadrature is exact,
+    the integrand being a polynomial of degree 5); summed over a closed counter-clockwise loop
+    they give the area the curve encloses. corner : (n_segments,) bool, the corner flag of each
+    segment's start node."""
+    gauss = np.array([0.5 - 0.5 * np.sqrt(0.6), 0.5, 0.5 + 0.5 * np.sqrt(0.6)])
+    weight = np.array([5.0 / 18.0, 8.0 / 18.0, 5.0 / 18.0])
+    w = np.empty(4)
+    dw = np.empty(4)
+    ddw = np.empty(4)
+    for i in range(segments.shape[0]):
+        m = i
+        local = (
+            segments[segment_previous[m], 0],
+            segments[m, 0],
+            segments[m, 1],
+            segments[segment_next[m], 1],
+        )
+        total = 0.0
+        for g in range(3):
+            spline_weights(gauss[g], corner[m], corner[segment_next[m]], w, dw, ddw)
+            cx = 0.0
+            cy = 0.0
+            tx = 0.0
+            ty = 0.0
+            for k in range(4):
+                cx += w[k] * nodes[local[k], 0]
+                cy += w[k] * nodes[local[k], 1]
+                tx += dw[k] * nodes[local[k], 0]
+                ty += dw[k] * nodes[local[k], 1]
+            total += weight[g] * (cx * ty - cy * tx)
+        areas[i] = 0.5 * total
+
+
 @njit(cache=True)
 def tributary_lengths_kernel(nodes, segments, segment_previous, lengths):
     """Fill lengths[i] (n_segments,) with half the summed lengths of the two boundary edges at

@@ -4,11 +4,13 @@ Broad phase: the bounding box of each body's boundary in the current configurati
 a margin, is entered in every cell of a uniform grid it overlaps (cell size = the largest box
 extent, so a box covers at most 2 x 2 cells in 2D); boxes sharing a cell are tested for overlap
 and a pair is reported once, by the cell holding the lower corner of the boxes' intersection.
-Narrow phase: every boundary node of one body inside the other body's box is projected on that
-body's segments (:func:`mpfem.contact.geometry.project_on_segment`); both orders are searched
-(two-pass), and each slave keeps the active projection (0 <= xi <= 1, pressure > 0, shallower
-than the depth limit) with the smallest gap. The cost is linear in the number of bodies for
-packings of bounded size ratio: each body meets a bounded number of neighbours.
+Narrow phase: every slave point of one body inside the other body's box is projected on that
+body's segments; both orders are searched (two-pass), and each slave point keeps the active
+projection (0 <= xi <= 1, pressure > 0, shallower than the depth limit) with the smallest gap.
+The slave points are the Gauss points of every boundary segment projected on the master
+curves (smooth surface, :mod:`mpfem.contact.smooth`), or the boundary nodes projected on the
+master polygon (faceted, :func:`mpfem.contact.geometry.project_on_segment`). The cost is
+linear in the number of bodies for packings of bounded size ratio: each body meets a bounded number of neighbours.
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ from mpfem.contact.boundary import ContactSurface
 from mpfem.contact.geometry import project_on_segment
 from mpfem.contact.normal import penalty_stiffness
 from mpfem.contact.settings import ContactParameterError, ContactSettings
+from mpfem.contact.smooth import GAUSS_POINTS, POINTS, gauss_narrow_phase_kernel
 
 
 @njit(cache=True)
@@ -231,14 +234,17 @@ def find_masters(
     ----------
     boundary : ContactSurface
     nodes : (n_nodes, 2) current coordinates, mm.
-    lengths : (n_slaves,) tributary boundary length of each slave, mm.
-    multiplier : (n_slaves,) augmented-Lagrangian multipliers, MPa (zeros for the penalty).
-    settings : ContactSettings
+    lengths : (n_slaves,) penalty element size of each slave, mm: the tributary boundary
+        length (faceted) or the chord length of the slave segment (smooth), at t_n.
+    multiplier : (n_slaves, POINTS) augmented-Lagrangian multipliers, MPa (zeros for the
+        penalty).
+    settings : ContactSettings (``surface`` picks the narrow phase)
 
     Returns
     -------
-    master : (n_slaves,) active master segment of each slave, -1 if none.
-    gap : (n_slaves,) its gap, mm (+inf if none).
+    master : (n_slaves, POINTS) active master segment of each slave point, -1 if none (faceted:
+        column 0 holds the slave node's, the others -1).
+    gap : (n_slaves, POINTS) its gap, mm (+inf if none).
     pairs : (k, 2) body pairs of the broad phase.
     """
     return unchecked_find_masters(
@@ -269,8 +275,32 @@ def unchecked_find_masters(
         pairs = np.empty((0, 2), dtype=np.int64)
     else:
         pairs = candidate_pairs_kernel(boxes)
-    master = np.full(boundary.n_segments, -1, dtype=np.int64)
-    gap = np.full(boundary.n_segments, np.inf)
+    master = np.full((boundary.n_segments, POINTS), -1, dtype=np.int64)
+    gap = np.full((boundary.n_segments, POINTS), np.inf)
+    lengths = np.ascontiguousarray(lengths, dtype=np.float64)
+    multiplier = np.ascontiguousarray(multiplier, dtype=np.float64)
+    if settings.surface == "smooth":
+        gauss_narrow_phase_kernel(
+            nodes,
+            boundary.segments,
+            boundary.segment_previous,
+            boundary.segment_next,
+            boundary.body_segment_start,
+            boundary.corner,
+            boundary.body_modulus,
+            boxes,
+            pairs,
+            lengths,
+            multiplier,
+            settings.normal.pack(),
+            float(settings.depth_limit),
+            GAUSS_POINTS,
+            master,
+            gap,
+        )
+        return master, gap, pairs
+    node_master = master[:, 0].copy()
+    node_gap = gap[:, 0].copy()
     narrow_phase_kernel(
         nodes,
         boundary.segments,
@@ -280,13 +310,15 @@ def unchecked_find_masters(
         boundary.body_modulus,
         boxes,
         pairs,
-        np.ascontiguousarray(lengths, dtype=np.float64),
-        np.ascontiguousarray(multiplier, dtype=np.float64),
+        lengths,
+        np.ascontiguousarray(multiplier[:, 0]),
         settings.normal.pack(),
         float(settings.depth_limit),
-        master,
-        gap,
+        node_master,
+        node_gap,
     )
+    master[:, 0] = node_master
+    gap[:, 0] = node_gap
     return master, gap, pairs
 
 

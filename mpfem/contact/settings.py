@@ -37,6 +37,8 @@ import numpy as np
 FRICTIONLESS = 0
 ARCTAN_COULOMB = 1
 PENALTY_COULOMB = 2
+# master geometries of body-body contact (ContactSettings.surface)
+SURFACES = ("smooth", "faceted")
 # packed normal law layout: [stiffness_factor, stiffness (0: automatic)]
 NORMAL_PARAMETER_COUNT = 2
 # packed friction law layout: [law id, mu, v_c (arctan, mm/s) or eps_T / eps_N (penalty)]
@@ -213,6 +215,12 @@ class ContactSettings:
     depth_limit : float
         A slave node is paired with a master segment only if it penetrates it by less than this
         many master edge lengths (> 0): deeper projections are the far side of the body.
+    surface : str
+        Master geometry of body-body contact (2D): "smooth" (default), the C1 Catmull-Rom curve
+        through the boundary nodes with closest-point projection and work-conjugate friction
+        (:func:`mpfem.contact.assemble.node_spline_residual`); "faceted", the boundary polygon
+        with an averaged normal field (:func:`mpfem.contact.assemble.node_segment_residual`),
+        kept to measure what the smooth surface changes.
     """
 
     normal: PenaltyNormal = field(default_factory=PenaltyNormal)
@@ -221,6 +229,7 @@ class ContactSettings:
     two_pass_weight: float = 0.5
     search_margin: float = 1.0
     depth_limit: float = 1.0
+    surface: str = "smooth"
 
     def __post_init__(self) -> None:
         if not isinstance(self.normal, PenaltyNormal):
@@ -238,6 +247,8 @@ class ContactSettings:
             raise ContactParameterError(f"two_pass_weight must lie in (0, 1], got {weight}")
         _positive(self, "search_margin", self.search_margin, allow_zero=True)
         _positive(self, "depth_limit", self.depth_limit)
+        if self.surface not in SURFACES:
+            raise ContactParameterError(f"surface must be one of {SURFACES}, got {self.surface!r}")
 
     @property
     def augmented(self) -> bool:

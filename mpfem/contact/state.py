@@ -7,16 +7,20 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
+from mpfem.contact.smooth import POINTS
+
 
 @dataclass(frozen=True, eq=False)
 class ContactState:
-    """History of every slave node (indexed like the boundary segments).
+    """History of every slave (indexed like the boundary segments).
 
     Attributes
     ----------
-    body_multiplier : (n_slaves,) augmented-Lagrangian multiplier of particle contact, MPa.
-    body_traction : (n_slaves,) tangential traction of particle contact at t_n, MPa (penalty
-        friction history; 0 when out of contact).
+    body_multiplier : (n_slaves, POINTS) augmented-Lagrangian multiplier of particle contact,
+        MPa, at each Gauss point of the slave segment (smooth surface,
+        :mod:`mpfem.contact.smooth`); the faceted surface uses column 0, the slave node.
+    body_traction : (n_slaves, POINTS) tangential traction of particle contact at t_n, MPa
+        (penalty friction history; 0 when out of contact), columns as body_multiplier.
     plane_multiplier : (n_slaves, n_planes) multipliers of plane contact, MPa.
     plane_traction : (n_slaves, n_planes) tangential tractions of plane contact at t_n, MPa
         (the penalty stick / slip history; 3D: |t_T|, for reports only).
@@ -34,8 +38,8 @@ class ContactState:
     def initial(cls, n_slaves: int, n_planes: int) -> ContactState:
         """No contact history: all multipliers and tractions zero."""
         return cls(
-            np.zeros(n_slaves),
-            np.zeros(n_slaves),
+            np.zeros((n_slaves, POINTS)),
+            np.zeros((n_slaves, POINTS)),
             np.zeros((n_slaves, n_planes)),
             np.zeros((n_slaves, n_planes)),
         )
@@ -61,9 +65,10 @@ class ContactResult:
         (dof = dim node + component), N/mm per mm thickness; duplicates are to be summed. They
         add to the internal-force tangent: K = K_int + K_contact for r = f_int - f_ext - force.
     plane_reactions : (n_planes, dim) force the bodies exert on each plane, N per mm thickness.
-    body_master : (n_slaves,) master segment of each slave, -1 when not in particle contact.
-    body_gap, body_pressure, body_traction, body_coordinate : (n_slaves,) gap (mm), pressure
-        and tangential traction (MPa) and local coordinate xi on the master segment.
+    body_master : (n_slaves, POINTS) master segment of each slave Gauss point (smooth surface;
+        faceted: column 0, the slave node), -1 when not in particle contact.
+    body_gap, body_pressure, body_traction, body_coordinate : (n_slaves, POINTS) gap (mm),
+        pressure and tangential traction (MPa) and local coordinate xi on the master segment.
     plane_gap, plane_pressure, plane_traction : (n_slaves, n_planes) the same for the planes
         (the gap is computed for every pair; pressure and traction are 0 out of contact).
     max_penetration_fraction : largest penetration / local element size over active contacts.

@@ -160,7 +160,10 @@ class ContactSpec:
     particles and the punch faces (None given: the particle friction, as cu-packings-2d
     prescribes; the constructor stores that value), ``wall_friction`` between particles and the
     die walls. ``slip_velocity`` 0: 1% of the punch speed; ``penalty_factor``: normal penalty
-    = factor x E*/h.
+    = factor x E*/h. ``surface``: the master geometry of particle-particle contact, "smooth"
+    (the C1 curve through the boundary nodes, default) or "faceted" (the boundary polygon, the
+    geometry before the smooth one, kept for comparison); see
+    :class:`mpfem.contact.ContactSettings`.
     """
 
     friction: float = 0.2
@@ -170,6 +173,7 @@ class ContactSpec:
     slip_velocity: float = 0.0
     penalty_factor: float = 10.0
     augmented_lagrangian: bool = False
+    surface: str = "smooth"
 
     def __post_init__(self) -> None:
         where = "contact"
@@ -184,6 +188,7 @@ class ContactSpec:
         )
         choice(self.friction_law, "friction_law", where, ("arctan", "stick_slip"))
         flag(self.augmented_lagrangian, "augmented_lagrangian", where)
+        choice(self.surface, "surface", where, ("smooth", "faceted"))
 
 
 @dataclass(frozen=True)

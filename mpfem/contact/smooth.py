@@ -1,0 +1,344 @@
+"""Smooth body-body contact (2D): Gauss points on the slave curve against the master curve.
+
+Both sides of a particle-particle contact are the C1 Catmull-Rom curves through the boundary
+nodes (:func:`mpfem.contact.geometry.spline_weights`). Each slave segment i (nodes a_s -> b_s,
+neighbours p_s, q_s) carries POINTS Gauss points eta_g on [0, 1] with weights omega_g; point g
+sits at y_g = sum_k W_k(eta_g) y_k on the slave curve and represents the boundary length
+J_g = |c_s'(eta_g)| omega_g (at t_n, constant within the increment). It is projected on the
+closest master curve (:func:`mpfem.contact.geometry.project_on_spline`: xi, gap g, normal n),
+and carries the pressure p = <lambda - eps_N g> and the friction traction t_T. Its force
+F = w J_g (p n + t_T t) goes to the slave nodes with the weights W_k(eta_g) and to the master
+nodes p, a, b, q with -w_k(xi): this is Gauss-point-to-segment contact (Fischer & Wriggers
+2005; the integration of segment-to-segment and mortar methods without their segmentation),
+on curves instead of polygons.
+
+Why: node-to-segment contact lets the master surface pass between two slave nodes unchecked,
+so the contact patch grows node by node and P(rho) rises in steps as each node engages. With
+Gauss points the gap is enforced along the whole slave curve and the patch grows point by
+point (POINTS per segment), and on curves the gap varies smoothly as a point slides from one
+master segment to the next.
+
+Energy: the normal force is the gradient of the penalty potential sum_g w J_g eps g^2 / 2 (the
+projection is a closest point, so dg/dx = n on the slave and -w_k n on the master), hence
+conservative within an increment. The slip increment is the tangential motion of the slave
+point relative to the master material point it touches now,
+dg_T = t . [sum_k W_k (y_k - y_k,n) - sum_k w_k(xi) (x_k - x_k,n)], exactly the relative motion
+the node forces do work on, so the friction dissipates -w J_g t_T dg_T >= 0 for every law that
+opposes the slip (work-conjugate friction).
+
+Tangent: the residual of one Gauss point depends on 8 nodes [p_s, a_s, b_s, q_s, p, a, b, q];
+its exact derivative is taken by complex steps, like the node-to-segment contact
+(:mod:`mpfem.contact.assemble`).
+
+3D: the same construction carries over with quadrilateral facets: a C1 surface through the
+facet nodes (bicubic Catmull-Rom patches over the structured sphere meshes, the 16 nodes of a
+facet and its neighbours), Gauss points on the slave facets (2 x 2 or 3 x 3), Newton
+projection on the master patch in two local coordinates, and the same work-conjugate slip.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from mpfem.contact.friction import tangential_traction
+from mpfem.contact.geometry import project_on_spline, spline_weights
+from mpfem.contact.normal import normal_pressure, penalty_stiffness
+
+COMPLEX_STEP = 1e-30
+# Gauss points per slave segment; the contact state holds this many columns per slave
+POINTS = 4
+GAUSS_POINTS = 0.5 + 0.5 * np.polynomial.legendre.leggauss(POINTS)[0]
+GAUSS_WEIGHTS = 0.5 * np.polynomial.legendre.leggauss(POINTS)[1]
+# layout of the data vector of one Gauss point (as DATA_* of mpfem.contact.assemble)
+DATA_STIFFNESS, DATA_LENGTH, DATA_WEIGHT, DATA_MULTIPLIER, DATA_TRACTION, DATA_DT = range(6)
+
+
+@njit(cache=True)
+def gauss_point_residual(x, xn, eta, corners, data, friction, force):
+    """Force (8, 2) of one slave Gauss point against one master segment; returns
+    (xi, g, p, t_T).
+
+    x : (8, 2) current points [p_s, a_s, b_s, q_s, p, a, b, q] (float64 or complex128): the
+    slave segment a_s -> b_s with its neighbours, then the master segment a -> b with its.
+    xn : (8, 2) the same at t_n (float64). eta : the point's coordinate on the slave segment.
+    corners : (4,) corner flags of a_s, b_s, a, b. data : [eps_N, J, w, lambda, t_T,n, dt].
+    friction : packed friction law.
+    """
+    ws = np.empty(4)
+    dws = np.empty(4)
+    ddws = np.empty(4)
+    spline_weights(eta, corners[0], corners[1], ws, dws, ddws)
+    y = np.empty((5, 2), dtype=x.dtype)
+    y[0, 0] = ws[0] * x[0, 0] + ws[1] * x[1, 0] + ws[2] * x[2, 0] + ws[3] * x[3, 0]
+    y[0, 1] = ws[0] * x[0, 1] + ws[1] * x[1, 1] + ws[2] * x[2, 1] + ws[3] * x[3, 1]
+    for r in range(4):
+        y[r + 1, 0] = x[r + 4, 0]
+        y[r + 1, 1] = x[r + 4, 1]
+    wm = np.empty(4, dtype=x.dtype)
+    xi, gap, nx, ny = project_on_spline(y, corners[2], corners[3], wm)
+    pressure = normal_pressure(gap, data[DATA_MULTIPLIER], data[DATA_STIFFNESS])
+    tx = -ny
+    ty = nx
+    ux = 0.0 * x[0, 0]
+    uy = 0.0 * x[0, 1]
+    for k in range(4):
+        ux += ws[k] * (x[k, 0] - xn[k, 0]) - wm[k] * (x[k + 4, 0] - xn[k + 4, 0])
+        uy += ws[k] * (x[k, 1] - xn[k, 1]) - wm[k] * (x[k + 4, 1] - xn[k + 4, 1])
+    slip = tx * ux + ty * uy
+    traction = tangential_traction(
+        friction, pressure, slip, data[DATA_DT], data[DATA_TRACTION], data[DATA_STIFFNESS]
+    )
+    scale = data[DATA_WEIGHT] * data[DATA_LENGTH]
+    fx = scale * (pressure * nx + traction * tx)
+    fy = scale * (pressure * ny + traction * ty)
+    for k in range(4):
+        force[k, 0] = ws[k] * fx
+        force[k, 1] = ws[k] * fy
+        force[k + 4, 0] = -wm[k] * fx
+        force[k + 4, 1] = -wm[k] * fy
+    return xi, gap, pressure, traction
+
+
+@njit(cache=True)
+def slave_point(nodes, segments, segment_previous, segment_next, corner, i, eta):
+    """Position (x, y) and |c_s'| (mm per unit eta) of the slave curve of segment i at eta."""
+    w = np.empty(4)
+    dw = np.empty(4)
+    ddw = np.empty(4)
+    spline_weights(eta, corner[i], corner[segment_next[i]], w, dw, ddw)
+    local = (
+        segments[segment_previous[i], 0],
+        segments[i, 0],
+        segments[i, 1],
+        segments[segment_next[i], 1],
+    )
+    px = 0.0
+    py = 0.0
+    tx = 0.0
+    ty = 0.0
+    for k in range(4):
+        px += w[k] * nodes[local[k], 0]
+        py += w[k] * nodes[local[k], 1]
+        tx += dw[k] * nodes[local[k], 0]
+        ty += dw[k] * nodes[local[k], 1]
+    return px, py, np.sqrt(tx * tx + ty * ty)
+
+
+@njit(cache=True)
+def _gather(nodes, nodes_n, segments, segment_previous, segment_next, i, m, local, x, xn):
+    """Local nodes [p_s, a_s, b_s, q_s, p, a, b, q] of slave segment i and master segment m."""
+    local[0] = segments[segment_previous[i], 0]
+    local[1] = segments[i, 0]
+    local[2] = segments[i, 1]
+    local[3] = segments[segment_next[i], 1]
+    local[4] = segments[segment_previous[m], 0]
+    local[5] = segments[m, 0]
+    local[6] = segments[m, 1]
+    local[7] = segments[segment_next[m], 1]
+    for r in range(8):
+        for c in range(2):
+            x[r, c] = nodes[local[r], c]
+            xn[r, c] = nodes_n[local[r], c]
+
+
+@njit(cache=True)
+def gauss_segment_kernel(
+    nodes,
+    nodes_n,
+    segments,
+    segment_previous,
+    segment_next,
+    segment_body,
+    corner,
+    body_modulus,
+    sizes,
+    points,
+    point_weights,
+    normal,
+    particle_friction,
+    two_pass_weight,
+    dt,
+    multiplier,
+    traction_n,
+    master,
+    tangent,
+    force,
+    rows,
+    cols,
+    values,
+    point_out,
+):
+    """Forces (n_nodes, 2) and COO tangent of the smooth body contacts.
+
+    sizes : (n_segments,) chord length of each segment at t_n, mm (the penalty element size).
+    points, point_weights : (POINTS,) Gauss coordinates and weights on [0, 1].
+    multiplier, traction_n : (n_segments, POINTS) lambda and t_T at t_n.
+    master : (n_segments, POINTS) master segment of each point or -1 (from the search).
+    point_out : (n_segments, POINTS, 4) [xi, g, p, t_T] of every point.
+    Returns (entries written to rows/cols/values, max penetration / size, penalty energy).
+    """
+    n_points = points.size
+    x = np.empty((8, 2))
+    xn = np.empty((8, 2))
+    xc = np.empty((8, 2), dtype=np.complex128)
+    local_force = np.empty((8, 2))
+    force_c = np.empty((8, 2), dtype=np.complex128)
+    work = np.empty((16, 16))
+    data = np.empty(6)
+    corners = np.empty(4, dtype=np.bool_)
+    local = np.empty(8, dtype=np.int64)
+    cursor = 0
+    worst = 0.0
+    energy = 0.0
+    for i in range(segments.shape[0]):
+        for g in range(n_points):
+            m = master[i, g]
+            if m < 0:
+                continue
+            _gather(nodes, nodes_n, segments, segment_previous, segment_next, i, m, local, x, xn)
+            corners[0] = corner[i]
+            corners[1] = corner[segment_next[i]]
+            corners[2] = corner[m]
+            corners[3] = corner[segment_next[m]]
+            _, _, speed = slave_point(
+                nodes_n, segments, segment_previous, segment_next, corner, i, points[g]
+            )
+            length = speed * point_weights[g]
+            data[DATA_STIFFNESS] = penalty_stiffness(
+                normal, body_modulus[segment_body[i]], body_modulus[segment_body[m]], sizes[i]
+            )
+            data[DATA_LENGTH] = length
+            data[DATA_WEIGHT] = two_pass_weight
+            data[DATA_MULTIPLIER] = multiplier[i, g]
+            data[DATA_TRACTION] = traction_n[i, g]
+            data[DATA_DT] = dt
+            xi, gap, p, t = gauss_point_residual(
+                x, xn, points[g], corners, data, particle_friction, local_force
+            )
+            point_out[i, g, 0] = xi
+            point_out[i, g, 1] = gap
+            point_out[i, g, 2] = p
+            point_out[i, g, 3] = t
+            if not p > 0.0:  # also rejects NaN
+                continue
+            worst = max(worst, -gap / sizes[i])
+            energy += 0.5 * two_pass_weight * length * p * p / data[DATA_STIFFNESS]
+            for r in range(8):
+                force[local[r], 0] += local_force[r, 0]
+                force[local[r], 1] += local_force[r, 1]
+            if tangent:
+                for column in range(16):
+                    for r in range(8):
+                        xc[r, 0] = x[r, 0]
+                        xc[r, 1] = x[r, 1]
+                    xc[column // 2, column % 2] += 1j * COMPLEX_STEP
+                    gauss_point_residual(
+                        xc, xn, points[g], corners, data, particle_friction, force_c
+                    )
+                    for row in range(16):
+                        work[row, column] = -force_c[row // 2, row % 2].imag / COMPLEX_STEP
+                for column in range(16):
+                    for row in range(16):
+                        rows[cursor] = 2 * local[row // 2] + row % 2
+                        cols[cursor] = 2 * local[column // 2] + column % 2
+                        values[cursor] = work[row, column]
+                        cursor += 1
+    return cursor, worst, energy
+
+
+@njit(cache=True)
+def gauss_narrow_phase_kernel(
+    nodes,
+    segments,
+    segment_previous,
+    segment_next,
+    body_segment_start,
+    corner,
+    body_modulus,
+    boxes,
+    pairs,
+    sizes,
+    multiplier,
+    normal,
+    depth_limit,
+    points,
+    master,
+    gap,
+):
+    """For every slave Gauss point, the active master segment with the smallest gap
+    (two-pass: both bodies of a pair are slave and master).
+
+    master (n_segments, POINTS) must hold -1 and gap +inf on entry; they are overwritten for
+    every point that finds an active projection (0 <= xi <= 1, shallower than depth_limit
+    master lengths, p > 0).
+    """
+    n_points = points.size
+    x = np.empty((5, 2))
+    w = np.empty(4)
+    for k in range(pairs.shape[0]):
+        for order in range(2):
+            slave_body = pairs[k, order]
+            master_body = pairs[k, 1 - order]
+            x_lo = boxes[master_body, 0]
+            y_lo = boxes[master_body, 1]
+            x_hi = boxes[master_body, 2]
+            y_hi = boxes[master_body, 3]
+            for i in range(body_segment_start[slave_body], body_segment_start[slave_body + 1]):
+                a0 = segments[i, 0]
+                b0 = segments[i, 1]
+                # the segment's points lie within a tenth of its length of its chord
+                if (
+                    max(nodes[a0, 0], nodes[b0, 0]) < x_lo
+                    or min(nodes[a0, 0], nodes[b0, 0]) > x_hi
+                    or max(nodes[a0, 1], nodes[b0, 1]) < y_lo
+                    or min(nodes[a0, 1], nodes[b0, 1]) > y_hi
+                ):
+                    continue
+                stiffness = penalty_stiffness(
+                    normal, body_modulus[slave_body], body_modulus[master_body], sizes[i]
+                )
+                for g in range(n_points):
+                    xs, ys, _ = slave_point(
+                        nodes, segments, segment_previous, segment_next, corner, i, points[g]
+                    )
+                    if xs < x_lo or xs > x_hi or ys < y_lo or ys > y_hi:
+                        continue
+                    for m in range(
+                        body_segment_start[master_body], body_segment_start[master_body + 1]
+                    ):
+                        a = segments[m, 0]
+                        b = segments[m, 1]
+                        dx = nodes[b, 0] - nodes[a, 0]
+                        dy = nodes[b, 1] - nodes[a, 1]
+                        length2 = dx * dx + dy * dy
+                        cx = xs - nodes[a, 0]
+                        cy = ys - nodes[a, 1]
+                        along = (cx * dx + cy * dy) / length2
+                        if along < -0.5 or along > 1.5:
+                            continue
+                        off = (cx * dy - cy * dx) / np.sqrt(length2)
+                        if off > 0.5 * np.sqrt(length2) or off < -(depth_limit + 0.5) * np.sqrt(
+                            length2
+                        ):
+                            continue
+                        x[0, 0] = xs
+                        x[0, 1] = ys
+                        x[1, 0] = nodes[segments[segment_previous[m], 0], 0]
+                        x[1, 1] = nodes[segments[segment_previous[m], 0], 1]
+                        x[2, 0] = nodes[a, 0]
+                        x[2, 1] = nodes[a, 1]
+                        x[3, 0] = nodes[b, 0]
+                        x[3, 1] = nodes[b, 1]
+                        x[4, 0] = nodes[segments[segment_next[m], 1], 0]
+                        x[4, 1] = nodes[segments[segment_next[m], 1], 1]
+                        xi, gp, _, _ = project_on_spline(x, corner[m], corner[segment_next[m]], w)
+                        # NaN (no projection) fails every comparison and is rejected
+                        if not (0.0 <= xi <= 1.0) or not (gp >= -depth_limit * np.sqrt(length2)):
+                            continue
+                        if gp >= gap[i, g]:
+                            continue
+                        if multiplier[i, g] - stiffness * gp <= 0.0:
+                            continue
+                        master[i, g] = m
+                        gap[i, g] = gp
