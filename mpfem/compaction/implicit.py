@@ -82,8 +82,8 @@ def _failure_message(error: Exception, model: CompactionModel, state: SolverStat
         f"implicit increment {state.step + 1} in stage {state.stage!r} at punch travel "
         f"{state.travel:.6g} mm failed{where}: {error}. Increment {dt * speed:.3e} mm after "
         f"the allowed cutbacks. Try a smaller initial_increment / max_increment, more "
-        f"max_iterations, a lower [contact] penalty_factor, a finer mesh, [mesh] rotation = 0 "
-        f"on a turned mesh coarser than fineness 12, or a larger stabilisation (it biases the "
+        f"max_iterations, a lower [contact] penalty_factor, a finer mesh, [contact] surface = "
+        f"'smooth' if it is 'faceted', or a larger stabilisation (it biases the "
         f"pressure: 1e-4 raised it by 3-20% on a 16-disc Cu compact)"
     )
 

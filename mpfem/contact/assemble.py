@@ -53,7 +53,13 @@ from mpfem.contact.normal import normal_pressure, penalty_stiffness
 from mpfem.contact.rigid import DEFAULT_PAIR, PackedPlanes, RigidPlane, pack_plane_set
 from mpfem.contact.search import unchecked_find_masters
 from mpfem.contact.settings import PENALTY_COULOMB, ContactParameterError, ContactSettings
-from mpfem.contact.smooth import GAUSS_POINTS, GAUSS_WEIGHTS, POINTS, gauss_segment_kernel
+from mpfem.contact.smooth import (
+    GAUSS_POINTS,
+    GAUSS_WEIGHTS,
+    POINTS,
+    gauss_plane_kernel,
+    gauss_segment_kernel,
+)
 from mpfem.contact.state import ContactResult, ContactState
 
 COMPLEX_STEP = 1e-30
@@ -429,6 +435,7 @@ def contact_forces(
     if state.body_multiplier.shape != (n_slaves, POINTS) or state.plane_multiplier.shape != (
         n_slaves,
         n_planes,
+        POINTS,
     ):
         raise ContactParameterError(
             f"state is for {state.body_multiplier.shape} slaves and "
@@ -502,15 +509,26 @@ def unchecked_contact_forces(
         check_3d_contact(boundary, planes)
         size = np.sqrt(lengths)
         master = np.full((n_slaves, POINTS), -1, dtype=np.int64)
+    smooth_planes = smooth and dim == 2
     entries = 0
     if tangent:
-        plane_pairs = n_slaves * n_planes
-        if plane_pairs > FULL_BOUND_PAIRS:
-            plane_pairs = _plane_contact_bound(
-                boundary, nodes, size, planes.geometry, normal, state.plane_multiplier
+        if smooth_planes:
+            plane_entries = (
+                64
+                * POINTS
+                * _segment_plane_bound(
+                    boundary, nodes, body_size, planes.geometry, normal, state.plane_multiplier
+                )
             )
+        else:
+            plane_pairs = n_slaves * n_planes
+            if plane_pairs > FULL_BOUND_PAIRS:
+                plane_pairs = _plane_contact_bound(
+                    boundary, nodes, size, planes.geometry, normal, state.plane_multiplier[..., 0]
+                )
+            plane_entries = dim * dim * plane_pairs
         per_contact = 256 if smooth else 100
-        entries = per_contact * int(np.count_nonzero(master >= 0)) + dim * dim * plane_pairs
+        entries = per_contact * int(np.count_nonzero(master >= 0)) + plane_entries
     rows = np.empty(entries, dtype=np.int64)
     cols = np.empty(entries, dtype=np.int64)
     values = np.empty(entries)
@@ -572,31 +590,65 @@ def unchecked_contact_forces(
     pair_force = np.zeros((planes.n_pairs, boundary.n_nodes, dim))
     pair_energy = np.zeros(planes.n_pairs)
     reactions = np.zeros((n_planes, dim))
-    plane_out = np.zeros((n_slaves, n_planes, 3))
-    written, plane_worst = plane_kernel(
-        nodes,
-        nodes_n,
-        boundary.slave_nodes,
-        boundary.slave_modulus,
-        lengths,
-        size,
-        planes.geometry,
-        planes.friction,
-        planes.pair,
-        normal,
-        float(dt),
-        state.plane_multiplier,
-        state.plane_traction,
-        bool(tangent),
-        written,
-        rows,
-        cols,
-        values,
-        pair_force,
-        pair_energy,
-        reactions,
-        plane_out,
-    )
+    plane_out = np.zeros((n_slaves, n_planes, POINTS, 3))
+    if smooth_planes:
+        plane_out[..., 0] = np.inf  # segments out of reach of a plane keep an infinite gap
+        written, plane_worst = gauss_plane_kernel(
+            nodes,
+            nodes_n,
+            boundary.segments,
+            boundary.segment_previous,
+            boundary.segment_next,
+            boundary.segment_body,
+            boundary.corner,
+            boundary.body_modulus,
+            body_size,
+            GAUSS_POINTS,
+            GAUSS_WEIGHTS,
+            planes.geometry,
+            planes.friction,
+            planes.pair,
+            normal,
+            float(dt),
+            state.plane_multiplier,
+            state.plane_traction,
+            bool(tangent),
+            written,
+            rows,
+            cols,
+            values,
+            pair_force,
+            pair_energy,
+            reactions,
+            plane_out,
+        )
+    else:
+        node_plane_out = np.zeros((n_slaves, n_planes, 3))
+        written, plane_worst = plane_kernel(
+            nodes,
+            nodes_n,
+            boundary.slave_nodes,
+            boundary.slave_modulus,
+            lengths,
+            size,
+            planes.geometry,
+            planes.friction,
+            planes.pair,
+            normal,
+            float(dt),
+            np.ascontiguousarray(state.plane_multiplier[..., 0]),
+            np.ascontiguousarray(state.plane_traction[..., 0]),
+            bool(tangent),
+            written,
+            rows,
+            cols,
+            values,
+            pair_force,
+            pair_energy,
+            reactions,
+            node_plane_out,
+        )
+        plane_out[..., 0, :] = node_plane_out
     # particles, then each pair in order: the order of the sums is part of the results
     for g in range(planes.n_pairs):
         force = force + pair_force[g]
@@ -613,9 +665,9 @@ def unchecked_contact_forces(
         body_pressure=slave_out[:, :, 2],
         body_traction=slave_out[:, :, 3],
         body_coordinate=slave_out[:, :, 0],
-        plane_gap=plane_out[:, :, 0],
-        plane_pressure=plane_out[:, :, 1],
-        plane_traction=plane_out[:, :, 2],
+        plane_gap=plane_out[..., 0],
+        plane_pressure=plane_out[..., 1],
+        plane_traction=plane_out[..., 2],
         max_penetration_fraction=max(float(worst), float(plane_worst)),
         penalty_energy=sum(energies),
         state_n=state,
@@ -623,6 +675,22 @@ def unchecked_contact_forces(
         pair_names=planes.pair_names,
         pair_energy=tuple(energies[1:]),
     )
+
+
+def _segment_plane_bound(boundary, nodes, sizes, planes, normal, multiplier) -> int:
+    """Upper bound on the (segment, plane) pairs with an active Gauss point: a segment can touch
+    a plane only where one of its nodes stands off it by less than half the segment's length
+    plus the multiplier's reach (the test of gauss_plane_kernel)."""
+    segments = boundary.segments
+    gaps = []
+    for end in (0, 1):
+        x = nodes[segments[:, end]]
+        gaps.append(np.sum((x[:, None, :] - planes[None, :, :2]) * planes[None, :, 2:], axis=2))
+    modulus = boundary.body_modulus[boundary.segment_body][:, None]
+    stiffness = normal[1] if normal[1] > 0.0 else normal[0] * modulus / sizes[:, None]
+    reach = 0.5 * sizes[:, None] + np.maximum(multiplier.max(axis=2), 0.0) / stiffness
+    near = (gaps[0] <= reach * (1 + 1e-9)) | (gaps[1] <= reach * (1 + 1e-9))
+    return int(np.count_nonzero(near))
 
 
 def _plane_contact_bound(boundary, nodes, size, planes, normal, multiplier) -> int:

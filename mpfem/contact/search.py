@@ -10,7 +10,8 @@ projection (0 <= xi <= 1, pressure > 0, shallower than the depth limit) with the
 The slave points are the Gauss points of every boundary segment projected on the master
 curves (smooth surface, :mod:`mpfem.contact.smooth`), or the boundary nodes projected on the
 master polygon (faceted, :func:`mpfem.contact.geometry.project_on_segment`). The cost is
-linear in the number of bodies for packings of bounded size ratio: each body meets a bounded number of neighbours.
+linear in the number of bodies for packings of bounded size ratio: each body meets a bounded
+number of neighbours.
 """
 
 from __future__ import annotations

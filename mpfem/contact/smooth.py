@@ -342,3 +342,171 @@ def gauss_narrow_phase_kernel(
                             continue
                         master[i, g] = m
                         gap[i, g] = gp
+
+
+@njit(cache=True)
+def gauss_plane_residual(x, xn, eta, corners, plane, data, friction, force):
+    """Force (4, 2) of one slave Gauss point against a rigid plane (line); returns (g, p, t_T).
+
+    x, xn : (4, 2) slave segment nodes [p_s, a_s, b_s, q_s] now and at t_n; eta, corners[:2]:
+    the point on the segment and the corner flags of a_s, b_s; plane : [point (2), normal (2)];
+    data and friction as :func:`gauss_point_residual`. The slip increment is the tangential
+    motion of the point, t . sum_k W_k (y_k - y_k,n) (the plane does not move tangentially).
+    """
+    ws = np.empty(4)
+    dws = np.empty(4)
+    ddws = np.empty(4)
+    spline_weights(eta, corners[0], corners[1], ws, dws, ddws)
+    nx = plane[2]
+    ny = plane[3]
+    yx = ws[0] * x[0, 0] + ws[1] * x[1, 0] + ws[2] * x[2, 0] + ws[3] * x[3, 0]
+    yy = ws[0] * x[0, 1] + ws[1] * x[1, 1] + ws[2] * x[2, 1] + ws[3] * x[3, 1]
+    gap = (yx - plane[0]) * nx + (yy - plane[1]) * ny
+    pressure = normal_pressure(gap, data[DATA_MULTIPLIER], data[DATA_STIFFNESS])
+    ux = 0.0 * x[0, 0]
+    uy = 0.0 * x[0, 1]
+    for k in range(4):
+        ux += ws[k] * (x[k, 0] - xn[k, 0])
+        uy += ws[k] * (x[k, 1] - xn[k, 1])
+    slip = -ny * ux + nx * uy
+    traction = tangential_traction(
+        friction, pressure, slip, data[DATA_DT], data[DATA_TRACTION], data[DATA_STIFFNESS]
+    )
+    scale = data[DATA_WEIGHT] * data[DATA_LENGTH]
+    fx = scale * (pressure * nx - traction * ny)
+    fy = scale * (pressure * ny + traction * nx)
+    for k in range(4):
+        force[k, 0] = ws[k] * fx
+        force[k, 1] = ws[k] * fy
+    return gap, pressure, traction
+
+
+@njit(cache=True)
+def gauss_plane_kernel(
+    nodes,
+    nodes_n,
+    segments,
+    segment_previous,
+    segment_next,
+    segment_body,
+    corner,
+    body_modulus,
+    sizes,
+    points,
+    point_weights,
+    planes,
+    plane_friction,
+    plane_pair,
+    normal,
+    dt,
+    multiplier,
+    traction_n,
+    tangent,
+    cursor,
+    rows,
+    cols,
+    values,
+    pair_force,
+    pair_energy,
+    reactions,
+    plane_out,
+):
+    """Forces, COO tangent and reactions of the slave Gauss points against rigid planes (2D).
+
+    Arguments as :func:`gauss_segment_kernel` and :func:`mpfem.contact.assemble.plane_kernel`;
+    multiplier, traction_n : (n_segments, n_planes, POINTS); plane_out : (n_segments,
+    n_planes, POINTS, 3) [g, p, t_T]. Pairs are summed pair by pair, segment by segment, plane
+    by plane, point by point. Returns (entries written in all, max penetration / size).
+    """
+    n_points = points.size
+    n_planes = planes.shape[0]
+    x = np.empty((4, 2))
+    xn = np.empty((4, 2))
+    xc = np.empty((4, 2), dtype=np.complex128)
+    local_force = np.empty((4, 2))
+    force_c = np.empty((4, 2), dtype=np.complex128)
+    data = np.empty(6)
+    corners = np.empty(2, dtype=np.bool_)
+    local = np.empty(4, dtype=np.int64)
+    lengths = np.empty(n_points)
+    worst = 0.0
+    for pair in range(pair_force.shape[0]):
+        force = pair_force[pair]
+        energy = 0.0
+        for i in range(segments.shape[0]):
+            local[0] = segments[segment_previous[i], 0]
+            local[1] = segments[i, 0]
+            local[2] = segments[i, 1]
+            local[3] = segments[segment_next[i], 1]
+            corners[0] = corner[i]
+            corners[1] = corner[segment_next[i]]
+            lengths_ready = False
+            for k in range(n_planes):
+                if plane_pair[k] != pair:
+                    continue
+                # the curve stays within a tenth of the chord's length of the chord: a segment
+                # whose nodes both stand off the plane by more than half its length cannot touch
+                off = 0.5 * sizes[i]
+                gap_a = (nodes[local[1], 0] - planes[k, 0]) * planes[k, 2] + (
+                    nodes[local[1], 1] - planes[k, 1]
+                ) * planes[k, 3]
+                gap_b = (nodes[local[2], 0] - planes[k, 0]) * planes[k, 2] + (
+                    nodes[local[2], 1] - planes[k, 1]
+                ) * planes[k, 3]
+                stiffness = penalty_stiffness(
+                    normal, body_modulus[segment_body[i]], np.inf, sizes[i]
+                )
+                reach = off
+                for g in range(n_points):
+                    reach = max(reach, off + multiplier[i, k, g] / stiffness)
+                if gap_a > reach and gap_b > reach:
+                    continue
+                for r in range(4):
+                    for c in range(2):
+                        x[r, c] = nodes[local[r], c]
+                        xn[r, c] = nodes_n[local[r], c]
+                if not lengths_ready:
+                    for g in range(n_points):
+                        _, _, speed = slave_point(
+                            nodes_n, segments, segment_previous, segment_next, corner, i, points[g]
+                        )
+                        lengths[g] = speed * point_weights[g]
+                    lengths_ready = True
+                for g in range(n_points):
+                    data[DATA_STIFFNESS] = stiffness
+                    data[DATA_LENGTH] = lengths[g]
+                    data[DATA_WEIGHT] = 1.0
+                    data[DATA_MULTIPLIER] = multiplier[i, k, g]
+                    data[DATA_TRACTION] = traction_n[i, k, g]
+                    data[DATA_DT] = dt
+                    gap, p, t = gauss_plane_residual(
+                        x, xn, points[g], corners, planes[k], data, plane_friction[k], local_force
+                    )
+                    plane_out[i, k, g, 0] = gap
+                    plane_out[i, k, g, 1] = p
+                    plane_out[i, k, g, 2] = t
+                    if not p > 0.0:  # also rejects NaN
+                        continue
+                    worst = max(worst, -gap / sizes[i])
+                    energy += 0.5 * lengths[g] * p * p / stiffness
+                    for r in range(4):
+                        for c in range(2):
+                            force[local[r], c] += local_force[r, c]
+                            reactions[k, c] -= local_force[r, c]
+                    if tangent:
+                        for column in range(8):
+                            for r in range(4):
+                                xc[r, 0] = x[r, 0]
+                                xc[r, 1] = x[r, 1]
+                            xc[column // 2, column % 2] += 1j * COMPLEX_STEP
+                            gauss_plane_residual(
+                                xc, xn, points[g], corners, planes[k], data, plane_friction[k],
+                                force_c,
+                            )  # fmt: skip
+                            for row in range(8):
+                                rows[cursor] = 2 * local[row // 2] + row % 2
+                                cols[cursor] = 2 * local[column // 2] + column % 2
+                                values[cursor] = -force_c[row // 2, row % 2].imag / COMPLEX_STEP
+                                cursor += 1
+        pair_energy[pair] = energy
+    return cursor, worst

@@ -21,9 +21,11 @@ class ContactState:
         :mod:`mpfem.contact.smooth`); the faceted surface uses column 0, the slave node.
     body_traction : (n_slaves, POINTS) tangential traction of particle contact at t_n, MPa
         (penalty friction history; 0 when out of contact), columns as body_multiplier.
-    plane_multiplier : (n_slaves, n_planes) multipliers of plane contact, MPa.
-    plane_traction : (n_slaves, n_planes) tangential tractions of plane contact at t_n, MPa
-        (the penalty stick / slip history; 3D: |t_T|, for reports only).
+    plane_multiplier : (n_slaves, n_planes, POINTS) multipliers of plane contact, MPa, at the
+        Gauss points of each slave segment (2D smooth surface) or at the slave node (column 0:
+        faceted 2D, and 3D).
+    plane_traction : (n_slaves, n_planes, POINTS) tangential tractions of plane contact at t_n,
+        MPa (the penalty stick / slip history; 3D: |t_T|, for reports only).
 
     One state serves the body pairs and all rigid planes (die walls and punches alike), the
     plane columns in the order the planes are given to :func:`mpfem.contact.contact_forces`.
@@ -40,8 +42,8 @@ class ContactState:
         return cls(
             np.zeros((n_slaves, POINTS)),
             np.zeros((n_slaves, POINTS)),
-            np.zeros((n_slaves, n_planes)),
-            np.zeros((n_slaves, n_planes)),
+            np.zeros((n_slaves, n_planes, POINTS)),
+            np.zeros((n_slaves, n_planes, POINTS)),
         )
 
     def with_multipliers(self, result: ContactResult) -> ContactState:
@@ -69,8 +71,9 @@ class ContactResult:
         faceted: column 0, the slave node), -1 when not in particle contact.
     body_gap, body_pressure, body_traction, body_coordinate : (n_slaves, POINTS) gap (mm),
         pressure and tangential traction (MPa) and local coordinate xi on the master segment.
-    plane_gap, plane_pressure, plane_traction : (n_slaves, n_planes) the same for the planes
-        (the gap is computed for every pair; pressure and traction are 0 out of contact).
+    plane_gap, plane_pressure, plane_traction : (n_slaves, n_planes, POINTS) the same for the
+        planes, columns as ContactState.plane_multiplier (the gap is computed for every pair
+        within reach, +inf elsewhere; pressure and traction are 0 out of contact).
     max_penetration_fraction : largest penetration / local element size over active contacts.
     penalty_energy : sum over active contacts of w L p^2 / (2 eps_N), N mm per mm thickness
         (the stored penalty energy for lambda = 0).

@@ -197,10 +197,12 @@ class MeshSpec:
     particle mesh counter-clockwise, as a fraction of its boundary node spacing, in [0, 1).
 
     Rotation 0 puts a node of every structured disc mesh at 0, 90, 180 and 270 degrees: in a
-    tetragonal lattice the contacts then start vertex against vertex, and node-to-segment
-    contact engages there in jumps that the rho-P curve shows as steps of up to 50% at the
-    same densities on every mesh (benchmarks/bench_speed_accuracy.py). A turn of a quarter
-    spacing moves the contacts between nodes.
+    tetragonal lattice the contacts then start vertex against vertex, with the nodes of both
+    discs facing each other. Linear elements keep the boundary straight between nodes, so such
+    a contact patch still grows a whole boundary segment at a time, and the rho-P curve shows
+    steps at densities that move with the mesh (also with the smooth contact; measured in
+    benchmarks/bench_speed_accuracy.py). A turn of a quarter spacing puts each node opposite
+    the middle of the neighbour's segment, and the patch grows smoothly.
 
     ``accuracy`` (relative, instead of ``fineness``): the fineness is the cheapest one charted
     within it at this rotation, or at any charted rotation when none is given
@@ -209,10 +211,10 @@ class MeshSpec:
 
     Defaults, applied by the constructor (``MeshSpec(fineness=8)`` and a scene file's
     ``fineness = 8`` give the same mesh), from the charts of :mod:`mpfem.mesh.accuracy`:
-    fineness 20 and rotation 0.25, the cheapest charted setting within 2%; a fineness below 12
-    and no rotation gets rotation 0, because the implicit solver stalls on turned meshes that
-    coarse. A structured fineness whose polygon loses too much of the disc area is refused
-    (gmsh meshes are checked where they are built).
+    fineness 20 and rotation 0.25, the cheapest charted setting within 2%; a fineness below 6
+    and no rotation gets rotation 0 (turned meshes are measured from fineness 6 on). A
+    structured fineness whose polygon loses too much of the disc area is refused (gmsh meshes
+    are checked where they are built).
     """
 
     fineness: float | None = None
