@@ -141,7 +141,7 @@ def spline_weights(xi, corner_a, corner_b, w, dw, ddw):
 
 
 @njit(cache=True)
-def project_on_spline(x, corner_a, corner_b, w):
+def project_on_spline(x, corner_a, corner_b, w, xi_start=np.nan):
     """Closest-point projection of the slave x[0] on the Catmull-Rom curve of segment a -> b.
 
     Parameters
@@ -150,6 +150,9 @@ def project_on_spline(x, corner_a, corner_b, w):
         Points [slave s, p, a, b, q] as :func:`project_on_segment`.
     corner_a, corner_b : whether a, b are corner nodes (see :func:`spline_weights`).
     w : (4,) array of x's dtype, filled with the weights of [p, a, b, q] at the projection.
+    xi_start : where Newton starts (NaN, the default: the projection on the chord). A complex
+        step started from the converged real root needs one iteration: its first-order
+        imaginary part is then exact (the assembly passes the real solution).
 
     Returns
     -------
@@ -167,7 +170,10 @@ def project_on_spline(x, corner_a, corner_b, w):
     ddw = np.empty_like(w)
     dx = x[3, 0] - x[2, 0]
     dy = x[3, 1] - x[2, 1]
-    xi = ((x[0, 0] - x[2, 0]) * dx + (x[0, 1] - x[2, 1]) * dy) / (dx * dx + dy * dy)
+    if np.isnan(xi_start):
+        xi = ((x[0, 0] - x[2, 0]) * dx + (x[0, 1] - x[2, 1]) * dy) / (dx * dx + dy * dy)
+    else:
+        xi = xi_start + 0.0 * dx
     converged = -1
     for _ in range(PROJECTION_ITERATIONS):
         spline_weights(xi, corner_a, corner_b, w, dw, ddw)

@@ -55,7 +55,7 @@ DATA_STIFFNESS, DATA_LENGTH, DATA_WEIGHT, DATA_MULTIPLIER, DATA_TRACTION, DATA_D
 
 
 @njit(cache=True)
-def gauss_point_residual(x, xn, eta, corners, data, friction, force):
+def gauss_point_residual(x, xn, eta, corners, data, friction, force, xi_start=np.nan):
     """Force (8, 2) of one slave Gauss point against one master segment; returns
     (xi, g, p, t_T).
 
@@ -63,7 +63,8 @@ def gauss_point_residual(x, xn, eta, corners, data, friction, force):
     slave segment a_s -> b_s with its neighbours, then the master segment a -> b with its.
     xn : (8, 2) the same at t_n (float64). eta : the point's coordinate on the slave segment.
     corners : (4,) corner flags of a_s, b_s, a, b. data : [eps_N, J, w, lambda, t_T,n, dt].
-    friction : packed friction law.
+    friction : packed friction law. xi_start : start of the projection's Newton iteration
+    (:func:`mpfem.contact.geometry.project_on_spline`).
     """
     ws = np.empty(4)
     dws = np.empty(4)
@@ -76,7 +77,7 @@ def gauss_point_residual(x, xn, eta, corners, data, friction, force):
         y[r + 1, 0] = x[r + 4, 0]
         y[r + 1, 1] = x[r + 4, 1]
     wm = np.empty(4, dtype=x.dtype)
-    xi, gap, nx, ny = project_on_spline(y, corners[2], corners[3], wm)
+    xi, gap, nx, ny = project_on_spline(y, corners[2], corners[3], wm, xi_start)
     pressure = normal_pressure(gap, data[DATA_MULTIPLIER], data[DATA_STIFFNESS])
     tx = -ny
     ty = nx
@@ -233,8 +234,9 @@ def gauss_segment_kernel(
                         xc[r, 0] = x[r, 0]
                         xc[r, 1] = x[r, 1]
                     xc[column // 2, column % 2] += 1j * COMPLEX_STEP
+                    # started from the real root: one Newton iteration gives the derivative
                     gauss_point_residual(
-                        xc, xn, points[g], corners, data, particle_friction, force_c
+                        xc, xn, points[g], corners, data, particle_friction, force_c, xi
                     )
                     for row in range(16):
                         work[row, column] = -force_c[row // 2, row % 2].imag / COMPLEX_STEP
