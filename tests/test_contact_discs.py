@@ -84,17 +84,19 @@ def test_two_pass_response_is_mirror_symmetric():
     """Grips squeezed by 0.04 mm each: nodal displacements mirror about the contact line,
     u_x(image) = -u_x, u_y(image) = u_y, to 1e-8 of the largest displacement (Newton converged
     to a relative residual 1e-8; the two passes are mirror images up to round-off), and both
-    sides carry the same contact force. Penetration: p / (factor E*_pair) of the local element
-    size (the penalty law, to 1e-9), the same on both sides (two-pass, to 1e-8), and below 5% of
-    the element size at this load (measured 2.0%: peak pressure ~ 0.2 E*_pair)."""
+    sides carry the same contact force and the same number of active slave Gauss points.
+    Penetration: p / (factor E*_pair) of the local element size (the penalty law, to 1e-9), the
+    same on both sides (two-pass, to 1e-8), and below 5% of the element size at this load
+    (measured 2.1%: peak pressure 0.21 E*_pair, the 2D Hertz peak 2 F / (pi a) = 0.22 E*_pair
+    for F = 20.5 N/mm, R_eff = 0.25 mm)."""
     mesh, left, right = disc_pair()
     u, result, boundary, _ = press(mesh, left, right, 0.04, ContactSettings())
     image = mirror_map(mesh)
     scale = np.abs(u).max()
     np.testing.assert_allclose(u[image, 0], -u[:, 0], atol=1e-8 * scale)
     np.testing.assert_allclose(u[image, 1], u[:, 1], atol=1e-8 * scale)
-    active = result.body_pressure > 0
-    slaves_body = boundary.segment_body[active]
+    active = result.body_pressure > 0  # (n_slaves, POINTS): every slave Gauss point
+    slaves_body = np.broadcast_to(boundary.segment_body[:, None], active.shape)[active]
     assert np.count_nonzero(slaves_body == 0) == np.count_nonzero(slaves_body == 1) >= 3
     on_left = result.force[mesh.node_body == 0, 0].sum()
     on_right = result.force[mesh.node_body == 1, 0].sum()
@@ -110,10 +112,17 @@ def test_two_pass_response_is_mirror_symmetric():
 
 def test_augmented_lagrangian_bounds_penetration():
     """Uzawa updates of the last increment bring the largest penetration below 1e-4 of the
-    element size (the law's tolerance) within its 20 updates; the contact force changes by less
-    than 2% from the penalty solution (penetration 2% of a 0.1 mm element, 2e-3 mm, is 5% of
-    the 0.04 mm approach of each grip, spread over the disc's compliance, of which the contact
-    zone is a small part).
+    element size (the law's tolerance) within its 20 updates, and the contact force rises by
+    what removing the penalty's compliance predicts. The penalty is a spring in series with the
+    discs: of the grips' approach D = 0.08 mm the penalty solution spends delta (its largest
+    penetration, at the centre of the contact) in the penalty, the discs see D - delta. Once
+    Uzawa removes delta the discs see D (less the 1e-4 h tolerance, 0.5% of delta), so the force
+    rises by (D / (D - delta))^k - 1 with k = dln F / dln D >= 1: k = 1 for a linear body, and
+    the 2D Hertz log term makes F super-linear, k <= 1 / (1 - 1 / (2 ln(4 R / a) - 1)) = 1.26
+    at a = 0.11 mm, R = 0.5 mm (the bound where all the compliance were the contact's). Hence
+    the ratio of the measured rise to delta / (D - delta) lies in [0.99, 1.26] (measured 1.02,
+    delta = 2.0e-3 mm, rise 2.7%); a wrong pressure update, or a force that does not follow
+    the penetration, falls outside.
     """
     mesh, left, right = disc_pair()
     normal = AugmentedLagrangianNormal(penetration_tolerance=1e-4)
@@ -127,7 +136,10 @@ def test_augmented_lagrangian_bounds_penetration():
     assert 1 <= updates <= 20
     before = penalty.force[mesh.node_body == 0, 0].sum()
     after = result.force[mesh.node_body == 0, 0].sum()
-    assert abs(after / before - 1) < 0.02
+    delta = -penalty.body_gap[penalty.body_pressure > 0].min()
+    approach = 2 * 0.04
+    ratio = (after / before - 1) / (delta / (approach - delta))
+    assert 0.99 <= ratio <= 1.26
     # a tolerance out of reach: the runs accept the last solution after max_updates updates
     stuck, _, updates = augmented_lagrangian(solve, penalty.state_n, 1e-12, 1)
     assert updates == 1 and stuck.max_penetration_fraction > 1e-12

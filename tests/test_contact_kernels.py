@@ -31,6 +31,7 @@ from mpfem.contact import (
 from mpfem.contact.assemble import node_plane_residual, node_segment_residual
 from mpfem.contact.friction import tangential_traction
 from mpfem.contact.geometry import project_on_segment
+from mpfem.contact.smooth import POINTS
 from mpfem.material import LinearHardening
 from mpfem.mesh import mesh_packing
 from packings import lattice
@@ -105,9 +106,10 @@ def compressed_lattice(n, seed):
 
 
 def test_search_matches_brute_force():
-    """Cell-grid pairs = all overlapping box pairs; narrow phase = brute force over every slave
-    and every segment of every other body (same master, same gap to 1e-12) on a compressed
-    16-disc lattice."""
+    """Cell-grid pairs = all overlapping box pairs; faceted narrow phase (node-to-segment, the
+    slave node in column 0 of the (n_slaves, POINTS) result, the other columns unused) = brute
+    force over every slave and every segment of every other body (same master, same gap to
+    1e-12) on a compressed 16-disc lattice."""
     mesh, boundary, nodes = compressed_lattice(16, 2)
     boxes = body_boxes(boundary, nodes, 0.05)
     found = candidate_pairs(boxes)
@@ -118,8 +120,12 @@ def test_search_matches_brute_force():
     found = candidate_pairs(random_boxes)
     np.testing.assert_array_equal(found[np.lexsort(found.T[::-1])], pairs_twin(random_boxes))
     lengths = tributary_lengths(boundary, mesh.nodes)
-    settings = ContactSettings(normal=PenaltyNormal(stiffness=1e4))
-    master, gap, _ = find_masters(boundary, nodes, lengths, np.zeros(len(lengths)), settings)
+    settings = ContactSettings(normal=PenaltyNormal(stiffness=1e4), surface="faceted")
+    multiplier = np.zeros((len(lengths), POINTS))
+    master, gap, _ = find_masters(boundary, nodes, lengths, multiplier, settings)
+    assert master.shape == (boundary.n_segments, POINTS)
+    assert np.all(master[:, 1:] == -1) and np.all(gap[:, 1:] == np.inf)
+    master, gap = master[:, 0], gap[:, 0]
     master_t, gap_t = narrow_twin(boundary, nodes, settings.depth_limit)
     assert np.count_nonzero(master >= 0) >= 24
     np.testing.assert_array_equal(master, master_t)
