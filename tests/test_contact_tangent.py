@@ -55,18 +55,22 @@ def finite_difference_check(boundary, x, x_n, planes, settings, state):
     return result, worst / np.abs(k).max()
 
 
+@pytest.mark.parametrize("surface", ["smooth", "faceted"])
 @pytest.mark.parametrize(
     "friction",
     [Frictionless(), ArctanCoulomb(0.3, sliding_velocity=0.05), PenaltyCoulomb(0.3)],
     ids=["frictionless", "arctan", "penalty-slip"],
 )
-def test_tangent_matches_finite_differences(friction):
-    """Node-to-segment (two-pass, smoothed normals) and node-to-plane contacts with friction:
-    the complex-step tangent equals central differences (step 1e-7 mm) to 1e-6 of its largest
-    entry. Central differences carry an O(step^2 f''') truncation (~1e-9 relative here) and a
-    round-off 1e-16 |f| / step (~1e-9), so 1e-6 leaves margin only for a wrong linearisation."""
+def test_tangent_matches_finite_differences(friction, surface):
+    """Body-body contact (two-pass; smooth: Gauss points on the slave's Catmull-Rom curve
+    against the master's, the default; faceted: node-to-segment with averaged normals) and
+    node-to-plane contacts with friction, through contact_forces: the complex-step tangent
+    (stiffness_matrix) equals central differences of the force (step 1e-7 mm) to 1e-6 of its
+    largest entry. Central differences carry an O(step^2 f''') truncation (~1e-9 relative
+    here) and a round-off 1e-16 |f| / step (~1e-9), so 1e-6 leaves margin only for a wrong
+    linearisation."""
     boundary, x, x_n, planes = pressed_pair(slide=0.01)
-    settings = ContactSettings(particle_friction=friction, plane_friction=friction)
+    settings = ContactSettings(particle_friction=friction, plane_friction=friction, surface=surface)
     state = ContactState.initial(boundary.n_segments, len(planes))
     result, error = finite_difference_check(boundary, x, x_n, planes, settings, state)
     assert np.count_nonzero(result.body_master >= 0) >= 4
@@ -81,8 +85,9 @@ def test_tangent_matches_finite_differences(friction):
 
 
 def test_tangent_penalty_stick():
-    """Penalty friction on the stick branch (slip 1e-6 mm, |t_T| < mu p at every contact):
-    complex-step tangent against central differences to 1e-6 (as above)."""
+    """Penalty friction on the stick branch (slip 1e-6 mm, |t_T| < mu p at every contact;
+    default smooth body contact): complex-step tangent against central differences to 1e-6 (as
+    above)."""
     boundary, x, x_n, planes = pressed_pair(slide=1e-6)
     friction = PenaltyCoulomb(0.3)
     settings = ContactSettings(particle_friction=friction, plane_friction=friction)
