@@ -168,3 +168,68 @@ def single_body_boundary(n_nodes, loop, modulus):
         np.array([0, n]),
         np.array([modulus]),
     )
+
+
+def catmull_rom_twin(points, xi):
+    """Point and tangent of the uniform Catmull-Rom cubic through [p, a, b, q] (4, 2) at xi,
+    from its Hermite form (end tangents (b - p) / 2 and (q - a) / 2; no corners)."""
+    p, a, b, q = points
+    h = (2 * xi**3 - 3 * xi**2 + 1, xi**3 - 2 * xi**2 + xi, -2 * xi**3 + 3 * xi**2, xi**3 - xi**2)
+    dh = (6 * xi**2 - 6 * xi, 3 * xi**2 - 4 * xi + 1, -6 * xi**2 + 6 * xi, 3 * xi**2 - 2 * xi)
+    ta, tb = 0.5 * (b - p), 0.5 * (q - a)
+    return (
+        h[0] * a + h[1] * ta + h[2] * b + h[3] * tb,
+        dh[0] * a + dh[1] * ta + dh[2] * b + dh[3] * tb,
+    )
+
+
+def spline_project_twin(y, points):
+    """(xi, gap) of the closest point to y on the Catmull-Rom curve of [p, a, b, q] over
+    xi in [-0.5, 1.5]: sign changes of (y - c) . c' on a grid, refined by bisection, keeping the
+    minima of the distance (the function falls through zero) and the nearest of them."""
+
+    def condition(xi):
+        c, t = catmull_rom_twin(points, xi)
+        return (y - c) @ t
+
+    grid = np.linspace(-0.5, 1.5, 41)
+    values = np.array([condition(xi) for xi in grid])
+    best = (np.nan, np.inf, np.nan)
+    for k in np.flatnonzero((values[:-1] > 0) & (values[1:] <= 0)):
+        lo, hi = grid[k], grid[k + 1]
+        for _ in range(60):
+            mid = 0.5 * (lo + hi)
+            lo, hi = (mid, hi) if condition(mid) > 0 else (lo, mid)
+        xi = 0.5 * (lo + hi)
+        c, t = catmull_rom_twin(points, xi)
+        distance = np.linalg.norm(y - c)
+        if distance < best[1]:
+            normal = np.array([t[1], -t[0]]) / np.linalg.norm(t)
+            best = (xi, distance, float((y - c) @ normal))
+    return best[0], best[2]
+
+
+def smooth_narrow_twin(boundary, nodes, points, depth_limit):
+    """Brute-force master segment (n_segments, len(points)) and gap of every slave Gauss point
+    of a surface without corners: any segment of any other body near it, 0 <= xi <= 1, gap
+    between -depth_limit master lengths and 0, the smallest gap."""
+    seg = boundary.segments
+    previous, following = boundary.segment_previous, boundary.segment_next
+
+    def local(m):
+        return nodes[[seg[previous[m], 0], seg[m, 0], seg[m, 1], seg[following[m], 1]]]
+
+    master = np.full((boundary.n_segments, len(points)), -1)
+    best = np.full((boundary.n_segments, len(points)), np.inf)
+    midpoints = 0.5 * (nodes[seg[:, 0]] + nodes[seg[:, 1]])
+    lengths = np.linalg.norm(nodes[seg[:, 1]] - nodes[seg[:, 0]], axis=1)
+    for i in range(boundary.n_segments):
+        for g, eta in enumerate(points):
+            y, _ = catmull_rom_twin(local(i), eta)
+            near = np.linalg.norm(midpoints - y, axis=1) <= 2.0 * lengths
+            other = boundary.segment_body != boundary.segment_body[i]
+            for m in np.flatnonzero(near & other):
+                xi, gap = spline_project_twin(y, local(m))
+                if 0 <= xi <= 1 and -depth_limit * lengths[m] <= gap < min(best[i, g], 0.0):
+                    master[i, g], best[i, g] = m, gap
+    return master, best

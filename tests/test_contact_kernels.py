@@ -8,6 +8,7 @@ from contact_twin import (
     plane_residual_twin,
     project_twin,
     segment_residual_twin,
+    smooth_narrow_twin,
     traction_twin,
 )
 
@@ -28,10 +29,10 @@ from mpfem.contact import (
     find_masters,
     tributary_lengths,
 )
-from mpfem.contact.assemble import node_plane_residual, node_segment_residual
+from mpfem.contact.assemble import node_plane_residual, node_segment_residual, segment_lengths
 from mpfem.contact.friction import tangential_traction
 from mpfem.contact.geometry import project_on_segment
-from mpfem.contact.smooth import POINTS
+from mpfem.contact.smooth import GAUSS_POINTS, POINTS
 from mpfem.material import LinearHardening
 from mpfem.mesh import mesh_packing
 from packings import lattice
@@ -127,6 +128,26 @@ def test_search_matches_brute_force():
     assert np.all(master[:, 1:] == -1) and np.all(gap[:, 1:] == np.inf)
     master, gap = master[:, 0], gap[:, 0]
     master_t, gap_t = narrow_twin(boundary, nodes, settings.depth_limit)
+    assert np.count_nonzero(master >= 0) >= 24
+    np.testing.assert_array_equal(master, master_t)
+    np.testing.assert_allclose(gap[master >= 0], gap_t[master >= 0], atol=1e-12)
+
+
+def test_smooth_search_matches_brute_force():
+    """Smooth narrow phase (the default surface): for every slave Gauss point on the
+    Catmull-Rom curve of a compressed 4-disc lattice, the master segment and the gap equal a
+    brute force over every segment of every other body, projecting by bisection on the
+    closest-point condition (y - c(xi)) . c'(xi) = 0 of the Hermite-form curve
+    (contact_twin.smooth_narrow_twin, independent of the kernels' Newton iteration). Gap to
+    1e-12 mm: at the closest point the gap is stationary in xi, so the twin's bisection (60
+    halvings of a 0.05 grid cell) leaves round-off only (measured 4e-16)."""
+    mesh, boundary, nodes = compressed_lattice(4, 2)
+    assert not boundary.corner.any()  # the twin's curve has no corners
+    lengths = segment_lengths(boundary, mesh.nodes)
+    settings = ContactSettings(normal=PenaltyNormal(stiffness=1e4))
+    multiplier = np.zeros((len(lengths), POINTS))
+    master, gap, _ = find_masters(boundary, nodes, lengths, multiplier, settings)
+    master_t, gap_t = smooth_narrow_twin(boundary, nodes, GAUSS_POINTS, settings.depth_limit)
     assert np.count_nonzero(master >= 0) >= 24
     np.testing.assert_array_equal(master, master_t)
     np.testing.assert_allclose(gap[master >= 0], gap_t[master >= 0], atol=1e-12)
