@@ -4,6 +4,7 @@ work-conjugate friction, the area inside the curves and the corner flags."""
 
 import numpy as np
 import pytest
+from contact_twin import catmull_rom_twin
 
 from mpfem.contact import (
     ArctanCoulomb,
@@ -49,36 +50,17 @@ def loop_surface(n):
     )
 
 
-def catmull_rom(points, xi):
-    """Point and tangent of the uniform Catmull-Rom cubic through points [p, a, b, q] at xi,
-    written from its Hermite form (an independent twin of spline_weights without corners)."""
-    p, a, b, q = points
-    h00, h10, h01, h11 = (
-        2 * xi**3 - 3 * xi**2 + 1,
-        xi**3 - 2 * xi**2 + xi,
-        -2 * xi**3 + 3 * xi**2,
-        xi**3 - xi**2,
-    )
-    ta, tb = 0.5 * (b - p), 0.5 * (q - a)
-    d00, d10, d01, d11 = (
-        6 * xi**2 - 6 * xi,
-        3 * xi**2 - 4 * xi + 1,
-        -6 * xi**2 + 6 * xi,
-        3 * xi**2 - 2 * xi,
-    )
-    return h00 * a + h10 * ta + h01 * b + h11 * tb, d00 * a + d10 * ta + d01 * b + d11 * tb
-
-
 def test_spline_weights_are_catmull_rom():
-    """spline_weights = the Hermite form of the uniform Catmull-Rom cubic (independent twin) to
-    1e-14, with its first derivative; a partition of unity (sum w = 1, sum w' = 0) to 1e-15;
-    with corner flags the end tangent is the chord (c'(0) = b - a at a corner a)."""
+    """spline_weights = the Hermite form of the uniform Catmull-Rom cubic
+    (contact_twin.catmull_rom_twin) to 1e-14, with its first derivative; a partition of unity
+    (sum w = 1, sum w' = 0) to 1e-15; with corner flags the end tangent is the chord
+    (c'(0) = b - a at a corner a)."""
     rng = np.random.default_rng(0)
     points = rng.standard_normal((4, 2))
     w, dw, ddw = np.empty(4), np.empty(4), np.empty(4)
     for xi in np.linspace(0.0, 1.0, 11):
         spline_weights(xi, False, False, w, dw, ddw)
-        c, t = catmull_rom(points, xi)
+        c, t = catmull_rom_twin(points, xi)
         np.testing.assert_allclose(w @ points, c, atol=1e-14)
         np.testing.assert_allclose(dw @ points, t, atol=1e-14)
         assert abs(w.sum() - 1) < 1e-15 and abs(dw.sum()) < 1e-15 and abs(ddw.sum()) < 1e-14
@@ -286,7 +268,8 @@ def test_smooth_friction_is_work_conjugate():
     """Random motions of the 8 nodes of one Gauss point (offsets 1e-4 .. 3e-2 mm, a tenth of a
     segment) with the arctan law: the friction part of the node forces does the work
     w J t_T dg_T over the step, dg_T = t . (sum W_k dy_k - sum w_k(xi) dx_k) the slip the law
-    sees (recomputed here from the Hermite twin of the curve, to 1e-10 relative), and
+    sees (recomputed here from the Hermite form of the curve, contact_twin.catmull_rom_twin,
+    to 1e-10 relative), and
     t_T = -mu p (2/pi) arctan(dg_T / (dt v_c)) opposes it, so the dissipation, minus that
     work, is >= 0 for every sample (none may fail: it is an identity of the kernel, not a
     statistical property). The faceted counterpart is the next test."""
@@ -306,9 +289,9 @@ def test_smooth_friction_is_work_conjugate():
         if not (0.0 <= xi <= 1.0 and pressure > 0.0):
             continue
         checked += 1
-        slave_motion, _ = catmull_rom(x[:4] - xn[:4], eta)
-        master_motion, _ = catmull_rom(x[4:] - xn[4:], xi)
-        _, tangent = catmull_rom(x[4:], xi)
+        slave_motion, _ = catmull_rom_twin(x[:4] - xn[:4], eta)
+        master_motion, _ = catmull_rom_twin(x[4:] - xn[4:], xi)
+        _, tangent = catmull_rom_twin(x[4:], xi)
         slip = (tangent / np.linalg.norm(tangent)) @ (slave_motion - master_motion)
         law = -0.3 * pressure * (2 / np.pi) * np.arctan(slip / (DT * 1e-3))
         assert abs(traction - law) <= 1e-10 * abs(law)
