@@ -11,6 +11,7 @@ from mpfem.contact import (
     Frictionless,
     PenaltyCoulomb,
     segment_surface,
+    smooth,
 )
 from mpfem.contact.assemble import node_segment_residual
 from mpfem.contact.boundary import body_areas, boundary_corners
@@ -419,3 +420,99 @@ def test_corner_flags_keep_a_cut_straight():
         errors.append(body_areas(surface, nodes)[0] - 0.5 * np.pi)
     orders = np.log2(np.array(errors[:-1]) / errors[1:])
     assert np.all(np.abs(orders - 3.0) < 0.2), orders
+
+
+# the Gauss-point contact against rigid planes (2D), where this tree has it
+gauss_plane_residual = getattr(smooth, "gauss_plane_residual", None)
+needs_plane_kernel = pytest.mark.skipif(
+    gauss_plane_residual is None, reason="mpfem.contact.smooth has no gauss_plane_residual"
+)
+FLOOR = np.array([0.0, 0.0, 0.0, 1.0])  # the plane y = 0, normal +y
+
+
+def floor_arc(rng, overlap=0.01, jitter=1e-3, spacing=0.2):
+    """Nodes [p_s, a_s, b_s, q_s] (4, 2) of a slave segment at the bottom of a disc of radius
+    1 mm centred at (0, 1 - overlap), counter-clockwise, jittered by ``jitter`` mm."""
+    angles = 1.5 * np.pi + spacing * np.array([-1.5, -0.5, 0.5, 1.5])
+    arc = np.column_stack([np.cos(angles), 1 - overlap + np.sin(angles)])
+    return arc + jitter * rng.standard_normal((4, 2))
+
+
+def plane_residual(x, xn, eta, friction, data):
+    """Force (4, 2) of one Gauss point on the floor and (g, p, t_T)."""
+    force = np.empty((4, 2), dtype=x.dtype)
+    info = gauss_plane_residual(x, xn, eta, NO_CORNERS, FLOOR, data, friction.pack(), force)
+    return force, info
+
+
+@needs_plane_kernel
+@pytest.mark.parametrize(
+    ("law", "slide"),
+    [("none", 0.01), ("arctan", 2e-4), ("arctan", 0.01), ("penalty", 1e-6), ("penalty", 0.01)],
+    ids=["frictionless", "arctan-creep", "arctan-sliding", "penalty-stick", "penalty-slip"],
+)
+def test_gauss_plane_tangent_matches_finite_differences(law, slide):
+    """gauss_plane_residual: complex-step derivative against central differences (step 1e-7 mm)
+    to 1e-6 of its largest entry, every 8 x 8 entry, eta = 0.2 and 0.7, the laws and branches
+    of the body-body test above (same error budget: ~1e-9 truncation and round-off). The gap
+    is the plane distance of the Gauss point on the Hermite-form curve (to 1e-14 mm)."""
+    rng = np.random.default_rng(7)
+    friction = FRICTIONS[law]
+    x = floor_arc(rng)
+    xn = x.copy()
+    xn[:, 0] -= slide
+    data = point_data()
+    step = 1e-7
+    for eta in (0.2, 0.7):
+        _, (gap, pressure, traction) = plane_residual(x, xn, eta, friction, data)
+        point, _ = catmull_rom_twin(x, eta)
+        assert abs(gap - point[1]) < 1e-14 and pressure > 0.0
+        if law == "penalty":
+            assert (abs(traction) < 0.3 * pressure) == (slide < 1e-3)
+        exact = np.empty((8, 8))
+        numeric = np.empty((8, 8))
+        for column in range(8):
+            xc = x.astype(np.complex128)
+            xc[column // 2, column % 2] += 1e-30j
+            exact[:, column] = -plane_residual(xc, xn, eta, friction, data)[0].imag.ravel() / 1e-30
+            plus, minus = x.copy(), x.copy()
+            plus[column // 2, column % 2] += step
+            minus[column // 2, column % 2] -= step
+            difference = (
+                plane_residual(plus, xn, eta, friction, data)[0]
+                - plane_residual(minus, xn, eta, friction, data)[0]
+            )
+            numeric[:, column] = -difference.ravel() / (2 * step)
+        assert np.abs(exact - numeric).max() < 1e-6 * np.abs(exact).max()
+
+
+@needs_plane_kernel
+def test_gauss_plane_friction_is_work_conjugate():
+    """Random motions of the 4 slave nodes (1e-4 .. 3e-2 mm) against the floor with the arctan
+    law: the friction part of the node forces does the work w J t_T dg_T, dg_T = t . sum W_k
+    dy_k (the plane does not move), to 1e-10 relative, t_T follows the law to 1e-10, and the
+    work is <= 0 in every sample (the identity of the body-body test above); the forces sum to
+    w J (p n + t_T t) (what the plane's reaction takes back, to 1e-13)."""
+    rng = np.random.default_rng(8)
+    arctan = ArctanCoulomb(0.3, sliding_velocity=1e-3)
+    data = point_data()
+    checked = 0
+    for _ in range(2000):
+        x = floor_arc(rng, overlap=0.02)
+        xn = random_motion(rng, x)
+        eta = rng.uniform()
+        with_friction, (_, pressure, traction) = plane_residual(x, xn, eta, arctan, data)
+        frictionless, _ = plane_residual(x, xn, eta, Frictionless(), data)
+        if not pressure > 0.0:
+            continue
+        checked += 1
+        motion, _ = catmull_rom_twin(x - xn, eta)
+        slip = -motion[0]  # t = (-n_y, n_x) = (-1, 0) for n = (0, 1)
+        law = -0.3 * pressure * (2 / np.pi) * np.arctan(slip / (DT * 1e-3))
+        assert abs(traction - law) <= 1e-10 * abs(law)
+        work = np.sum((with_friction - frictionless) * (x - xn))
+        assert abs(work - data[2] * data[1] * traction * slip) <= 1e-10 * abs(work) + 1e-18
+        assert work <= 0.0
+        total = data[2] * data[1] * np.array([-traction, pressure])
+        np.testing.assert_allclose(with_friction.sum(axis=0), total, atol=1e-13 * abs(total).max())
+    assert checked > 1500
