@@ -8,6 +8,7 @@ force over all boxes and all slave / segment combinations.
 import numpy as np
 
 from mpfem.contact import segment_surface
+from mpfem.contact.boundary import boundary_corners
 
 
 def unit(v):
@@ -154,19 +155,23 @@ def sector_mesh(radius, inner, half_angle, h_min, growth):
     return nodes, elements, loop, index[:, -1]
 
 
-def single_body_boundary(n_nodes, loop, modulus):
-    """Contact surface (segments) of one body with the closed CCW loop of node ids."""
+def single_body_boundary(nodes, loop, modulus):
+    """Contact surface (segments) of one body with the closed CCW loop of node ids, nodes
+    (n_nodes, 2) in mm; its corners (turns above CORNER_ANGLE, as contact_boundary marks them
+    on meshes) keep the smooth contact curve sharp, so a block's straight bottom stays straight
+    up to its corners."""
     segments = np.stack([loop, np.roll(loop, -1)], axis=1)
     n = len(loop)
     index = np.arange(n)
     return segment_surface(
-        n_nodes,
+        len(nodes),
         segments,
         (index - 1) % n,
         (index + 1) % n,
         np.zeros(n, dtype=np.int64),
         np.array([0, n]),
         np.array([modulus]),
+        corner=boundary_corners(np.asarray(nodes, dtype=float), segments, (index - 1) % n),
     )
 
 

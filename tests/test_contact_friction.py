@@ -31,7 +31,7 @@ def block_problem(friction):
     nodes, elements = block_mesh(8, 4, 1.0, 0.5)
     index = np.arange(len(nodes)).reshape(5, 9)
     loop = np.concatenate([index[0, :], index[1:, -1], index[-1, -2::-1], index[-2:0:-1, 0]])
-    boundary = single_body_boundary(len(nodes), loop, E / (1 - NU**2))
+    boundary = single_body_boundary(nodes, loop, E / (1 - NU**2))
     params = np.tile(LAW.pack(), (len(elements), 1))
     pattern = sparsity_pattern(elements, len(nodes))
     material = QuadState.initial(len(elements))
@@ -89,7 +89,9 @@ def test_arctan_creep_rate_below_mu_n():
     steady rate, so the sum of the nodal laws is the law itself. N is the measured floor
     reaction. Tolerance 1e-3 relative: the start-up transient (non-uniform slip while the
     elastic shear builds up) decays geometrically: at the 8th increment measured 3.6e-7 (0.5) and
-    5e-13 (0.9); 1e-3
+    5e-13 (0.9) with node-to-plane contact, 3.5e-7 and 1.4e-13 with the floor contact on the
+    slave Gauss points (the block's corners flagged, single_body_boundary: unflagged, the curve
+    rounds them and the transient at 0.5 decays 2x per increment, 2.6e-3 at the 8th); 1e-3
     leaves room while still failing for any other creep law or sign."""
     v_c = 1e-3
     for ratio in (0.5, 0.9):

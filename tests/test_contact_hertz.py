@@ -5,6 +5,7 @@ from contact_twin import sector_mesh, single_body_boundary
 
 from mpfem.assembly import internal_force_and_tangent, sparsity_pattern
 from mpfem.contact import ContactSettings, ContactState, RigidPlane, contact_forces
+from mpfem.contact.smooth import GAUSS_POINTS, slave_point
 from mpfem.element import QuadState
 from mpfem.material import LinearHardening
 from mpfem.solver import newton_solve
@@ -19,7 +20,7 @@ def press_sector(h_min, approach, increments=4):
     resting on the plane y = 0, its inner arc moved down by ``approach`` mm. Returns the
     contact result, the current coordinates and the boundary."""
     nodes, elements, loop, inner = sector_mesh(RADIUS, 0.5 * RADIUS, 1.0, h_min, 1.1)
-    boundary = single_body_boundary(len(nodes), loop, E / (1 - NU**2))
+    boundary = single_body_boundary(nodes, loop, E / (1 - NU**2))
     params = np.tile(LAW.pack(), (len(elements), 1))
     pattern = sparsity_pattern(elements, len(nodes))
     planes = [RigidPlane("floor", (0.0, 0.0), (0.0, 1.0))]
@@ -47,10 +48,30 @@ def press_sector(h_min, approach, increments=4):
     return solution.auxiliary, nodes + u.reshape(-1, 2), boundary
 
 
+def pressure_samples(result, x, boundary):
+    """x coordinates (mm) and floor pressures (MPa) of the contact's sample points: the slave
+    nodes (node-to-plane contact, plane_pressure (n_slaves, n_planes)) or the slave Gauss points
+    on the boundary curve (plane_pressure (n_slaves, n_planes, POINTS))."""
+    pressure = result.plane_pressure[:, 0]
+    if pressure.ndim == 1:
+        return x[boundary.slave_nodes, 0], pressure
+    position = np.array(
+        [
+            slave_point(
+                x, boundary.segments, boundary.segment_previous, boundary.segment_next,
+                boundary.corner, i, eta,
+            )[0]
+            for i in range(boundary.n_segments)
+            for eta in GAUSS_POINTS
+        ]
+    )  # fmt: skip
+    return position, pressure.ravel()
+
+
 def fitted_half_width(x, pressure):
     """Half-width of the Hertz ellipse p^2 = p0^2 (1 - (x - x0)^2 / a^2) fitted by least
-    squares to the nodal pressures above 20% of the peak (the edge nodes carry the penalty's
-    smearing); returns (a, p0)."""
+    squares to the sampled pressures above 20% of the peak (the edge samples carry the
+    penalty's smearing); returns (a, p0)."""
     mask = pressure > 0.2 * pressure.max()
     c2, c1, c0 = np.polyfit(x[mask], pressure[mask] ** 2, 2)
     peak2 = c0 - c1 * c1 / (4 * c2)
@@ -69,9 +90,9 @@ def test_hertz_half_width():
     assert force > 0.0
     e_star = E / (1 - NU**2)
     a_hertz = np.sqrt(4 * force * RADIUS / (np.pi * e_star))
-    pressure = result.plane_pressure[:, 0]
+    position, pressure = pressure_samples(result, x, boundary)
     assert np.count_nonzero(pressure > 0) >= 15
-    a_fit, peak = fitted_half_width(x[boundary.slave_nodes, 0], pressure)
+    a_fit, peak = fitted_half_width(position, pressure)
     assert abs(a_fit / a_hertz - 1) < 0.05
     # the peak pressure of the same ellipse, p0 = 2 F / (pi a), within the same 5%
     assert abs(peak / (2 * force / (np.pi * a_hertz)) - 1) < 0.05
