@@ -84,7 +84,8 @@ def test_hertz_half_width():
     to 1 um at the contact (~ 20 nodes in contact). The 5% is the issue's figure; what remains
     is the finite-strain and finite-load departure from linear Hertz theory, which scales with
     a / R (measured: -3.3% at a / R = 0.043 and -1.9% at 0.019 with the same mesh; halving the
-    mesh size changes it by < 0.5%), so the test pins the small-load regime."""
+    mesh size changes it by < 0.5%; -2.4% at 0.019 with the floor contact on the slave Gauss
+    points), so the test pins the small-load regime."""
     result, x, boundary = press_sector(h_min=0.001, approach=0.00075)
     force = -result.plane_reactions[0, 1]
     assert force > 0.0
