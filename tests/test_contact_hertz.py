@@ -59,7 +59,7 @@ def pressure_samples(result, x, boundary):
         [
             slave_point(
                 x, boundary.segments, boundary.segment_previous, boundary.segment_next,
-                boundary.corner, i, eta,
+                boundary.phantom, i, eta,
             )[0]
             for i in range(boundary.n_segments)
             for eta in GAUSS_POINTS

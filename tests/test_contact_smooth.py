@@ -58,25 +58,26 @@ def test_spline_weights_are_catmull_rom():
     (c'(0) = b - a at a corner a)."""
     rng = np.random.default_rng(0)
     points = rng.standard_normal((4, 2))
-    w, dw, ddw = np.empty(4), np.empty(4), np.empty(4)
+    w, dw, ddw = np.empty((4, 2)), np.empty((4, 2)), np.empty((4, 2))
     for xi in np.linspace(0.0, 1.0, 11):
         spline_weights(xi, False, False, w, dw, ddw)
         c, t = catmull_rom_twin(points, xi)
-        np.testing.assert_allclose(w @ points, c, atol=1e-14)
-        np.testing.assert_allclose(dw @ points, t, atol=1e-14)
-        assert abs(w.sum() - 1) < 1e-15 and abs(dw.sum()) < 1e-15 and abs(ddw.sum()) < 1e-14
+        np.testing.assert_allclose(np.sum(w * points, axis=0), c, atol=1e-14)
+        np.testing.assert_allclose(np.sum(dw * points, axis=0), t, atol=1e-14)
+        assert np.all(abs(w.sum(axis=0) - 1) < 1e-15) and np.all(abs(dw.sum(axis=0)) < 1e-15)
+        assert np.all(abs(ddw.sum(axis=0)) < 1e-14)
     _, a, b, _ = points
     spline_weights(0.0, True, False, w, dw, ddw)
-    np.testing.assert_allclose(dw @ points, b - a, atol=1e-15)
+    np.testing.assert_allclose(np.sum(dw * points, axis=0), b - a, atol=1e-15)
     spline_weights(1.0, False, True, w, dw, ddw)
-    np.testing.assert_allclose(dw @ points, b - a, atol=1e-15)
+    np.testing.assert_allclose(np.sum(dw * points, axis=0), b - a, atol=1e-15)
 
 
 def circle_gap_error(n, rng):
     """Largest |g - (|y| - R)| and |n - y / |y|| over points y within 1% of R = 1 mm of a circle
     polygon of n nodes, each projected on the Catmull-Rom curve of the segment it faces."""
     nodes = circle(n)
-    w = np.empty(4)
+    w = np.empty((4, 2))
     gap_error = normal_error = 0.0
     for k in range(n):
         neighbours = nodes[[(k - 1) % n, k, (k + 1) % n, (k + 2) % n]]
@@ -119,7 +120,7 @@ def test_projection_is_continuous_across_a_node():
     rng = np.random.default_rng(2)
     n = 12
     nodes = circle(n) + 0.05 * rng.standard_normal((n, 2))
-    w = np.empty(4)
+    w = np.empty((4, 2))
     for k in range(n):
         before = nodes[[(k - 2) % n, (k - 1) % n, k, (k + 1) % n]]  # segment k-1 -> k
         after = nodes[[(k - 1) % n, k, (k + 1) % n, (k + 2) % n]]  # segment k -> k+1
@@ -364,7 +365,7 @@ def half_disc(arc, cut):
 
 def spline_points(surface, nodes, corner, segment, xi):
     """Point of the Catmull-Rom curve of ``segment`` at xi with the given corner flags."""
-    w, dw, ddw = np.empty(4), np.empty(4), np.empty(4)
+    w, dw, ddw = np.empty((4, 2)), np.empty((4, 2)), np.empty((4, 2))
     following = surface.segment_next[segment]
     spline_weights(xi, corner[segment], corner[following], w, dw, ddw)
     local = [
@@ -373,7 +374,7 @@ def spline_points(surface, nodes, corner, segment, xi):
         surface.segments[segment, 1],
         surface.segments[following, 1],
     ]
-    return w @ nodes[local]
+    return np.sum(w * nodes[local], axis=0)
 
 
 def test_corner_flags_keep_a_cut_straight():

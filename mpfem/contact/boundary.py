@@ -18,7 +18,14 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from mpfem.contact.geometry import FACET_TYPES, spline_area_kernel
+from mpfem.contact.geometry import (
+    FACET_TYPES,
+    LINEAR_END,
+    MIRROR_X_END,
+    MIRROR_Y_END,
+    SMOOTH_END,
+    spline_area_kernel,
+)
 from mpfem.contact.settings import ContactParameterError
 
 # a boundary node where the boundary turns by more than this (degrees) in the initial mesh is a
@@ -60,6 +67,12 @@ class ContactSurface:
         curve keeps the corner there, :func:`mpfem.contact.geometry.spline_weights`); default
         none. :func:`contact_boundary` marks the nodes where the boundary turns by more than
         CORNER_ANGLE in the initial mesh.
+    phantom : (n_slaves, 2) int
+        2D: how the smooth contact curve of each segment treats its start and end
+        (:data:`mpfem.contact.geometry.SMOOTH_END` etc.): smooth through the neighbour node,
+        or, at a corner, through a phantom point; default LINEAR_END at every corner (the
+        chord's extension), SMOOTH_END elsewhere. :func:`contact_boundary` gives the arc
+        segment at the corner of a half disc on a mirror plane the mirror phantom.
     """
 
     n_nodes: int
@@ -72,6 +85,7 @@ class ContactSurface:
     body_facet_start: np.ndarray
     body_modulus: np.ndarray
     corner: np.ndarray | None = None
+    phantom: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         kind = FACET_TYPES.get(self.facet_type)
@@ -98,6 +112,16 @@ class ContactSurface:
             if corner.shape != self.slave_nodes.shape:
                 raise ContactParameterError("corner must hold one flag per slave node")
             object.__setattr__(self, "corner", corner)
+        if self.facet_type == "segment":
+            if self.phantom is None:
+                ends = np.full((len(self.facets), 2), SMOOTH_END, dtype=np.int64)
+                ends[self.corner, 0] = LINEAR_END
+                ends[self.corner[self.facet_neighbours[:, 1]], 1] = LINEAR_END
+            else:
+                ends = np.ascontiguousarray(self.phantom, dtype=np.int64)
+                if ends.shape != (len(self.facets), 2):
+                    raise ContactParameterError("phantom must hold two end codes per segment")
+            object.__setattr__(self, "phantom", ends)
         # the 2D kernels read the neighbour columns as contiguous arrays
         columns = [np.ascontiguousarray(column) for column in self.facet_neighbours.T]
         object.__setattr__(self, "_neighbour_columns", tuple(columns))
@@ -200,11 +224,44 @@ def contact_boundary(mesh: MultiBodyMesh, laws: Mapping[str, object] | Sequence)
         and np.array_equal(segments[following, 0], segments[:, 1])
     ):
         raise ContactParameterError("boundary segments of a body do not form a closed loop")
+    nodes = np.asarray(mesh.nodes, dtype=float)
+    corner = boundary_corners(nodes, segments, previous)
+    phantom = mirror_phantoms(nodes, segments, previous, corner, mesh.cut_face_nodes())
     return segment_surface(
         mesh.n_nodes, segments, previous, following, body, starts,
-        moduli[np.asarray(mesh.body_material)],
-        corner=boundary_corners(np.asarray(mesh.nodes, dtype=float), segments, previous),
+        moduli[np.asarray(mesh.body_material)], corner=corner, phantom=phantom,
     )  # fmt: skip
+
+
+def mirror_phantoms(
+    nodes: np.ndarray,
+    segments: np.ndarray,
+    segment_previous: np.ndarray,
+    corner: np.ndarray,
+    cut_nodes: np.ndarray,
+) -> np.ndarray:
+    """End treatments (n_segments, 2) of the smooth contact curves: at a corner between a cut
+    face (both nodes in ``cut_nodes``, on a mirror plane) and the body's free boundary, the cut
+    segment keeps the chord (LINEAR_END: the cut stays straight) and the free segment takes the
+    mirror image of its other node across the cut's line (MIRROR_X_END for a cut along y,
+    MIRROR_Y_END along x), so that it follows the whole body's curve; other corners keep the
+    chord on both sides, other ends are smooth. ``nodes`` (n_nodes, 2) in mm."""
+    n = len(segments)
+    ends = np.full((n, 2), SMOOTH_END, dtype=np.int64)
+    on_cut = np.zeros(len(nodes), dtype=bool)
+    on_cut[np.asarray(cut_nodes, dtype=np.int64)] = True
+    cut_segment = on_cut[segments[:, 0]] & on_cut[segments[:, 1]]
+    for i in np.flatnonzero(corner):
+        incoming, outgoing = int(segment_previous[i]), i  # the segments ending and starting here
+        ends[incoming, 1] = ends[outgoing, 0] = LINEAR_END
+        if cut_segment[incoming] == cut_segment[outgoing]:
+            continue
+        cut, free, side = (
+            (outgoing, incoming, 1) if cut_segment[outgoing] else (incoming, outgoing, 0)
+        )
+        dx, dy = np.abs(nodes[segments[cut, 1]] - nodes[segments[cut, 0]])
+        ends[free, side] = MIRROR_X_END if dx < dy else MIRROR_Y_END
+    return ends
 
 
 def boundary_corners(
@@ -228,14 +285,16 @@ def segment_surface(
     body_segment_start: np.ndarray,
     body_modulus: np.ndarray,
     corner: np.ndarray | None = None,
+    phantom: np.ndarray | None = None,
 ) -> ContactSurface:
     """Contact surface (facet type "segment") from 2D boundary loops given as arrays.
 
     segments (n, 2) node pairs counter-clockwise around each body (slave i is segments[i, 0]),
     segment_previous / segment_next (n,) the neighbouring segments on the loop, segment_body
     (n,) the body of each, body_segment_start (n_bodies + 1,) each body's first segment,
-    body_modulus (n_bodies,) E* = E / (1 - nu^2) in MPa and corner (n,) the corner flag of
-    each segment's start node (default none).
+    body_modulus (n_bodies,) E* = E / (1 - nu^2) in MPa, corner (n,) the corner flag of
+    each segment's start node (default none) and phantom (n, 2) the end treatments of the
+    smooth curves (default: the chord at every corner).
     """
     segments = np.asarray(segments, dtype=np.int64)
     body = np.asarray(segment_body, dtype=np.int64)
@@ -252,6 +311,7 @@ def segment_surface(
         body_facet_start=np.asarray(body_segment_start, dtype=np.int64),
         body_modulus=np.asarray(body_modulus, dtype=float),
         corner=corner,
+        phantom=phantom,
     )
 
 
@@ -326,7 +386,7 @@ def body_areas(surface: ContactSurface, nodes: np.ndarray, smooth: bool = True) 
     if smooth:
         shares = np.empty(surface.n_segments)
         spline_area_kernel(
-            nodes, segments, surface.segment_previous, surface.segment_next, surface.corner,
+            nodes, segments, surface.segment_previous, surface.segment_next, surface.phantom,
             shares,
         )  # fmt: skip
     else:

@@ -102,54 +102,90 @@ PROJECTION_TOLERANCE = 1e-12
 PROJECTION_RANGE = 1.0
 
 
-@njit(cache=True)
-def spline_weights(xi, corner_a, corner_b, w, dw, ddw):
-    """Catmull-Rom weights of the master nodes [p, a, b, q] at xi and their first and second
-    derivatives in xi, written into w, dw, ddw (4,).
+# how the Catmull-Rom curve of a segment treats each of its ends (ContactSurface.phantom):
+# through the neighbour node (a smooth boundary), or, at a corner, through a phantom point made
+# from the segment's own nodes: on the chord's extension (the curve keeps the corner, a
+# straight cut stays straight), or the mirror image of the segment's other node across the
+# line x = x_corner (MIRROR_X) or y = y_corner (MIRROR_Y) through the corner: the arc of a half
+# disc on a mirror plane then follows the whole disc's curve exactly
+SMOOTH_END, LINEAR_END, MIRROR_X_END, MIRROR_Y_END = range(4)
 
-    c(xi) = sum_k w_k(xi) x_k is the cubic Hermite curve from a (xi = 0) to b (xi = 1) with the
-    end tangents c'(0) = (x_b - x_p) / 2 and c'(1) = (x_q - x_a) / 2: it passes through every
-    boundary node and its tangent is continuous (C1) where two segments meet. At a corner node
-    (a mesh corner such as where a half disc meets its mirror plane) the curve does not round
-    the corner: a phantom neighbour 2 x_a - x_b replaces x_p (likewise 2 x_b - x_a for x_q), so
-    the end tangent is the chord b - a.
+
+@njit(cache=True)
+def _fold_phantom(code, v, phantom, corner, other):
+    """Fold the weight of the phantom control point (row ``phantom`` of v (4, 2)) into the
+    corner node's and the segment's other node's rows, per component."""
+    if code == SMOOTH_END:
+        return
+    for c in range(2):
+        weight = v[phantom, c]
+        v[phantom, c] = 0.0 * weight
+        reflected = (code == MIRROR_X_END and c == 0) or (code == MIRROR_Y_END and c == 1)
+        if code == LINEAR_END or reflected:
+            v[corner, c] += 2.0 * weight
+            v[other, c] -= weight
+        else:  # the mirror keeps this component of the other node
+            v[other, c] += weight
+
+
+@njit(cache=True)
+def spline_weights(xi, end_a, end_b, w, dw, ddw):
+    """Catmull-Rom weights of the master nodes [p, a, b, q] at xi, per coordinate, and their
+    first and second derivatives in xi, written into w, dw, ddw (4, 2).
+
+    c(xi) = sum_k w_k(xi) x_k (componentwise) is the cubic Hermite curve from a (xi = 0) to b
+    (xi = 1) with the end tangents c'(0) = (x_b - x_p) / 2 and c'(1) = (x_q - x_a) / 2: it
+    passes through every boundary node and its tangent is continuous (C1) where two segments
+    meet. end_a, end_b : the treatment of each end (SMOOTH_END, LINEAR_END, MIRROR_X_END,
+    MIRROR_Y_END; True reads as LINEAR_END): at a corner the phantom replaces x_p (2 x_a - x_b
+    on the chord's extension, or x_b mirrored across the line through a), likewise x_q, and
+    its weight goes to a and b, so the curve depends on the segment's nodes only there.
     """
     x2 = xi * xi
     x3 = x2 * xi
-    w[0] = 0.5 * (-xi + 2.0 * x2 - x3)
-    w[1] = 0.5 * (2.0 - 5.0 * x2 + 3.0 * x3)
-    w[2] = 0.5 * (xi + 4.0 * x2 - 3.0 * x3)
-    w[3] = 0.5 * (-x2 + x3)
-    dw[0] = 0.5 * (-1.0 + 4.0 * xi - 3.0 * x2)
-    dw[1] = 0.5 * (-10.0 * xi + 9.0 * x2)
-    dw[2] = 0.5 * (1.0 + 8.0 * xi - 9.0 * x2)
-    dw[3] = 0.5 * (-2.0 * xi + 3.0 * x2)
-    ddw[0] = 2.0 - 3.0 * xi
-    ddw[1] = -5.0 + 9.0 * xi
-    ddw[2] = 4.0 - 9.0 * xi
-    ddw[3] = -1.0 + 3.0 * xi
-    if corner_a:
-        for v in (w, dw, ddw):
-            v[1] += 2.0 * v[0]
-            v[2] -= v[0]
-            v[0] = 0.0 * v[0]
-    if corner_b:
-        for v in (w, dw, ddw):
-            v[2] += 2.0 * v[3]
-            v[1] -= v[3]
-            v[3] = 0.0 * v[3]
+    for c in range(2):
+        w[0, c] = 0.5 * (-xi + 2.0 * x2 - x3)
+        w[1, c] = 0.5 * (2.0 - 5.0 * x2 + 3.0 * x3)
+        w[2, c] = 0.5 * (xi + 4.0 * x2 - 3.0 * x3)
+        w[3, c] = 0.5 * (-x2 + x3)
+        dw[0, c] = 0.5 * (-1.0 + 4.0 * xi - 3.0 * x2)
+        dw[1, c] = 0.5 * (-10.0 * xi + 9.0 * x2)
+        dw[2, c] = 0.5 * (1.0 + 8.0 * xi - 9.0 * x2)
+        dw[3, c] = 0.5 * (-2.0 * xi + 3.0 * x2)
+        ddw[0, c] = 2.0 - 3.0 * xi
+        ddw[1, c] = -5.0 + 9.0 * xi
+        ddw[2, c] = 4.0 - 9.0 * xi
+        ddw[3, c] = -1.0 + 3.0 * xi
+    code_a = int(end_a)
+    code_b = int(end_b)
+    for v in (w, dw, ddw):
+        _fold_phantom(code_a, v, 0, 1, 2)
+        _fold_phantom(code_b, v, 3, 2, 1)
 
 
 @njit(cache=True)
-def project_on_spline(x, corner_a, corner_b, w, xi_start=np.nan):
+def _curve(x, w, dw, ddw):
+    """Point, tangent and second derivative (c, c', c'') of the curve with weights (4, 2) of
+    the control rows 1-4 of x (5, 2)."""
+    cx = w[0, 0] * x[1, 0] + w[1, 0] * x[2, 0] + w[2, 0] * x[3, 0] + w[3, 0] * x[4, 0]
+    cy = w[0, 1] * x[1, 1] + w[1, 1] * x[2, 1] + w[2, 1] * x[3, 1] + w[3, 1] * x[4, 1]
+    tx = dw[0, 0] * x[1, 0] + dw[1, 0] * x[2, 0] + dw[2, 0] * x[3, 0] + dw[3, 0] * x[4, 0]
+    ty = dw[0, 1] * x[1, 1] + dw[1, 1] * x[2, 1] + dw[2, 1] * x[3, 1] + dw[3, 1] * x[4, 1]
+    kx = ddw[0, 0] * x[1, 0] + ddw[1, 0] * x[2, 0] + ddw[2, 0] * x[3, 0] + ddw[3, 0] * x[4, 0]
+    ky = ddw[0, 1] * x[1, 1] + ddw[1, 1] * x[2, 1] + ddw[2, 1] * x[3, 1] + ddw[3, 1] * x[4, 1]
+    return cx, cy, tx, ty, kx, ky
+
+
+@njit(cache=True)
+def project_on_spline(x, end_a, end_b, w, xi_start=np.nan):
     """Closest-point projection of the slave x[0] on the Catmull-Rom curve of segment a -> b.
 
     Parameters
     ----------
     x : (5, 2) array, float64 or complex128
         Points [slave s, p, a, b, q] as :func:`project_on_segment`.
-    corner_a, corner_b : whether a, b are corner nodes (see :func:`spline_weights`).
-    w : (4,) array of x's dtype, filled with the weights of [p, a, b, q] at the projection.
+    end_a, end_b : the end treatments of the segment (see :func:`spline_weights`).
+    w : (4, 2) array of x's dtype, filled with the weights of [p, a, b, q] at the projection.
     xi_start : where Newton starts (NaN, the default: the projection on the chord). A complex
         step started from the converged real root needs one iteration: its first-order
         imaginary part is then exact (the assembly passes the real solution).
@@ -176,13 +212,8 @@ def project_on_spline(x, corner_a, corner_b, w, xi_start=np.nan):
         xi = xi_start + 0.0 * dx
     converged = -1
     for _ in range(PROJECTION_ITERATIONS):
-        spline_weights(xi, corner_a, corner_b, w, dw, ddw)
-        cx = w[0] * x[1, 0] + w[1] * x[2, 0] + w[2] * x[3, 0] + w[3] * x[4, 0]
-        cy = w[0] * x[1, 1] + w[1] * x[2, 1] + w[2] * x[3, 1] + w[3] * x[4, 1]
-        tx = dw[0] * x[1, 0] + dw[1] * x[2, 0] + dw[2] * x[3, 0] + dw[3] * x[4, 0]
-        ty = dw[0] * x[1, 1] + dw[1] * x[2, 1] + dw[2] * x[3, 1] + dw[3] * x[4, 1]
-        kx = ddw[0] * x[1, 0] + ddw[1] * x[2, 0] + ddw[2] * x[3, 0] + ddw[3] * x[4, 0]
-        ky = ddw[0] * x[1, 1] + ddw[1] * x[2, 1] + ddw[2] * x[3, 1] + ddw[3] * x[4, 1]
+        spline_weights(xi, end_a, end_b, w, dw, ddw)
+        cx, cy, tx, ty, kx, ky = _curve(x, w, dw, ddw)
         rx = x[0, 0] - cx
         ry = x[0, 1] - cy
         f = rx * tx + ry * ty
@@ -200,11 +231,8 @@ def project_on_spline(x, corner_a, corner_b, w, xi_start=np.nan):
             converged = 0
     if converged < 1:
         return np.nan + 0.0 * xi, np.nan + 0.0 * xi, np.nan + 0.0 * xi, np.nan + 0.0 * xi
-    spline_weights(xi, corner_a, corner_b, w, dw, ddw)
-    cx = w[0] * x[1, 0] + w[1] * x[2, 0] + w[2] * x[3, 0] + w[3] * x[4, 0]
-    cy = w[0] * x[1, 1] + w[1] * x[2, 1] + w[2] * x[3, 1] + w[3] * x[4, 1]
-    tx = dw[0] * x[1, 0] + dw[1] * x[2, 0] + dw[2] * x[3, 0] + dw[3] * x[4, 0]
-    ty = dw[0] * x[1, 1] + dw[1] * x[2, 1] + dw[2] * x[3, 1] + dw[3] * x[4, 1]
+    spline_weights(xi, end_a, end_b, w, dw, ddw)
+    cx, cy, tx, ty, _, _ = _curve(x, w, dw, ddw)
     length = np.sqrt(tx * tx + ty * ty)
     nx = ty / length
     ny = -tx / length
@@ -213,37 +241,36 @@ def project_on_spline(x, corner_a, corner_b, w, xi_start=np.nan):
 
 
 @njit(cache=True)
-def spline_area_kernel(nodes, segments, segment_previous, segment_next, corner, areas):
+def spline_area_kernel(nodes, segments, segment_previous, segment_next, phantom, areas):
     """Fill areas (n_segments,) with each segment's share 1/2 int (c x c') dxi (mm^2) of the
     area inside its body's Catmull-Rom curve (Green's theorem; 3-point Gauss quadrature is exact,
     the integrand being a polynomial of degree 5); summed over a closed counter-clockwise loop
-    they give the area the curve encloses. corner : (n_segments,) bool, the corner flag of each
-    segment's start node."""
+    they give the area the curve encloses. phantom : (n_segments, 2) end treatments of each
+    segment (:func:`spline_weights`)."""
     gauss = np.array([0.5 - 0.5 * np.sqrt(0.6), 0.5, 0.5 + 0.5 * np.sqrt(0.6)])
     weight = np.array([5.0 / 18.0, 8.0 / 18.0, 5.0 / 18.0])
-    w = np.empty(4)
-    dw = np.empty(4)
-    ddw = np.empty(4)
+    w = np.empty((4, 2))
+    dw = np.empty((4, 2))
+    ddw = np.empty((4, 2))
     for i in range(segments.shape[0]):
-        m = i
         local = (
-            segments[segment_previous[m], 0],
-            segments[m, 0],
-            segments[m, 1],
-            segments[segment_next[m], 1],
+            segments[segment_previous[i], 0],
+            segments[i, 0],
+            segments[i, 1],
+            segments[segment_next[i], 1],
         )
         total = 0.0
         for g in range(3):
-            spline_weights(gauss[g], corner[m], corner[segment_next[m]], w, dw, ddw)
+            spline_weights(gauss[g], phantom[i, 0], phantom[i, 1], w, dw, ddw)
             cx = 0.0
             cy = 0.0
             tx = 0.0
             ty = 0.0
             for k in range(4):
-                cx += w[k] * nodes[local[k], 0]
-                cy += w[k] * nodes[local[k], 1]
-                tx += dw[k] * nodes[local[k], 0]
-                ty += dw[k] * nodes[local[k], 1]
+                cx += w[k, 0] * nodes[local[k], 0]
+                cy += w[k, 1] * nodes[local[k], 1]
+                tx += dw[k, 0] * nodes[local[k], 0]
+                ty += dw[k, 1] * nodes[local[k], 1]
             total += weight[g] * (cx * ty - cy * tx)
         areas[i] = 0.5 * total
 

@@ -287,7 +287,7 @@ def unchecked_find_masters(
             boundary.segment_previous,
             boundary.segment_next,
             boundary.body_segment_start,
-            boundary.corner,
+            boundary.phantom,
             boundary.body_modulus,
             boxes,
             pairs,

@@ -50,42 +50,49 @@ COMPLEX_STEP = 1e-30
 POINTS = 4
 GAUSS_POINTS = 0.5 + 0.5 * np.polynomial.legendre.leggauss(POINTS)[0]
 GAUSS_WEIGHTS = 0.5 * np.polynomial.legendre.leggauss(POINTS)[1]
+# the narrow phase's filter, in chord lengths: how far a Catmull-Rom segment may stand off its
+# chord and project beyond its ends. On a circle sampled at node angle phi the curve stands off
+# the chord by about phi / 8 of its length (0.16 at phi = 75 degrees, the corner angle of
+# mpfem.contact.boundary); 0.25 leaves room for uneven spacing. A slave point filtered out
+# here is one the brute-force twin of tests/test_contact_kernels.py finds no contact for.
+BULGE = 0.25
 # layout of the data vector of one Gauss point (as DATA_* of mpfem.contact.assemble)
 DATA_STIFFNESS, DATA_LENGTH, DATA_WEIGHT, DATA_MULTIPLIER, DATA_TRACTION, DATA_DT = range(6)
 
 
 @njit(cache=True)
-def gauss_point_residual(x, xn, eta, corners, data, friction, force, xi_start=np.nan):
+def gauss_point_residual(x, xn, eta, ends, data, friction, force, xi_start=np.nan):
     """Force (8, 2) of one slave Gauss point against one master segment; returns
     (xi, g, p, t_T).
 
     x : (8, 2) current points [p_s, a_s, b_s, q_s, p, a, b, q] (float64 or complex128): the
     slave segment a_s -> b_s with its neighbours, then the master segment a -> b with its.
     xn : (8, 2) the same at t_n (float64). eta : the point's coordinate on the slave segment.
-    corners : (4,) corner flags of a_s, b_s, a, b. data : [eps_N, J, w, lambda, t_T,n, dt].
+    ends : (4,) end treatments (:func:`mpfem.contact.geometry.spline_weights`) of a_s, b_s
+    on the slave segment and a, b on the master segment. data : [eps_N, J, w, lambda, t_T,n, dt].
     friction : packed friction law. xi_start : start of the projection's Newton iteration
     (:func:`mpfem.contact.geometry.project_on_spline`).
     """
-    ws = np.empty(4)
-    dws = np.empty(4)
-    ddws = np.empty(4)
-    spline_weights(eta, corners[0], corners[1], ws, dws, ddws)
+    ws = np.empty((4, 2))
+    dws = np.empty((4, 2))
+    ddws = np.empty((4, 2))
+    spline_weights(eta, ends[0], ends[1], ws, dws, ddws)
     y = np.empty((5, 2), dtype=x.dtype)
-    y[0, 0] = ws[0] * x[0, 0] + ws[1] * x[1, 0] + ws[2] * x[2, 0] + ws[3] * x[3, 0]
-    y[0, 1] = ws[0] * x[0, 1] + ws[1] * x[1, 1] + ws[2] * x[2, 1] + ws[3] * x[3, 1]
+    for c in range(2):
+        y[0, c] = ws[0, c] * x[0, c] + ws[1, c] * x[1, c] + ws[2, c] * x[2, c] + ws[3, c] * x[3, c]
     for r in range(4):
         y[r + 1, 0] = x[r + 4, 0]
         y[r + 1, 1] = x[r + 4, 1]
-    wm = np.empty(4, dtype=x.dtype)
-    xi, gap, nx, ny = project_on_spline(y, corners[2], corners[3], wm, xi_start)
+    wm = np.empty((4, 2), dtype=x.dtype)
+    xi, gap, nx, ny = project_on_spline(y, ends[2], ends[3], wm, xi_start)
     pressure = normal_pressure(gap, data[DATA_MULTIPLIER], data[DATA_STIFFNESS])
     tx = -ny
     ty = nx
     ux = 0.0 * x[0, 0]
     uy = 0.0 * x[0, 1]
     for k in range(4):
-        ux += ws[k] * (x[k, 0] - xn[k, 0]) - wm[k] * (x[k + 4, 0] - xn[k + 4, 0])
-        uy += ws[k] * (x[k, 1] - xn[k, 1]) - wm[k] * (x[k + 4, 1] - xn[k + 4, 1])
+        ux += ws[k, 0] * (x[k, 0] - xn[k, 0]) - wm[k, 0] * (x[k + 4, 0] - xn[k + 4, 0])
+        uy += ws[k, 1] * (x[k, 1] - xn[k, 1]) - wm[k, 1] * (x[k + 4, 1] - xn[k + 4, 1])
     slip = tx * ux + ty * uy
     traction = tangential_traction(
         friction, pressure, slip, data[DATA_DT], data[DATA_TRACTION], data[DATA_STIFFNESS]
@@ -94,20 +101,21 @@ def gauss_point_residual(x, xn, eta, corners, data, friction, force, xi_start=np
     fx = scale * (pressure * nx + traction * tx)
     fy = scale * (pressure * ny + traction * ty)
     for k in range(4):
-        force[k, 0] = ws[k] * fx
-        force[k, 1] = ws[k] * fy
-        force[k + 4, 0] = -wm[k] * fx
-        force[k + 4, 1] = -wm[k] * fy
+        force[k, 0] = ws[k, 0] * fx
+        force[k, 1] = ws[k, 1] * fy
+        force[k + 4, 0] = -wm[k, 0] * fx
+        force[k + 4, 1] = -wm[k, 1] * fy
     return xi, gap, pressure, traction
 
 
 @njit(cache=True)
-def slave_point(nodes, segments, segment_previous, segment_next, corner, i, eta):
-    """Position (x, y) and |c_s'| (mm per unit eta) of the slave curve of segment i at eta."""
-    w = np.empty(4)
-    dw = np.empty(4)
-    ddw = np.empty(4)
-    spline_weights(eta, corner[i], corner[segment_next[i]], w, dw, ddw)
+def slave_point(nodes, segments, segment_previous, segment_next, phantom, i, eta):
+    """Position (x, y) and |c_s'| (mm per unit eta) of the slave curve of segment i at eta;
+    phantom : (n_segments, 2) end treatments."""
+    w = np.empty((4, 2))
+    dw = np.empty((4, 2))
+    ddw = np.empty((4, 2))
+    spline_weights(eta, phantom[i, 0], phantom[i, 1], w, dw, ddw)
     local = (
         segments[segment_previous[i], 0],
         segments[i, 0],
@@ -119,10 +127,10 @@ def slave_point(nodes, segments, segment_previous, segment_next, corner, i, eta)
     tx = 0.0
     ty = 0.0
     for k in range(4):
-        px += w[k] * nodes[local[k], 0]
-        py += w[k] * nodes[local[k], 1]
-        tx += dw[k] * nodes[local[k], 0]
-        ty += dw[k] * nodes[local[k], 1]
+        px += w[k, 0] * nodes[local[k], 0]
+        py += w[k, 1] * nodes[local[k], 1]
+        tx += dw[k, 0] * nodes[local[k], 0]
+        ty += dw[k, 1] * nodes[local[k], 1]
     return px, py, np.sqrt(tx * tx + ty * ty)
 
 
@@ -151,7 +159,7 @@ def gauss_segment_kernel(
     segment_previous,
     segment_next,
     segment_body,
-    corner,
+    phantom,
     body_modulus,
     sizes,
     points,
@@ -172,6 +180,7 @@ def gauss_segment_kernel(
 ):
     """Forces (n_nodes, 2) and COO tangent of the smooth body contacts.
 
+    phantom : (n_segments, 2) end treatments of every segment's curve.
     sizes : (n_segments,) chord length of each segment at t_n, mm (the penalty element size).
     points, point_weights : (POINTS,) Gauss coordinates and weights on [0, 1].
     multiplier, traction_n : (n_segments, POINTS) lambda and t_T at t_n.
@@ -187,7 +196,7 @@ def gauss_segment_kernel(
     force_c = np.empty((8, 2), dtype=np.complex128)
     work = np.empty((16, 16))
     data = np.empty(6)
-    corners = np.empty(4, dtype=np.bool_)
+    ends = np.empty(4, dtype=np.int64)
     local = np.empty(8, dtype=np.int64)
     cursor = 0
     worst = 0.0
@@ -198,12 +207,12 @@ def gauss_segment_kernel(
             if m < 0:
                 continue
             _gather(nodes, nodes_n, segments, segment_previous, segment_next, i, m, local, x, xn)
-            corners[0] = corner[i]
-            corners[1] = corner[segment_next[i]]
-            corners[2] = corner[m]
-            corners[3] = corner[segment_next[m]]
+            ends[0] = phantom[i, 0]
+            ends[1] = phantom[i, 1]
+            ends[2] = phantom[m, 0]
+            ends[3] = phantom[m, 1]
             _, _, speed = slave_point(
-                nodes_n, segments, segment_previous, segment_next, corner, i, points[g]
+                nodes_n, segments, segment_previous, segment_next, phantom, i, points[g]
             )
             length = speed * point_weights[g]
             data[DATA_STIFFNESS] = penalty_stiffness(
@@ -215,7 +224,7 @@ def gauss_segment_kernel(
             data[DATA_TRACTION] = traction_n[i, g]
             data[DATA_DT] = dt
             xi, gap, p, t = gauss_point_residual(
-                x, xn, points[g], corners, data, particle_friction, local_force
+                x, xn, points[g], ends, data, particle_friction, local_force
             )
             point_out[i, g, 0] = xi
             point_out[i, g, 1] = gap
@@ -236,7 +245,7 @@ def gauss_segment_kernel(
                     xc[column // 2, column % 2] += 1j * COMPLEX_STEP
                     # started from the real root: one Newton iteration gives the derivative
                     gauss_point_residual(
-                        xc, xn, points[g], corners, data, particle_friction, force_c, xi
+                        xc, xn, points[g], ends, data, particle_friction, force_c, xi
                     )
                     for row in range(16):
                         work[row, column] = -force_c[row // 2, row % 2].imag / COMPLEX_STEP
@@ -256,7 +265,7 @@ def gauss_narrow_phase_kernel(
     segment_previous,
     segment_next,
     body_segment_start,
-    corner,
+    phantom,
     body_modulus,
     boxes,
     pairs,
@@ -277,7 +286,11 @@ def gauss_narrow_phase_kernel(
     """
     n_points = points.size
     x = np.empty((5, 2))
-    w = np.empty(4)
+    w = np.empty((4, 2))
+    longest = 0
+    for body in range(body_segment_start.size - 1):
+        longest = max(longest, body_segment_start[body + 1] - body_segment_start[body])
+    candidates = np.empty(longest, dtype=np.int64)
     for k in range(pairs.shape[0]):
         for order in range(2):
             slave_body = pairs[k, order]
@@ -300,15 +313,38 @@ def gauss_narrow_phase_kernel(
                 stiffness = penalty_stiffness(
                     normal, body_modulus[slave_body], body_modulus[master_body], sizes[i]
                 )
+                # the master segments near this slave segment, found once for its points: a
+                # point within reach of segment m (along its chord from -0.5 to 1.5 lengths,
+                # off it by at most depth_limit + 0.5 lengths) lies within 1.6 + depth_limit
+                # of m's lengths of m's midpoint, and the slave curve within half its own
+                # length (plus its bulge) of its chord's midpoint
+                sx = 0.5 * (nodes[a0, 0] + nodes[b0, 0])
+                sy = 0.5 * (nodes[a0, 1] + nodes[b0, 1])
+                own = 0.6 * sizes[i]
+                count = 0
+                for m in range(
+                    body_segment_start[master_body], body_segment_start[master_body + 1]
+                ):
+                    a = segments[m, 0]
+                    b = segments[m, 1]
+                    dx = nodes[b, 0] - nodes[a, 0]
+                    dy = nodes[b, 1] - nodes[a, 1]
+                    reach = own + (1.6 + depth_limit) * np.sqrt(dx * dx + dy * dy)
+                    mx = sx - 0.5 * (nodes[a, 0] + nodes[b, 0])
+                    my = sy - 0.5 * (nodes[a, 1] + nodes[b, 1])
+                    if mx * mx + my * my <= reach * reach:
+                        candidates[count] = m
+                        count += 1
+                if count == 0:
+                    continue
                 for g in range(n_points):
                     xs, ys, _ = slave_point(
-                        nodes, segments, segment_previous, segment_next, corner, i, points[g]
+                        nodes, segments, segment_previous, segment_next, phantom, i, points[g]
                     )
                     if xs < x_lo or xs > x_hi or ys < y_lo or ys > y_hi:
                         continue
-                    for m in range(
-                        body_segment_start[master_body], body_segment_start[master_body + 1]
-                    ):
+                    for c in range(count):
+                        m = candidates[c]
                         a = segments[m, 0]
                         b = segments[m, 1]
                         dx = nodes[b, 0] - nodes[a, 0]
@@ -316,13 +352,18 @@ def gauss_narrow_phase_kernel(
                         length2 = dx * dx + dy * dy
                         cx = xs - nodes[a, 0]
                         cy = ys - nodes[a, 1]
+                        # a curve segment stays within BULGE of its length off its chord
+                        # (its boundary turns by less than CORNER_ANGLE at each node), so a
+                        # point projecting outside the chord widened by that, or standing off
+                        # it by more (beyond the reach of the multiplier), is not in contact
                         along = (cx * dx + cy * dy) / length2
-                        if along < -0.5 or along > 1.5:
+                        if along < -BULGE or along > 1.0 + BULGE:
                             continue
-                        off = (cx * dy - cy * dx) / np.sqrt(length2)
-                        if off > 0.5 * np.sqrt(length2) or off < -(depth_limit + 0.5) * np.sqrt(
-                            length2
-                        ):
+                        length = np.sqrt(length2)
+                        off = (cx * dy - cy * dx) / length
+                        if off > BULGE * length + max(multiplier[i, g], 0.0) / stiffness:
+                            continue
+                        if off < -(depth_limit + BULGE) * length:
                             continue
                         x[0, 0] = xs
                         x[0, 1] = ys
@@ -334,7 +375,7 @@ def gauss_narrow_phase_kernel(
                         x[3, 1] = nodes[b, 1]
                         x[4, 0] = nodes[segments[segment_next[m], 1], 0]
                         x[4, 1] = nodes[segments[segment_next[m], 1], 1]
-                        xi, gp, _, _ = project_on_spline(x, corner[m], corner[segment_next[m]], w)
+                        xi, gp, _, _ = project_on_spline(x, phantom[m, 0], phantom[m, 1], w)
                         # NaN (no projection) fails every comparison and is rejected
                         if not (0.0 <= xi <= 1.0) or not (gp >= -depth_limit * np.sqrt(length2)):
                             continue
@@ -347,29 +388,29 @@ def gauss_narrow_phase_kernel(
 
 
 @njit(cache=True)
-def gauss_plane_residual(x, xn, eta, corners, plane, data, friction, force):
+def gauss_plane_residual(x, xn, eta, ends, plane, data, friction, force):
     """Force (4, 2) of one slave Gauss point against a rigid plane (line); returns (g, p, t_T).
 
-    x, xn : (4, 2) slave segment nodes [p_s, a_s, b_s, q_s] now and at t_n; eta, corners[:2]:
-    the point on the segment and the corner flags of a_s, b_s; plane : [point (2), normal (2)];
+    x, xn : (4, 2) slave segment nodes [p_s, a_s, b_s, q_s] now and at t_n; eta, ends[:2]:
+    the point on the segment and the end treatments of a_s, b_s; plane : [point (2), normal (2)];
     data and friction as :func:`gauss_point_residual`. The slip increment is the tangential
     motion of the point, t . sum_k W_k (y_k - y_k,n) (the plane does not move tangentially).
     """
-    ws = np.empty(4)
-    dws = np.empty(4)
-    ddws = np.empty(4)
-    spline_weights(eta, corners[0], corners[1], ws, dws, ddws)
+    ws = np.empty((4, 2))
+    dws = np.empty((4, 2))
+    ddws = np.empty((4, 2))
+    spline_weights(eta, ends[0], ends[1], ws, dws, ddws)
     nx = plane[2]
     ny = plane[3]
-    yx = ws[0] * x[0, 0] + ws[1] * x[1, 0] + ws[2] * x[2, 0] + ws[3] * x[3, 0]
-    yy = ws[0] * x[0, 1] + ws[1] * x[1, 1] + ws[2] * x[2, 1] + ws[3] * x[3, 1]
+    yx = ws[0, 0] * x[0, 0] + ws[1, 0] * x[1, 0] + ws[2, 0] * x[2, 0] + ws[3, 0] * x[3, 0]
+    yy = ws[0, 1] * x[0, 1] + ws[1, 1] * x[1, 1] + ws[2, 1] * x[2, 1] + ws[3, 1] * x[3, 1]
     gap = (yx - plane[0]) * nx + (yy - plane[1]) * ny
     pressure = normal_pressure(gap, data[DATA_MULTIPLIER], data[DATA_STIFFNESS])
     ux = 0.0 * x[0, 0]
     uy = 0.0 * x[0, 1]
     for k in range(4):
-        ux += ws[k] * (x[k, 0] - xn[k, 0])
-        uy += ws[k] * (x[k, 1] - xn[k, 1])
+        ux += ws[k, 0] * (x[k, 0] - xn[k, 0])
+        uy += ws[k, 1] * (x[k, 1] - xn[k, 1])
     slip = -ny * ux + nx * uy
     traction = tangential_traction(
         friction, pressure, slip, data[DATA_DT], data[DATA_TRACTION], data[DATA_STIFFNESS]
@@ -378,8 +419,8 @@ def gauss_plane_residual(x, xn, eta, corners, plane, data, friction, force):
     fx = scale * (pressure * nx - traction * ny)
     fy = scale * (pressure * ny + traction * nx)
     for k in range(4):
-        force[k, 0] = ws[k] * fx
-        force[k, 1] = ws[k] * fy
+        force[k, 0] = ws[k, 0] * fx
+        force[k, 1] = ws[k, 1] * fy
     return gap, pressure, traction
 
 
@@ -391,7 +432,7 @@ def gauss_plane_kernel(
     segment_previous,
     segment_next,
     segment_body,
-    corner,
+    phantom,
     body_modulus,
     sizes,
     points,
@@ -428,7 +469,7 @@ def gauss_plane_kernel(
     local_force = np.empty((4, 2))
     force_c = np.empty((4, 2), dtype=np.complex128)
     data = np.empty(6)
-    corners = np.empty(2, dtype=np.bool_)
+    ends = np.empty(2, dtype=np.int64)
     local = np.empty(4, dtype=np.int64)
     lengths = np.empty(n_points)
     worst = 0.0
@@ -440,8 +481,8 @@ def gauss_plane_kernel(
             local[1] = segments[i, 0]
             local[2] = segments[i, 1]
             local[3] = segments[segment_next[i], 1]
-            corners[0] = corner[i]
-            corners[1] = corner[segment_next[i]]
+            ends[0] = phantom[i, 0]
+            ends[1] = phantom[i, 1]
             lengths_ready = False
             for k in range(n_planes):
                 if plane_pair[k] != pair:
@@ -470,7 +511,7 @@ def gauss_plane_kernel(
                 if not lengths_ready:
                     for g in range(n_points):
                         _, _, speed = slave_point(
-                            nodes_n, segments, segment_previous, segment_next, corner, i, points[g]
+                            nodes_n, segments, segment_previous, segment_next, phantom, i, points[g]
                         )
                         lengths[g] = speed * point_weights[g]
                     lengths_ready = True
@@ -482,7 +523,7 @@ def gauss_plane_kernel(
                     data[DATA_TRACTION] = traction_n[i, k, g]
                     data[DATA_DT] = dt
                     gap, p, t = gauss_plane_residual(
-                        x, xn, points[g], corners, planes[k], data, plane_friction[k], local_force
+                        x, xn, points[g], ends, planes[k], data, plane_friction[k], local_force
                     )
                     plane_out[i, k, g, 0] = gap
                     plane_out[i, k, g, 1] = p
@@ -502,7 +543,7 @@ def gauss_plane_kernel(
                                 xc[r, 1] = x[r, 1]
                             xc[column // 2, column % 2] += 1j * COMPLEX_STEP
                             gauss_plane_residual(
-                                xc, xn, points[g], corners, planes[k], data, plane_friction[k],
+                                xc, xn, points[g], ends, planes[k], data, plane_friction[k],
                                 force_c,
                             )  # fmt: skip
                             for row in range(8):
