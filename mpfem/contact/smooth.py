@@ -47,7 +47,7 @@ from mpfem.contact.normal import normal_pressure, penalty_stiffness
 
 COMPLEX_STEP = 1e-30
 # Gauss points per slave segment; the contact state holds this many columns per slave
-POINTS = 4
+POINTS = 2
 GAUSS_POINTS = 0.5 + 0.5 * np.polynomial.legendre.leggauss(POINTS)[0]
 GAUSS_WEIGHTS = 0.5 * np.polynomial.legendre.leggauss(POINTS)[1]
 # the narrow phase's filter, in chord lengths: how far a Catmull-Rom segment may stand off its
