@@ -1,0 +1,293 @@
+"""Energy balance and friction dissipation of a rearranging random packing, smooth against faceted.
+
+Run: ``python -u benchmarks/bench_contact_energy.py [--solver explicit|implicit|both]
+[--frictions 0.01 0.1] [--surfaces smooth faceted] [--fineness 5] [--true-strain S]
+[--increment H] [--augmented] [--max-steps N] [-o OUT]``.
+
+Presses the packing of the Ti-6Al-4V study's quick size (studies/ti64_hvc_2d/compute.py: 40
+gravity-deposited Gaussian-sized discs, die 1 mm, seed 1, fineness 5, the punch on the paper's
+displacement-time line, particle and punch friction mu, smooth walls) once per solver, friction
+and contact surface. Explicit: the study's solver (F-bar, mass scaling to 2e-7 s), without the
+end-of-loading quasi-static check (a short ``--true-strain`` run ends dynamic). Implicit: the
+default controls, or punch increments of ``--increment`` mm (initial and largest), with
+``--augmented`` the augmented Lagrangian; a run that fails (issue 17: the implicit solver may
+stall in rearrangement) is reported up to its last converged increment.
+
+Printed per run, from the last history row: final density; the ledger
+(mpfem.compaction.measures.EnergyLedger) W_ext, W_int, E_kin, D_f, E_pen, D_num (N mm / mm);
+D_f / W_ext; the closure |W_ext - (W_int + E_kin + D_f + E_pen + D_num)| / W_ext (the ledger's
+D_f is a residual, so the closure is its balance error W_c - W_int - E_kin - D_num over W_ext);
+and min D_f / W_ext over the history rows with W_ext >= 5% of its final value ("min").
+
+Independent check of D_f (``direct``): the friction dissipation summed step by step as the work
+of the tangential contact forces on the step's motion, -sum f_T,n+1 . dx. Each accepted step's
+contact evaluation is repeated with every friction law set to frictionless (same nodes, same
+history, same masters: the search does not depend on friction); f_T is the difference of the
+two forces. On the smooth surface f_T . dx = w J t_T dg_T point by point (the force goes to
+the nodes with the weights of the slip), so this is the work of the tangential tractions on
+the slip. The ledger's D_f splits exactly into two parts (``friction`` and ``normal`` columns):
+the trapezoidal friction work -sum 1/2 (f_T,n + f_T,n+1) . dx, and the normal residual
+W_ext - sum 1/2 (f_N,n + f_N,n+1) . dx - E_pen (f_N = f_c - f_T), which is zero for a
+conservative normal contact; it collects the penalty energy that changes without work
+(penalty stiffness and integration length taken at t_n, a point changing master, contact
+onset within a step). All figures are per unit thickness.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import math
+import sys
+import tempfile
+import time
+import traceback
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+import mpfem.compaction.explicit as explicit_module
+import mpfem.compaction.increment as increment_module
+from mpfem.compaction.measures import EnergyLedger
+from mpfem.contact.settings import Frictionless
+from mpfem.results.files import read_history
+from mpfem.scene import ImplicitOptions, SolverSpec
+from studies import common
+from studies.ti64_hvc_2d import compute as study
+
+COLUMNS = (
+    "external_work",
+    "internal_energy",
+    "kinetic_energy",
+    "friction_dissipation",
+    "penalty_energy",
+    "numerical_dissipation",
+)
+MIN_FROM = 0.05  # the history minimum of D_f / W_ext counts from W_ext >= 5% of its final value
+
+
+class DirectFriction:
+    """Step-by-step friction work measured beside the ledger (see the module docstring).
+
+    Installed over the solvers' ``evaluate_contacts`` and over ``EnergyLedger.advance``: every
+    contact evaluation is remembered (the last few); when a step is committed, the evaluation
+    whose force the ledger receives is repeated without friction.
+    """
+
+    def __init__(self) -> None:
+        self.recent: list[tuple[tuple, object]] = []
+        self.frictionless: dict[int, object] = {}
+        self.reset()
+        self._evaluate = explicit_module.evaluate_contacts
+        self._advance = EnergyLedger.advance
+
+    def reset(self) -> None:
+        """Zero the sums (one run)."""
+        self.direct = 0.0  # -sum f_T,n+1 . dx
+        self.trapezoid = 0.0  # -sum 1/2 (f_T,n + f_T,n+1) . dx
+        self.normal_work = 0.0  # sum 1/2 (f_N,n + f_N,n+1) . dx
+        self.external = 0.0
+        self.penalty = 0.0
+        self.previous_tangential = None
+        self.steps = 0
+        self.unmatched = 0
+        self.worst_step = 0.0  # most negative direct friction work of one step
+
+    def _model_without_friction(self, model):
+        key = id(model)
+        if key not in self.frictionless:
+            settings = dataclasses.replace(
+                model.settings, particle_friction=Frictionless(), plane_friction=Frictionless()
+            )
+            self.frictionless[key] = dataclasses.replace(
+                model, settings=settings, punch_friction=Frictionless()
+            )
+        return self.frictionless[key]
+
+    def install(self) -> None:
+        """Wrap the solvers' contact evaluation and the ledger's step."""
+        owner = self
+
+        def evaluate(model, nodes, nodes_n, height, states, dt, tangent):
+            result = owner._evaluate(model, nodes, nodes_n, height, states, dt, tangent)
+            owner.recent = [
+                *owner.recent[-7:],
+                ((model, nodes, nodes_n, height, states, dt), result),
+            ]
+            return result
+
+        def advance(ledger, displacement, internal, contact, punch, travel, numerical, kinetic,
+                    penalty):  # fmt: skip
+            owner._step(displacement, contact, punch, travel, penalty)
+            return owner._advance(
+                ledger, displacement, internal, contact, punch, travel, numerical, kinetic, penalty
+            )
+
+        explicit_module.evaluate_contacts = evaluate
+        increment_module.evaluate_contacts = evaluate
+        EnergyLedger.advance = advance
+
+    def _step(self, displacement, contact, punch, travel, penalty) -> None:
+        match = [call for call, result in self.recent if result.force is contact[1]]
+        self.recent = []
+        self.external += 0.5 * (punch[0] + punch[1]) * travel
+        self.penalty = penalty
+        if not match:
+            self.unmatched += 1
+            self.previous_tangential = None
+            return
+        model, nodes, nodes_n, height, states, dt = match[-1]
+        plain = self._evaluate(self._model_without_friction(model), nodes, nodes_n, height,
+                               states, dt, False)  # fmt: skip
+        tangential = contact[1] - plain.force
+        normal = plain.force
+        previous = self.previous_tangential
+        if previous is None:
+            previous = np.zeros_like(tangential)
+        step = -float(np.sum(tangential * displacement))
+        self.direct += step
+        self.worst_step = min(self.worst_step, step)
+        self.trapezoid += -0.5 * float(np.sum((previous + tangential) * displacement))
+        previous_normal = contact[0] - previous
+        self.normal_work += 0.5 * float(np.sum((previous_normal + normal) * displacement))
+        self.previous_tangential = tangential
+        self.steps += 1
+
+    @property
+    def normal_residual(self) -> float:
+        """W_ext - W_c,N - E_pen (N mm / mm)."""
+        return self.external - self.normal_work - self.penalty
+
+
+def scene_for(solver: str, friction: float, surface: str, args, height: float):
+    """The study's quick scene at ``friction`` with ``surface`` and ``solver``."""
+    size = dataclasses.replace(study.QUICK, fineness=args.fineness)
+    if args.true_strain:
+        size = dataclasses.replace(size, true_strain=args.true_strain)
+    scene = study.scene_for(size, friction, height)
+    contact = dataclasses.replace(
+        scene.contact, surface=surface, augmented_lagrangian=bool(args.augmented)
+    )
+    scene = dataclasses.replace(scene, contact=contact)
+    if solver == "explicit":  # the end-of-loading check refuses short (--true-strain) runs
+        options = dataclasses.replace(scene.solver.options, quasi_static=False)
+        scene = dataclasses.replace(scene, solver=SolverSpec(options=options))
+    if solver == "implicit":
+        options = ImplicitOptions(
+            initial_increment=args.increment,
+            max_increment=args.increment,
+            max_steps=args.max_steps,
+        )
+        scene = dataclasses.replace(scene, solver=SolverSpec(options=options))
+    return scene
+
+
+def run_one(solver, friction, surface, args, packing, out: Path, probe: DirectFriction) -> dict:
+    """One run; its figures (see the module docstring)."""
+    scene = scene_for(solver, friction, surface, args, packing.die.height)
+    folder = out / f"{solver}_{surface}_mu{friction:g}"
+    probe.reset()
+    start = time.perf_counter()
+    status = "completed"
+    try:
+        common.run_case(folder, scene, packing, progress=None)
+    except Exception as error:  # a stalled implicit run: report what it reached
+        status = f"failed: {type(error).__name__}: {str(error)[:160]}"
+        if args.verbose:
+            traceback.print_exc()
+    wall = time.perf_counter() - start
+    rows = [r for r in read_history(folder / "history.csv") if r["stage"] == "load"]
+    values = {c: np.array([float(r[c]) for r in rows]) for c in COLUMNS}
+    rho = float(rows[-1]["relative_density"])
+    w_ext, w_int, e_kin, d_f, e_pen, d_num = (float(values[c][-1]) for c in COLUMNS)
+    closure = abs(w_ext - (w_int + e_kin + d_f + e_pen + d_num)) / w_ext
+    later = values["external_work"] >= MIN_FROM * w_ext
+    ratio = values["friction_dissipation"][later] / values["external_work"][later]
+    return {
+        "solver": solver,
+        "surface": surface,
+        "mu": friction,
+        "rho": rho,
+        "W_ext": w_ext,
+        "W_int": w_int,
+        "E_kin": e_kin,
+        "D_f": d_f,
+        "E_pen": e_pen,
+        "D_num": d_num,
+        "ratio": d_f / w_ext,
+        "closure": closure,
+        "min": float(ratio.min()),
+        "direct": probe.direct / w_ext,
+        "friction": probe.trapezoid / w_ext,
+        "normal": probe.normal_residual / w_ext,
+        "worst_step": probe.worst_step / w_ext,
+        "unmatched": probe.unmatched,
+        "steps": probe.steps,
+        "wall": wall,
+        "status": status,
+        "folder": str(folder),
+    }
+
+
+HEADER = (
+    f"{'solver':8} {'surface':7} {'mu':>5} {'rho':>6} {'W_ext':>9} {'W_int':>9} {'E_kin':>9} "
+    f"{'D_f':>10} {'E_pen':>9} {'D_num':>9} {'D_f/W%':>7} {'clos%':>6} {'min%':>7} "
+    f"{'direct%':>7} {'fric%':>7} {'normal%':>7} {'steps':>6} {'wall s':>7}"
+)
+
+
+def line(r: dict) -> str:
+    """One row of the table."""
+    return (
+        f"{r['solver']:8} {r['surface']:7} {r['mu']:5.2f} {r['rho']:6.4f} {r['W_ext']:9.3e} "
+        f"{r['W_int']:9.3e} {r['E_kin']:9.2e} {r['D_f']:10.3e} {r['E_pen']:9.2e} "
+        f"{r['D_num']:9.2e} {100 * r['ratio']:7.2f} {100 * r['closure']:6.3f} "
+        f"{100 * r['min']:7.2f} {100 * r['direct']:7.2f} {100 * r['friction']:7.2f} "
+        f"{100 * r['normal']:7.2f} {r['steps']:6d} {r['wall']:7.1f}"
+    )
+
+
+def main(argv: list[str] | None = None) -> list[dict]:
+    """Run the cases; print the table; returns its rows."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--solver", choices=("explicit", "implicit", "both"), default="both")
+    parser.add_argument("--frictions", nargs="*", type=float, default=[0.01, 0.1])
+    parser.add_argument("--surfaces", nargs="*", default=["smooth", "faceted"])
+    parser.add_argument("--fineness", type=float, default=study.QUICK.fineness)
+    parser.add_argument("--true-strain", type=float, default=0.0)
+    parser.add_argument("--increment", type=float, default=0.0, help="implicit increment, mm")
+    parser.add_argument("--augmented", action="store_true")
+    parser.add_argument("--max-steps", type=int, default=0)
+    parser.add_argument("--verbose", action="store_true")
+    parser.add_argument("-o", "--output", help="run folders (default: a temporary folder)")
+    args = parser.parse_args(argv)
+    solvers = ("explicit", "implicit") if args.solver == "both" else (args.solver,)
+    packing = study.build_packing(study.QUICK.discs, study.QUICK.width, study.QUICK.seed)
+    probe = DirectFriction()
+    probe.install()
+    rows = []
+    with tempfile.TemporaryDirectory() as temporary:
+        out = Path(args.output or temporary)
+        print(HEADER, flush=True)
+        for solver in solvers:
+            for surface in args.surfaces:
+                for friction in args.frictions:
+                    r = run_one(solver, friction, surface, args, packing, out, probe)
+                    rows.append(r)
+                    print(line(r), flush=True)
+                    if r["status"] != "completed" or r["unmatched"]:
+                        print(f"    {r['status']}; unmatched steps {r['unmatched']}", flush=True)
+    print(
+        "D_f/W%: ledger D_f over W_ext at the end; clos%: |W_ext - sum| / W_ext; min%: min of "
+        f"D_f / W_ext over rows with W_ext >= {MIN_FROM:g} W_ext,final; direct%: -sum f_T,n+1 . "
+        "dx; fric% + normal% = D_f/W% (trapezoidal friction work, normal residual)"
+    )
+    if any(not math.isfinite(r["ratio"]) for r in rows):
+        print("non-finite ratios: see the run folders")
+    return rows
+
+
+if __name__ == "__main__":
+    main()
