@@ -2,7 +2,7 @@
 
 Run: ``python -u benchmarks/bench_contact_energy.py [--solver explicit|implicit|both]
 [--frictions 0.01 0.1] [--surfaces smooth faceted] [--fineness 5] [--true-strain S]
-[--increment H] [--augmented] [--max-steps N] [-o OUT]``.
+[--increment H] [--augmented] [--max-steps N] [--max-wall S] [-o OUT]``.
 
 Presses the packing of the Ti-6Al-4V study's quick size (studies/ti64_hvc_2d/compute.py: 40
 gravity-deposited Gaussian-sized discs, die 1 mm, seed 1, fineness 5, the punch on the paper's
@@ -11,7 +11,8 @@ and contact surface. Explicit: the study's solver (F-bar, mass scaling to 2e-7 s
 end-of-loading quasi-static check (a short ``--true-strain`` run ends dynamic). Implicit: the
 default controls, or punch increments of ``--increment`` mm (initial and largest), with
 ``--augmented`` the augmented Lagrangian; a run that fails (issue 17: the implicit solver may
-stall in rearrangement) is reported up to its last converged increment.
+stall in rearrangement) is reported up to its last converged increment, and so is a run
+stopped after ``--max-wall`` s (default 300: the two shared cores).
 
 Printed per run, from the last history row: final density; the ledger
 (mpfem.compaction.measures.EnergyLedger) W_ext, W_int, E_kin, D_f, E_pen, D_num (N mm / mm);
@@ -30,7 +31,42 @@ the trapezoidal friction work -sum 1/2 (f_T,n + f_T,n+1) . dx, and the normal re
 W_ext - sum 1/2 (f_N,n + f_N,n+1) . dx - E_pen (f_N = f_c - f_T), which is zero for a
 conservative normal contact; it collects the penalty energy that changes without work
 (penalty stiffness and integration length taken at t_n, a point changing master, contact
-onset within a step). All figures are per unit thickness.
+onset within a step). Two diagnostics besides: ``flip%``, the share of particle contact points
+in contact in two steps running whose t_T changes sign between them (chatter of the friction
+law); ``Su_n%`` (implicit only) 1/2 sum (f_c,n - f_int,n) . dx over W_ext, which is
+1/2 sum S u_n . u_n+1 (S the stabilisation, u_n the previous increment: the implicit
+equilibrium is f_c = f_int + S u), the part of the stabilisation's work the ledger's
+D_num = sum 1/2 u . S u leaves out. All figures are per unit thickness.
+
+Measured 2026-12-17 (2 shared cores; ``python -u benchmarks/bench_contact_energy.py --solver
+explicit`` and ``--solver implicit --max-wall 150``; percentages of W_ext):
+
+    solver   surface  mu   rho     W_ext    D_f/W  closure  min    direct  fric   normal flip
+    explicit smooth   0.01 0.9318  123.1     3.90  0.000     3.90   3.90   3.90  -0.00   1.3
+    explicit smooth   0.10 0.9318  134.3    16.71  0.001    16.71  26.43  16.73  -0.02  49.0
+    explicit faceted  0.01 0.8915   88.84  -10.35  0.000   -40.00   5.97   5.96 -16.31
+    explicit faceted  0.10 0.8915  113.2     9.27  0.001     9.27  23.38  14.96  -5.69
+
+(rho: the box density of each surface's solid area, the smooth one inside the curves, hence
+the offset.) Explicit, smooth: D_f >= 0 throughout, the normal residual is nil (the normal
+contact is conservative) and the balance closes to 1e-5. Faceted: the old -10.4% at mu = 0.01
+is the normal contact creating 16.3% of W_ext (nodes sliding over segment ends), not the
+friction, which dissipates 6.0%. At mu = 0.1 the explicit friction chatters: half of the
+contact points reverse t_T every step (1.3% at mu = 0.01); the arctan law's slope
+mu p (2 / pi) / (v_c dt) makes the tangential force a dashpot far beyond the central
+difference's stability limit, capped by mu p. The ledger (trapezoidal, 16.7%) is the figure
+consistent with the balance; the backward sum (26.4%) counts each step's traction on a slip
+it reversed.
+
+Implicit (default controls; 150 s per run, then stopped): no run leaves the rearrangement.
+Smooth mu = 0.01 / 0.1: travel 0.0149 / 0.0140 mm of 0.257 (rho 0.7406 / 0.7400, W_ext
+1.03e-5 / 1.04e-5 N mm/mm, 185 / 168 increments); faceted 0.0377 mm then no convergence
+(mu = 0.01, rho 0.7225) and 0.043 mm in 150 s (mu = 0.1); smooth with the augmented Lagrangian: no
+convergence at 0.0110 mm. There D_f / W_ext is 3.3% / 12.3% (smooth), 3.1% / 4.7% (faceted),
+all >= 0, but the closure is 41-46%: W_int is ~0 (the discs move rigidly), the punch work
+goes into the stabilisation, and Su_n% (46.46, 42.26, 41.36, 43.83) is the closure error
+(46.21, 41.36, 41.36, 43.83) to within 0.9% of W_ext: the ledger's D_num takes half of the
+stabilisation work the trapezoidal W_c sees.
 """
 
 from __future__ import annotations
@@ -68,6 +104,10 @@ COLUMNS = (
 MIN_FROM = 0.05  # the history minimum of D_f / W_ext counts from W_ext >= 5% of its final value
 
 
+class WallTimeExceeded(RuntimeError):
+    """A run stopped at the benchmark's wall-time limit (``--max-wall``)."""
+
+
 class DirectFriction:
     """Step-by-step friction work measured beside the ledger (see the module docstring).
 
@@ -94,6 +134,11 @@ class DirectFriction:
         self.steps = 0
         self.unmatched = 0
         self.worst_step = 0.0  # most negative direct friction work of one step
+        self.deadline = math.inf  # perf_counter time at which the run is stopped
+        self.previous_traction = None  # (n_slaves, POINTS) t_T of the body points, last step
+        self.pairs = 0  # body points in contact in two steps running
+        self.flips = 0  # of which their t_T changed sign
+        self.lagged = 0.0  # sum 1/2 (f_c,n - f_int,n) . dx: implicit, the stabilisation at t_n
 
     def _model_without_friction(self, model):
         key = id(model)
@@ -121,6 +166,7 @@ class DirectFriction:
         def advance(ledger, displacement, internal, contact, punch, travel, numerical, kinetic,
                     penalty):  # fmt: skip
             owner._step(displacement, contact, punch, travel, penalty)
+            owner.lagged += 0.5 * float(np.sum((contact[0] - internal[0]) * displacement))
             return owner._advance(
                 ledger, displacement, internal, contact, punch, travel, numerical, kinetic, penalty
             )
@@ -130,15 +176,25 @@ class DirectFriction:
         EnergyLedger.advance = advance
 
     def _step(self, displacement, contact, punch, travel, penalty) -> None:
-        match = [call for call, result in self.recent if result.force is contact[1]]
+        if time.perf_counter() > self.deadline:
+            raise WallTimeExceeded(f"stopped after the --max-wall limit, step {self.steps}")
+        match = [(call, result) for call, result in self.recent if result.force is contact[1]]
         self.recent = []
         self.external += 0.5 * (punch[0] + punch[1]) * travel
         self.penalty = penalty
         if not match:
             self.unmatched += 1
             self.previous_tangential = None
+            self.previous_traction = None
             return
-        model, nodes, nodes_n, height, states, dt = match[-1]
+        (model, nodes, nodes_n, height, states, dt), evaluation = match[-1]
+        contact_result = evaluation.result
+        traction = np.where(contact_result.body_pressure > 0.0, contact_result.body_traction, 0.0)
+        if self.previous_traction is not None:
+            both = (traction != 0.0) & (self.previous_traction != 0.0)
+            self.pairs += int(np.count_nonzero(both))
+            self.flips += int(np.count_nonzero(both & (traction * self.previous_traction < 0.0)))
+        self.previous_traction = traction
         plain = self._evaluate(self._model_without_friction(model), nodes, nodes_n, height,
                                states, dt, False)  # fmt: skip
         tangential = contact[1] - plain.force
@@ -190,6 +246,7 @@ def run_one(solver, friction, surface, args, packing, out: Path, probe: DirectFr
     folder = out / f"{solver}_{surface}_mu{friction:g}"
     probe.reset()
     start = time.perf_counter()
+    probe.deadline = start + args.max_wall
     status = "completed"
     try:
         common.run_case(folder, scene, packing, progress=None)
@@ -202,9 +259,12 @@ def run_one(solver, friction, surface, args, packing, out: Path, probe: DirectFr
     values = {c: np.array([float(r[c]) for r in rows]) for c in COLUMNS}
     rho = float(rows[-1]["relative_density"])
     w_ext, w_int, e_kin, d_f, e_pen, d_num = (float(values[c][-1]) for c in COLUMNS)
+    if not w_ext > 0.0:  # a run that failed before the punch did work: ratios are NaN
+        w_ext = math.nan
     closure = abs(w_ext - (w_int + e_kin + d_f + e_pen + d_num)) / w_ext
     later = values["external_work"] >= MIN_FROM * w_ext
     ratio = values["friction_dissipation"][later] / values["external_work"][later]
+    ratio = ratio if ratio.size else np.array([math.nan])
     return {
         "solver": solver,
         "surface": surface,
@@ -224,6 +284,8 @@ def run_one(solver, friction, surface, args, packing, out: Path, probe: DirectFr
         "normal": probe.normal_residual / w_ext,
         "worst_step": probe.worst_step / w_ext,
         "unmatched": probe.unmatched,
+        "flips": probe.flips / max(probe.pairs, 1),
+        "lagged": probe.lagged / w_ext,
         "steps": probe.steps,
         "wall": wall,
         "status": status,
@@ -234,7 +296,8 @@ def run_one(solver, friction, surface, args, packing, out: Path, probe: DirectFr
 HEADER = (
     f"{'solver':8} {'surface':7} {'mu':>5} {'rho':>6} {'W_ext':>9} {'W_int':>9} {'E_kin':>9} "
     f"{'D_f':>10} {'E_pen':>9} {'D_num':>9} {'D_f/W%':>7} {'clos%':>6} {'min%':>7} "
-    f"{'direct%':>7} {'fric%':>7} {'normal%':>7} {'steps':>6} {'wall s':>7}"
+    f"{'direct%':>7} {'fric%':>7} {'normal%':>7} {'flip%':>6} {'Su_n%':>6} "
+    f"{'steps':>6} {'wall s':>7}"
 )
 
 
@@ -245,7 +308,8 @@ def line(r: dict) -> str:
         f"{r['W_int']:9.3e} {r['E_kin']:9.2e} {r['D_f']:10.3e} {r['E_pen']:9.2e} "
         f"{r['D_num']:9.2e} {100 * r['ratio']:7.2f} {100 * r['closure']:6.3f} "
         f"{100 * r['min']:7.2f} {100 * r['direct']:7.2f} {100 * r['friction']:7.2f} "
-        f"{100 * r['normal']:7.2f} {r['steps']:6d} {r['wall']:7.1f}"
+        f"{100 * r['normal']:7.2f} {100 * r['flips']:6.1f} "
+        f"{100 * r['lagged']:6.2f} {r['steps']:6d} {r['wall']:7.1f}"
     )
 
 
@@ -260,6 +324,7 @@ def main(argv: list[str] | None = None) -> list[dict]:
     parser.add_argument("--increment", type=float, default=0.0, help="implicit increment, mm")
     parser.add_argument("--augmented", action="store_true")
     parser.add_argument("--max-steps", type=int, default=0)
+    parser.add_argument("--max-wall", type=float, default=300.0, help="s per run, then stop")
     parser.add_argument("--verbose", action="store_true")
     parser.add_argument("-o", "--output", help="run folders (default: a temporary folder)")
     args = parser.parse_args(argv)
@@ -282,7 +347,9 @@ def main(argv: list[str] | None = None) -> list[dict]:
     print(
         "D_f/W%: ledger D_f over W_ext at the end; clos%: |W_ext - sum| / W_ext; min%: min of "
         f"D_f / W_ext over rows with W_ext >= {MIN_FROM:g} W_ext,final; direct%: -sum f_T,n+1 . "
-        "dx; fric% + normal% = D_f/W% (trapezoidal friction work, normal residual)"
+        "dx; fric% + normal% = D_f/W% (trapezoidal friction work, normal residual); flip%: "
+        "particle contact points whose t_T changes sign from one step to the next; Su_n%: "
+        "implicit only, 1/2 sum (f_c,n - f_int,n) . dx = 1/2 sum S u_n . u_n+1"
     )
     if any(not math.isfinite(r["ratio"]) for r in rows):
         print("non-finite ratios: see the run folders")

@@ -9,6 +9,12 @@ punch work), which is where the faceted node-to-segment contact created energy (
 dissipation was -10.4% of the punch work at mu = 0.01 at full strain).
 benchmarks/bench_contact_energy.py runs the full strain, both solvers and both surfaces, and
 measures the friction dissipation independently (the work of the tangential forces alone).
+
+Measured on this short press (``python -u benchmarks/bench_contact_energy.py --solver explicit
+--true-strain 0.02``, 2026-12-17): smooth mu = 0.01 / 0.1: D_f / W_ext 3.38% / 19.77% at the
+end, its history minimum 0.73% / 4.01%, closure 0.056% / 0.031%; the faceted surface fails the
+same checks (D_f / W_ext -8.96% at mu = 0.01, history minimum -12.54% / -0.76%), so the test
+tells the two contacts apart.
 """
 
 from __future__ import annotations
