@@ -54,7 +54,11 @@ is the normal contact creating 16.3% of W_ext (nodes sliding over segment ends),
 friction, which dissipates 6.0%. At mu = 0.1 the explicit friction chatters: half of the
 contact points reverse t_T every step (1.3% at mu = 0.01); the arctan law's slope
 mu p (2 / pi) / (v_c dt) makes the tangential force a dashpot far beyond the central
-difference's stability limit, capped by mu p. The ledger (trapezoidal, 16.7%) is the figure
+difference's stability limit, capped by mu p: the slip of step n sets the force that moves
+step n+1, a forward-Euler dashpot, unstable for eta dt / m > 2. With this run's numbers (node
+mass 6.6e-8 t after mass scaling, segment 0.042 mm, v_c = 1.29 mm/s, dt = 1.69e-7 s) eta dt / m
+of a node (one segment length of both passes, the two bodies' reduced mass) is about 9 at
+p = 870 MPa for mu = 0.1 and 0.9 for mu = 0.01. The ledger (trapezoidal, 16.7%) is the figure
 consistent with the balance; the backward sum (26.4%) counts each step's traction on a slip
 it reversed.
 
