@@ -2,7 +2,7 @@
 
 Run: ``python -u benchmarks/bench_contact_energy.py [--solver explicit|implicit|both]
 [--frictions 0.01 0.1] [--surfaces smooth faceted] [--fineness 5] [--true-strain S]
-[--increment H] [--augmented] [--max-steps N] [--max-wall S] [-o OUT]``.
+[--increment H] [--augmented] [--slip-velocity V] [--max-steps N] [--max-wall S] [-o OUT]``.
 
 Presses the packing of the Ti-6Al-4V study's quick size (studies/ti64_hvc_2d/compute.py: 40
 gravity-deposited Gaussian-sized discs, die 1 mm, seed 1, fineness 5, the punch on the paper's
@@ -60,7 +60,9 @@ mass 6.6e-8 t after mass scaling, segment 0.042 mm, v_c = 1.29 mm/s, dt = 1.69e-
 of a node (one segment length of both passes, the two bodies' reduced mass) is about 9 at
 p = 870 MPa for mu = 0.1 and 0.9 for mu = 0.01. The ledger (trapezoidal, 16.7%) is the figure
 consistent with the balance; the backward sum (26.4%) counts each step's traction on a slip
-it reversed.
+it reversed. Check (``--surfaces smooth --frictions 0.1 --slip-velocity 12.87``, ten times
+v_c, the slope a tenth): flip 20.9%, direct 17.84% against the ledger's 16.30% (closure
+0.000%, normal -0.02%), the gap 1.5 points instead of 9.7, D_f itself nearly unchanged.
 
 Implicit (default controls; 150 s per run, then stopped): no run leaves the rearrangement.
 Smooth mu = 0.01 / 0.1: travel 0.0149 / 0.0140 mm of 0.257 (rho 0.7406 / 0.7400, W_ext
@@ -228,7 +230,10 @@ def scene_for(solver: str, friction: float, surface: str, args, height: float):
         size = dataclasses.replace(size, true_strain=args.true_strain)
     scene = study.scene_for(size, friction, height)
     contact = dataclasses.replace(
-        scene.contact, surface=surface, augmented_lagrangian=bool(args.augmented)
+        scene.contact,
+        surface=surface,
+        augmented_lagrangian=bool(args.augmented),
+        slip_velocity=args.slip_velocity,
     )
     scene = dataclasses.replace(scene, contact=contact)
     if solver == "explicit":  # the end-of-loading check refuses short (--true-strain) runs
@@ -327,6 +332,9 @@ def main(argv: list[str] | None = None) -> list[dict]:
     parser.add_argument("--true-strain", type=float, default=0.0)
     parser.add_argument("--increment", type=float, default=0.0, help="implicit increment, mm")
     parser.add_argument("--augmented", action="store_true")
+    parser.add_argument(
+        "--slip-velocity", type=float, default=0.0, help="arctan v_c, mm/s (0: 1%% of the punch)"
+    )
     parser.add_argument("--max-steps", type=int, default=0)
     parser.add_argument("--max-wall", type=float, default=300.0, help="s per run, then stop")
     parser.add_argument("--verbose", action="store_true")
