@@ -29,7 +29,9 @@ Mechanics, sec. 5.6) compression of a cylinder between two plates. The contact h
 a_FE is measured from the pressures on the bottom punch by their second moment, a = 2 sqrt(<
 (x - x0)^2 >) with weights p dL (exact for the Hertz ellipse p = p0 sqrt(1 - x^2 / a^2)),
 against the Hertz a of the FE force; ``pts`` is the number of contact points (Gauss points
-of the smooth surface, nodes of the faceted one) carrying pressure.
+of the smooth surface, nodes of the faceted one) carrying pressure. With fewer than about 6
+points (fineness below 96 here) a_FE says only where those points sit; above, the penalty's
+smearing at the patch edges makes it a few percent wide.
 
 (b) ``plastic``: the cu-packings-2d copper (power law C = 448 MPa, n = 0.126, E = 120 GPa,
 nu = 0.3), plates with the paper's mu = 0.2 (arctan Coulomb, slip velocity 1% of the punch
@@ -41,6 +43,16 @@ smooth runs shows how converged it is).
 
 Both parts run the contact surface "smooth" (Gauss points on the disc's Catmull-Rom curve
 against the plane) and "faceted" (the boundary nodes against the plane).
+
+Measured (tests/test_disc_plates.py keeps the numbers it checks): (a) smooth, penalty factor
+10, fineness 24 (boundary segments h = 131 um, Hertz a = 51 um): -11.7% (rotation 0) and +6.7%
+(0.5); faceted -11.0% and -23.9%. The penalty's compliance, a penetration of about p0 h / (10
+E*) per contact, is about h / (39 a) of the approach (``--augmented`` removes it: smooth -7.3%
+and +12.5% at 24, -2.5% and +0.4% at 48, +0.05% and -1.9% at 96); what remains at 24 is the
+patch (2 a = 100 um) narrower than one segment, so the force depends on where the patch sits
+on the cubic segments. (b) the force rises in steps of up to 10% per 5 um of travel at
+fineness 24 (smooth and faceted alike) as the contact edge passes each boundary node; the work
+to half height converges smoothly (-3.4, -1.3, -0.7% at fineness 12, 24, 32 against 48).
 
 Command::
 
