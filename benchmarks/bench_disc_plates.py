@@ -7,8 +7,9 @@ rotation 0 (default: a boundary node on the load axis at the top and the bottom)
 (``--rotation 0.5``: a segment's middle there): both mirror-symmetric about the load axis, so
 the frictionless disc has no torque. At other rotations a frictionless disc turns (column
 ``turn``, in node spacings; only the pseudo-viscous stabilisation resists it) until it sits in
-one of these two orientations (smooth: 0.125 -> 0, 0.25 and 0.375 -> about 0.5; faceted: to
-0.5, a facet flat on each plate), so their forces are what other rotations give too.
+an orientation of lower energy (fineness 24, smooth: from 0.125 to 0, from 0.25 and 0.375 to
+about 0.5; faceted: to 0.5, a facet flat on each plate), so these two forces are what other
+rotations give too there.
 
 (a) ``elastic``: E = 120 GPa, nu = 0.3, yield stress 1e6 MPa (never reached), frictionless
 plates, punch travel D = 0.5% of the diameter (0.01 mm) in four increments. The force F
@@ -174,7 +175,8 @@ def press_disc(
 
 def contact_half_width(model, state, surface: str) -> tuple[float, int]:
     """Half-width (mm) of the pressure on the bottom punch from its second moment, a = 2 sqrt(
-    <(x - x0)^2>) with weights p dL, and the number of contact points carrying pressure."""
+    <(x - x0)^2>) with weights p dL, and the number of contact points carrying pressure (NaN and
+    0 without contact)."""
     height = model.initial_height - state.travel
     contacts = evaluate_contacts(
         model, state.nodes, state.nodes, height, state.contacts, 1.0, False
@@ -204,6 +206,8 @@ def contact_half_width(model, state, surface: str) -> tuple[float, int]:
         active = np.flatnonzero(nodal > 0.0)
         x = state.nodes[boundary.slave_nodes[active], 0]
         weight = nodal[active] * tributary_lengths(boundary, state.nodes)[active]
+    if x.size == 0:
+        return math.nan, 0
     centre = np.sum(weight * x) / weight.sum()
     return 2 * math.sqrt(np.sum(weight * (x - centre) ** 2) / weight.sum()), int(x.size)
 
