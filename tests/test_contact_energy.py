@@ -44,8 +44,8 @@ def _short_run(tmp_path, friction: float) -> list[dict]:
     scene = study.scene_for(size, friction, packing.die.height)
     # a run this short ends in the dynamic rearrangement: no end-of-loading quasi-static check
     options = dataclasses.replace(scene.solver.options, quasi_static=False)
-    scene = dataclasses.replace(scene, solver=SolverSpec(options=options))
-    assert scene.contact.surface == "smooth"
+    contact = dataclasses.replace(scene.contact, surface="smooth")
+    scene = dataclasses.replace(scene, solver=SolverSpec(options=options), contact=contact)
     folder = tmp_path / f"mu_{friction:g}"
     common.run_case(folder, scene, packing, progress=None)
     return [r for r in read_history(folder / "history.csv") if r["stage"] == "load"]

@@ -111,8 +111,10 @@ def test_oblique_impact_with_friction_closes_the_energy_balance():
     nodes = mesh.nodes.copy()
     params = np.tile(LAW.pack(), (mesh.n_elements, 1))
     mass = lumped_mass(nodes, mesh.elements, DENSITY)
-    settings = ContactSettings(particle_friction=ArctanCoulomb(0.3, sliding_velocity=50.0))
-    frictionless = ContactSettings()
+    settings = ContactSettings(
+        particle_friction=ArctanCoulomb(0.3, sliding_velocity=50.0), surface="smooth"
+    )
+    frictionless = ContactSettings(surface="smooth")
     springs = np.zeros(mesh.n_nodes)
     springs[boundary.slave_nodes] = settings.normal.stiffness_factor * E / (1 - NU**2)
     critical = stable_time_step(nodes, mesh.elements, params, DENSITY, mass, springs)

@@ -134,7 +134,7 @@ def test_search_matches_brute_force():
 
 
 def test_smooth_search_matches_brute_force():
-    """Smooth narrow phase (the default surface): for every slave Gauss point on the
+    """Smooth narrow phase (surface "smooth"): for every slave Gauss point on the
     Catmull-Rom curve of a compressed 4-disc lattice, the master segment and the gap equal a
     brute force over every segment of every other body, projecting by bisection on the
     closest-point condition (y - c(xi)) . c'(xi) = 0 of the Hermite-form curve
@@ -144,7 +144,7 @@ def test_smooth_search_matches_brute_force():
     mesh, boundary, nodes = compressed_lattice(4, 2)
     assert not boundary.corner.any()  # the twin's curve has no corners
     lengths = segment_lengths(boundary, mesh.nodes)
-    settings = ContactSettings(normal=PenaltyNormal(stiffness=1e4))
+    settings = ContactSettings(normal=PenaltyNormal(stiffness=1e4), surface="smooth")
     multiplier = np.zeros((len(lengths), POINTS))
     master, gap, _ = find_masters(boundary, nodes, lengths, multiplier, settings)
     master_t, gap_t = smooth_narrow_twin(boundary, nodes, GAUSS_POINTS, settings.depth_limit)

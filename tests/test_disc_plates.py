@@ -100,16 +100,26 @@ def test_elastic_disc_augmented_fineness_48_within_5_percent_of_hertz(rotation):
     assert abs(force / hertz_force(APPROACH) - 1) < 0.05
 
 
-@pytest.mark.xfail(strict=True, reason="smooth contact misses Hertz by -11.7% / +6.7% at 24")
-@pytest.mark.parametrize("rotation", [0.0, 0.5])
+@pytest.mark.parametrize(
+    "rotation",
+    [
+        pytest.param(
+            0.0,
+            marks=pytest.mark.xfail(
+                strict=True, reason="-7.7% at 24 with a node on the load axis (2 Gauss points)"
+            ),
+        ),
+        0.5,
+    ],
+)
 def test_elastic_disc_fineness_24_within_5_percent_of_hertz(rotation):
-    """Issue 16's acceptance: default contact (penalty factor 10), fineness 24, force within 5%
-    of 2D Hertz. Measured: -11.7% (rotation 0) and +6.7% (rotation 0.5). Two causes: the
-    penalty's compliance, a penetration p0 h / (10 E*) per contact, about h / (39 a) of the
-    approach D (h = 131 um boundary segments, a = 51 um: 7%, measured 5% of F by the augmented
-    run); and the contact patch (2 a = 100 um) narrower than one segment, so the force depends
-    on where the patch sits on the cubic segments (augmented: -7.3% on a node, +12.5% on a
-    segment's middle)."""
+    """Issue 16's acceptance: smooth contact (penalty factor 10), fineness 24, force within 5%
+    of 2D Hertz. Measured with 2 Gauss points per segment: -7.7% (rotation 0, a node on the
+    load axis) and +1.6% (rotation 0.5, a segment's middle there); with 4 points -11.7% and
+    +6.7%. Two causes: the penalty's compliance, a penetration p0 h / (10 E*) per contact,
+    about h / (39 a) of the approach D (h = 131 um boundary segments, a = 51 um: 7%); and the
+    contact patch (2 a = 100 um) narrower than one segment, so the force depends on where the
+    patch sits on the cubic segments."""
     force = elastic_force(24, rotation, augmented=False)
     assert abs(force / hertz_force(APPROACH) - 1) < 0.05
 

@@ -104,17 +104,16 @@ def test_displacement_curve():
 
 def test_mesh_defaults_follow_the_accuracy_charts():
     """No [mesh] keys: fineness 20 and rotation 0.25 (mpfem.mesh.accuracy's defaults, the
-    cheapest charted setting within 2%); a fineness from 6 on without rotation is turned by
-    0.25 (the implicit solver converges on turned meshes from there with the smooth contact),
-    one below 6 is not (not measured); a rotation given is kept."""
+    cheapest charted setting within 2%); a fineness from 12 on without rotation is turned by
+    0.25, one below 12 is not (the implicit solver stalls on coarse turned meshes); a rotation
+    given is kept."""
     from mpfem.mesh.accuracy import DEFAULT_FINENESS, DEFAULT_ROTATION, cheapest_fineness
 
     assert (DEFAULT_ROTATION, DEFAULT_FINENESS) == (0.25, cheapest_fineness(0.02, 0.25))
     bare = parse_scene(BASE.replace("[mesh]\nfineness = 12\n", "", 1))
     assert (bare.mesh.fineness, bare.mesh.rotation) == (20.0, 0.25)
     assert parse_scene(BASE).mesh.rotation == 0.25
-    assert parse_scene(BASE.replace("fineness = 12", "fineness = 10", 1)).mesh.rotation == 0.25
-    coarse = parse_scene(BASE.replace("fineness = 12", "fineness = 5", 1))
+    coarse = parse_scene(BASE.replace("fineness = 12", "fineness = 10", 1))
     assert coarse.mesh.rotation == 0.0
     kept = parse_scene(BASE.replace("fineness = 12", "fineness = 10\nrotation = 0.25", 1))
     assert kept.mesh.rotation == 0.25
@@ -290,10 +289,10 @@ def test_unknown_solver_key_is_refused_when_the_scene_is_read(tmp_path):
     assert ImplicitOptions(max_increment=1).max_increment == 1.0  # stored as a float
 
 
-@pytest.mark.parametrize("fineness", [None, 5, 6, 8, 10, 12, 20])
+@pytest.mark.parametrize("fineness", [None, 6, 8, 10, 12, 20])
 def test_mesh_defaults_are_the_constructors(fineness):
     """MeshSpec applies its own derived defaults: MeshSpec(fineness=f) equals the [mesh]
-    table ``fineness = f`` (rotation 0 below fineness 6, 0.25 from there on, fineness 20
+    table ``fineness = f`` (rotation 0 below fineness 12, 0.25 from there on, fineness 20
     with neither), so a Python scene and a scene file agree; ContactSpec's punch friction
     is the particle friction where none is given, in both."""
     from mpfem.mesh.accuracy import default_rotation

@@ -82,8 +82,8 @@ def _failure_message(error: Exception, model: CompactionModel, state: SolverStat
         f"implicit increment {state.step + 1} in stage {state.stage!r} at punch travel "
         f"{state.travel:.6g} mm failed{where}: {error}. Increment {dt * speed:.3e} mm after "
         f"the allowed cutbacks. Try a smaller initial_increment / max_increment, more "
-        f"max_iterations, a lower [contact] penalty_factor, a finer mesh, [contact] surface = "
-        f"'smooth' if it is 'faceted', or a larger stabilisation (it biases the "
+        f"max_iterations, a lower [contact] penalty_factor, a finer mesh, [mesh] rotation = 0 "
+        f"on a turned mesh coarser than fineness 12, or a larger stabilisation (it biases the "
         f"pressure: 1e-4 raised it by 3-20% on a 16-disc Cu compact)"
     )
 
@@ -109,16 +109,20 @@ def _singular_message(model: CompactionModel, state: SolverState, height: float,
 def _commit(state: SolverState, inc, dt: float, travel: float, height: float) -> None:
     """Advance the state by a converged increment (energies included)."""
     dx = inc.nodes - state.nodes
+    # the stabilisation force S u by the trapezoidal rule of the contact and internal work
+    # (state.viscous_force holds the last increment's S u in an implicit run)
+    stabilisation_work = 0.5 * float(np.sum((state.viscous_force + inc.stabilisation_force) * dx))
     state.energy.advance(
         dx,
         (state.internal_force, inc.internal_force),
         (state.contact_force, inc.contacts.force),
         (state.top_force, inc.contacts.top_force),
         travel - state.travel,
-        inc.stabilisation_work,
+        stabilisation_work,
         0.0,
         inc.contacts.penalty_energy,
     )
+    state.viscous_force = inc.stabilisation_force
     state.previous_increment = dx
     state.previous_time_step = dt
     state.nodes = inc.nodes

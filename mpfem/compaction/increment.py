@@ -10,8 +10,10 @@ with f_int the F-bar internal force of the model's element (Q4, or Hex8 in 3D), 
 contact force (walls, punches, particles) and S the stabilisation: a diagonal,
 mass-proportional pseudo-viscous term c M (u - u_n) / dt with c = beta E_max dt / m_mean, i.e.
 S_a = beta E_max m_a / m_mean per dof (beta = the ``stabilisation`` option). It removes the
-rigid-body singularity of a particle that has lost all contacts; its work 1/2 u . S u per
-increment is reported as numerical dissipation.
+rigid-body singularity of a particle that has lost all contacts. Its force S u enters the
+equilibrium f_c = f_int + S u, so its work is taken by the same trapezoidal rule as the
+contact and internal work, 1/2 (S u_n + S u) . u over an increment (u_n the previous
+increment's), and reported as numerical dissipation: the ledger's balance then closes.
 """
 
 from __future__ import annotations
@@ -43,7 +45,7 @@ class Increment:
     internal_force: np.ndarray
     contacts: ContactEvaluation
     iterations: int
-    stabilisation_work: float
+    stabilisation_force: np.ndarray
     contact_states: ContactState
 
 
@@ -165,6 +167,6 @@ def solve_increment(
         internal_force=f_int.reshape(n, dim),
         contacts=contacts,
         iterations=solution.iterations,
-        stabilisation_work=0.5 * float(np.sum(stabilisation * u * u)),
+        stabilisation_force=(stabilisation * u).reshape(n, dim),
         contact_states=contacts.next_states(augmented),
     )

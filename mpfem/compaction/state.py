@@ -42,7 +42,8 @@ class SolverState:
         components; per element (m, ...) for the one-point Q4).
     hourglass_force, hourglass_work : (m, 2), (m,) explicit hourglass state (zeros implicit).
     internal_force, contact_force : (n, d) at the last step, N/mm (3D: N).
-    viscous_force : (n, d) explicit bulk-viscosity nodal force at the last step (zeros implicit).
+    viscous_force : (n, d) nodal force of the numerical damping at the last step: the explicit
+        bulk viscosity, or the implicit stabilisation S u (N/mm; 3D: N).
     top_force : force on the top punch along the punch axis at the last step, N/mm (3D: N).
     contacts : contact history (particle pairs and the model's planes, its ``plane_names``
         order: DIE_PLANE_NAMES for the 2D die).

@@ -6,7 +6,10 @@ bodies), geometry (facet types and their projection kernels; a new facet goes in
 ``geometry.FACET_TYPES``), rigid planes (the die's named planes, each with its friction law and
 surface pair), search (cell-grid broad phase, projection narrow phase), normal law (penalty,
 augmented Lagrangian), friction law (arctan-regularised Coulomb, penalty stick / slip),
-assembly (forces and complex-step consistent tangent in COO form).
+assembly (forces and complex-step consistent tangent in COO form), and the smooth 2D contact
+(``ContactSettings.surface = "smooth"``, :mod:`mpfem.contact.smooth`: Gauss points of every
+slave segment on C1 Catmull-Rom curves against the master curves and the planes, with
+work-conjugate friction).
 """
 
 from mpfem.contact.assemble import contact_forces, tributary_lengths, tributary_measures

@@ -1,6 +1,12 @@
 """Contact forces and consistent tangent: node-to-segment (two-pass, 2D) and node-to-plane
 (2D and 3D), particles, walls and punches in one call.
 
+This module's kernels are the faceted contact (``ContactSettings.surface = "faceted"``, the
+default). With ``surface = "smooth"`` the 2D body and plane contacts are those of
+:mod:`mpfem.contact.smooth` (Gauss points on C1 curves), dispatched from
+:func:`unchecked_contact_forces`; state and result arrays keep one shape for both, a column
+per Gauss point (the faceted contact fills column 0).
+
 Per active slave s (tributary boundary length L from the start of the increment, pass weight w)
 with pressure p (:mod:`mpfem.contact.normal`) and tangential traction t_T
 (:mod:`mpfem.contact.friction`), the force on the slave is

@@ -216,11 +216,12 @@ class ContactSettings:
         A slave node is paired with a master segment only if it penetrates it by less than this
         many master edge lengths (> 0): deeper projections are the far side of the body.
     surface : str
-        Master geometry of body-body contact (2D): "smooth" (default), the C1 Catmull-Rom curve
-        through the boundary nodes with closest-point projection and work-conjugate friction
-        (:func:`mpfem.contact.assemble.node_spline_residual`); "faceted", the boundary polygon
-        with an averaged normal field (:func:`mpfem.contact.assemble.node_segment_residual`),
-        kept to measure what the smooth surface changes.
+        Contact geometry of the 2D particles: "faceted" (default), node-to-segment contact on
+        the boundary polygon with an averaged normal field and node-to-plane contact
+        (:func:`mpfem.contact.assemble.node_segment_residual`); "smooth", Gauss points of each
+        slave segment's C1 Catmull-Rom curve against the master curves and the planes, with
+        work-conjugate friction (:mod:`mpfem.contact.smooth`). The smooth surface is opt-in
+        until the studies and the accuracy charts are re-measured with it.
     """
 
     normal: PenaltyNormal = field(default_factory=PenaltyNormal)
@@ -229,7 +230,7 @@ class ContactSettings:
     two_pass_weight: float = 0.5
     search_margin: float = 1.0
     depth_limit: float = 1.0
-    surface: str = "smooth"
+    surface: str = "faceted"
 
     def __post_init__(self) -> None:
         if not isinstance(self.normal, PenaltyNormal):

@@ -194,17 +194,15 @@ def __getattr__(name: str) -> object:
 
 # The scene defaults (mpfem.scene.MeshSpec) follow from these tables: the cheapest charted
 # setting within 2% is fineness 20 at rotation 0.25; the turn is the default from
-# TURNED_FROM_FINENESS on: with the smooth contact the implicit solver converges on turned
-# meshes from fineness 6 (the README compact at fineness 6, 8, 10 and 12, and the charted
-# runs; on the faceted contact it stalled below 12). Below 6 nothing was measured.
+# TURNED_FROM_FINENESS on, where the implicit solver converges on turned meshes.
 DEFAULT_FINENESS = 20.0
 DEFAULT_ROTATION = 0.25
-TURNED_FROM_FINENESS = 6.0
+TURNED_FROM_FINENESS = 12.0
 
 
 def default_rotation(fineness: float) -> float:
     """The [mesh] rotation a scene gets when it names none: DEFAULT_ROTATION from fineness
-    TURNED_FROM_FINENESS on, 0 below (not measured there)."""
+    TURNED_FROM_FINENESS on, 0 below (where turned meshes stall the implicit solver)."""
     return DEFAULT_ROTATION if fineness >= TURNED_FROM_FINENESS else 0.0
 
 

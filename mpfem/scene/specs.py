@@ -160,10 +160,9 @@ class ContactSpec:
     particles and the punch faces (None given: the particle friction, as cu-packings-2d
     prescribes; the constructor stores that value), ``wall_friction`` between particles and the
     die walls. ``slip_velocity`` 0: 1% of the punch speed; ``penalty_factor``: normal penalty
-    = factor x E*/h. ``surface``: the master geometry of particle-particle contact, "smooth"
-    (the C1 curve through the boundary nodes, default) or "faceted" (the boundary polygon, the
-    geometry before the smooth one, kept for comparison); see
-    :class:`mpfem.contact.ContactSettings`.
+    = factor x E*/h. ``surface``: the contact geometry of the particles, "faceted" (node-to-segment
+    on the boundary polygon, default) or "smooth" (Gauss points on the C1 curves through the
+    boundary nodes, opt-in); see :class:`mpfem.contact.ContactSettings`.
     """
 
     friction: float = 0.2
@@ -173,7 +172,7 @@ class ContactSpec:
     slip_velocity: float = 0.0
     penalty_factor: float = 10.0
     augmented_lagrangian: bool = False
-    surface: str = "smooth"
+    surface: str = "faceted"
 
     def __post_init__(self) -> None:
         where = "contact"
@@ -197,12 +196,10 @@ class MeshSpec:
     particle mesh counter-clockwise, as a fraction of its boundary node spacing, in [0, 1).
 
     Rotation 0 puts a node of every structured disc mesh at 0, 90, 180 and 270 degrees: in a
-    tetragonal lattice the contacts then start vertex against vertex, with the nodes of both
-    discs facing each other. Linear elements keep the boundary straight between nodes, so such
-    a contact patch still grows a whole boundary segment at a time, and the rho-P curve shows
-    steps at densities that move with the mesh (also with the smooth contact; measured in
-    benchmarks/bench_speed_accuracy.py). A turn of a quarter spacing puts each node opposite
-    the middle of the neighbour's segment, and the patch grows smoothly.
+    tetragonal lattice the contacts then start vertex against vertex, and node-to-segment
+    contact engages there in jumps that the rho-P curve shows as steps of up to 50% at the
+    same densities on every mesh (benchmarks/bench_speed_accuracy.py). A turn of a quarter
+    spacing moves the contacts between nodes.
 
     ``accuracy`` (relative, instead of ``fineness``): the fineness is the cheapest one charted
     within it at this rotation, or at any charted rotation when none is given
@@ -211,10 +208,10 @@ class MeshSpec:
 
     Defaults, applied by the constructor (``MeshSpec(fineness=8)`` and a scene file's
     ``fineness = 8`` give the same mesh), from the charts of :mod:`mpfem.mesh.accuracy`:
-    fineness 20 and rotation 0.25, the cheapest charted setting within 2%; a fineness below 6
-    and no rotation gets rotation 0 (turned meshes are measured from fineness 6 on). A
-    structured fineness whose polygon loses too much of the disc area is refused (gmsh meshes
-    are checked where they are built).
+    fineness 20 and rotation 0.25, the cheapest charted setting within 2%; a fineness below 12
+    and no rotation gets rotation 0, because the implicit solver stalls on turned meshes that
+    coarse. A structured fineness whose polygon loses too much of the disc area is refused
+    (gmsh meshes are checked where they are built).
     """
 
     fineness: float | None = None
