@@ -197,7 +197,9 @@ def test_die_planes_carry_their_own_friction_in_one_contact_call():
     laws = [(0.1, 0.3)] * 2 + [(0.2, 0.5)] * 2
     twin = _plane_twin(x, xn, index, lengths, 1.0e5, planes, 10.0, laws, 0.1)
     assert np.count_nonzero(result.plane_pressure > 0.0) >= 4  # every plane touches
-    assert np.all(np.any(result.plane_pressure > 0.0, axis=0))
+    # every plane touches (pressures (n_slaves, n_planes, POINTS); the faceted contact fills
+    # the node's column 0)
+    assert np.all(np.any(result.plane_pressure > 0.0, axis=(0, 2)))
     np.testing.assert_allclose(result.force, twin, rtol=1e-12, atol=1e-12 * np.abs(twin).max())
     np.testing.assert_allclose(result.plane_reactions.sum(axis=0), -twin.sum(axis=0), rtol=1e-12)
     assert result.pair_names == ("wall", "punch")
