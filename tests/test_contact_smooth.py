@@ -423,11 +423,7 @@ def test_corner_flags_keep_a_cut_straight():
     assert np.all(np.abs(orders - 3.0) < 0.2), orders
 
 
-# the Gauss-point contact against rigid planes (2D), where this tree has it
-gauss_plane_residual = getattr(smooth, "gauss_plane_residual", None)
-needs_plane_kernel = pytest.mark.skipif(
-    gauss_plane_residual is None, reason="mpfem.contact.smooth has no gauss_plane_residual"
-)
+gauss_plane_residual = smooth.gauss_plane_residual  # Gauss points against rigid planes (2D)
 FLOOR = np.array([0.0, 0.0, 0.0, 1.0])  # the plane y = 0, normal +y
 
 
@@ -446,7 +442,6 @@ def plane_residual(x, xn, eta, friction, data):
     return force, info
 
 
-@needs_plane_kernel
 @pytest.mark.parametrize(
     ("law", "slide"),
     [("none", 0.01), ("arctan", 2e-4), ("arctan", 0.01), ("penalty", 1e-6), ("penalty", 0.01)],
@@ -487,7 +482,6 @@ def test_gauss_plane_tangent_matches_finite_differences(law, slide):
         assert np.abs(exact - numeric).max() < 1e-6 * np.abs(exact).max()
 
 
-@needs_plane_kernel
 def test_gauss_plane_friction_is_work_conjugate():
     """Random motions of the 4 slave nodes (1e-4 .. 3e-2 mm) against the floor with the arctan
     law: the friction part of the node forces does the work w J t_T dg_T, dg_T = t . sum W_k

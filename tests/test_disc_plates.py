@@ -23,7 +23,6 @@ import packings
 from mpfem.compaction.loading import LoadingProgram
 from mpfem.compaction.model import build_model
 from mpfem.compaction.run import run_model
-from mpfem.contact import ContactState
 from mpfem.results import MemoryRecorder
 from mpfem.scene import build_scene, paper_material
 
@@ -33,13 +32,6 @@ ELASTIC = {"law": "linear", "E": 120000.0, "nu": 0.3, "sigma_y": 1.0e6, "H": 0.0
 E_STAR = ELASTIC["E"] / (1 - ELASTIC["nu"] ** 2)
 APPROACH = 0.01  # mm: 0.5% of the diameter
 COPPER = paper_material("cu-packings-2d", "Cu", label="disc")
-
-# Without Gauss-point contact against the planes (the state holds one column per slave node and
-# plane), "smooth" is node-to-plane contact for this problem and these tests measure nothing new.
-pytestmark = pytest.mark.skipif(
-    ContactState.initial(1, 1).plane_multiplier.ndim != 3,
-    reason="this tree has no smooth (Gauss-point) contact against rigid planes",
-)
 
 
 def hertz_force(approach: float) -> float:
