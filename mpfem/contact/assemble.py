@@ -49,6 +49,7 @@ import numpy as np
 from numba import njit
 
 from mpfem.contact.boundary import ContactSurface
+from mpfem.contact.coo import COMPLEX_STEP, emit_tangent
 from mpfem.contact.friction import tangential_traction, tangential_traction_3d
 from mpfem.contact.geometry import (
     project_on_segment,
@@ -68,7 +69,6 @@ from mpfem.contact.smooth import (
 )
 from mpfem.contact.state import ContactResult, ContactState
 
-COMPLEX_STEP = 1e-30
 # up to this many slave-plane pairs the tangent buffers hold an entry block for every pair (a few
 # MB, cheaper than counting the active ones); above it the active pairs are bounded first
 FULL_BOUND_PAIRS = 250_000
@@ -160,19 +160,6 @@ def node_plane_residual_3d(x, xn, plane, data, friction, force):
 
 
 @njit(cache=True)
-def _emit_tangent(local_nodes, count, dim, work, cursor, rows, cols, values):
-    """Append the local tangent work (dim count, dim count) as COO entries in global dofs."""
-    n = dim * count
-    for column in range(n):
-        for row in range(n):
-            rows[cursor] = dim * local_nodes[row // dim] + row % dim
-            cols[cursor] = dim * local_nodes[column // dim] + column % dim
-            values[cursor] = work[row, column]
-            cursor += 1
-    return cursor
-
-
-@njit(cache=True)
 def segment_kernel(
     nodes,
     nodes_n,
@@ -259,7 +246,7 @@ def segment_kernel(
                 node_segment_residual(xc, xn, data, particle_friction, force_c)
                 for row in range(10):
                     work[row, column] = -force_c[row // 2, row % 2].imag / COMPLEX_STEP
-            cursor = _emit_tangent(local_nodes, 5, 2, work, cursor, rows, cols, values)
+            cursor = emit_tangent(local_nodes, 5, 2, work, cursor, rows, cols, values)
     return cursor, worst, energy
 
 
@@ -360,7 +347,7 @@ def plane_kernel(
                             )
                         for row in range(dim):
                             work[row, column] = -force_c[0, row].imag / COMPLEX_STEP
-                    cursor = _emit_tangent(local_nodes, 1, dim, work, cursor, rows, cols, values)
+                    cursor = emit_tangent(local_nodes, 1, dim, work, cursor, rows, cols, values)
         pair_energy[g] = energy
     return cursor, worst
 

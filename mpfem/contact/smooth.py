@@ -41,11 +41,11 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from mpfem.contact.coo import COMPLEX_STEP, emit_tangent
 from mpfem.contact.friction import tangential_traction
 from mpfem.contact.geometry import project_on_spline, spline_weights
 from mpfem.contact.normal import normal_pressure, penalty_stiffness
 
-COMPLEX_STEP = 1e-30
 # Gauss points per slave segment; the contact state holds this many columns per slave
 POINTS = 2
 GAUSS_POINTS = 0.5 + 0.5 * np.polynomial.legendre.leggauss(POINTS)[0]
@@ -249,12 +249,7 @@ def gauss_segment_kernel(
                     )
                     for row in range(16):
                         work[row, column] = -force_c[row // 2, row % 2].imag / COMPLEX_STEP
-                for column in range(16):
-                    for row in range(16):
-                        rows[cursor] = 2 * local[row // 2] + row % 2
-                        cols[cursor] = 2 * local[column // 2] + column % 2
-                        values[cursor] = work[row, column]
-                        cursor += 1
+                cursor = emit_tangent(local, 8, 2, work, cursor, rows, cols, values)
     return cursor, worst, energy
 
 
@@ -468,6 +463,7 @@ def gauss_plane_kernel(
     xc = np.empty((4, 2), dtype=np.complex128)
     local_force = np.empty((4, 2))
     force_c = np.empty((4, 2), dtype=np.complex128)
+    work = np.empty((8, 8))
     data = np.empty(6)
     ends = np.empty(2, dtype=np.int64)
     local = np.empty(4, dtype=np.int64)
@@ -547,9 +543,7 @@ def gauss_plane_kernel(
                                 force_c,
                             )  # fmt: skip
                             for row in range(8):
-                                rows[cursor] = 2 * local[row // 2] + row % 2
-                                cols[cursor] = 2 * local[column // 2] + column % 2
-                                values[cursor] = -force_c[row // 2, row % 2].imag / COMPLEX_STEP
-                                cursor += 1
+                                work[row, column] = -force_c[row // 2, row % 2].imag / COMPLEX_STEP
+                        cursor = emit_tangent(local, 4, 2, work, cursor, rows, cols, values)
         pair_energy[pair] = energy
     return cursor, worst
