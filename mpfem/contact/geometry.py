@@ -241,6 +241,33 @@ def project_on_spline(x, end_a, end_b, w, xi_start=np.nan):
 
 
 @njit(cache=True)
+def segment_curve_point(nodes, segments, segment_previous, segment_next, phantom, i, eta):
+    """Point (c_x, c_y) and tangent (c'_x, c'_y) (mm, mm per unit eta) of the Catmull-Rom
+    curve of boundary segment i at eta; phantom : (n_segments, 2) end treatments
+    (:func:`spline_weights`)."""
+    w = np.empty((4, 2))
+    dw = np.empty((4, 2))
+    ddw = np.empty((4, 2))
+    spline_weights(eta, phantom[i, 0], phantom[i, 1], w, dw, ddw)
+    local = (
+        segments[segment_previous[i], 0],
+        segments[i, 0],
+        segments[i, 1],
+        segments[segment_next[i], 1],
+    )
+    cx = 0.0
+    cy = 0.0
+    tx = 0.0
+    ty = 0.0
+    for k in range(4):
+        cx += w[k, 0] * nodes[local[k], 0]
+        cy += w[k, 1] * nodes[local[k], 1]
+        tx += dw[k, 0] * nodes[local[k], 0]
+        ty += dw[k, 1] * nodes[local[k], 1]
+    return cx, cy, tx, ty
+
+
+@njit(cache=True)
 def spline_area_kernel(nodes, segments, segment_previous, segment_next, phantom, areas):
     """Fill areas (n_segments,) with each segment's share 1/2 int (c x c') dxi (mm^2) of the
     area inside its body's Catmull-Rom curve (Green's theorem; 3-point Gauss quadrature is exact,
@@ -249,28 +276,12 @@ def spline_area_kernel(nodes, segments, segment_previous, segment_next, phantom,
     segment (:func:`spline_weights`)."""
     gauss = np.array([0.5 - 0.5 * np.sqrt(0.6), 0.5, 0.5 + 0.5 * np.sqrt(0.6)])
     weight = np.array([5.0 / 18.0, 8.0 / 18.0, 5.0 / 18.0])
-    w = np.empty((4, 2))
-    dw = np.empty((4, 2))
-    ddw = np.empty((4, 2))
     for i in range(segments.shape[0]):
-        local = (
-            segments[segment_previous[i], 0],
-            segments[i, 0],
-            segments[i, 1],
-            segments[segment_next[i], 1],
-        )
         total = 0.0
         for g in range(3):
-            spline_weights(gauss[g], phantom[i, 0], phantom[i, 1], w, dw, ddw)
-            cx = 0.0
-            cy = 0.0
-            tx = 0.0
-            ty = 0.0
-            for k in range(4):
-                cx += w[k, 0] * nodes[local[k], 0]
-                cy += w[k, 1] * nodes[local[k], 1]
-                tx += dw[k, 0] * nodes[local[k], 0]
-                ty += dw[k, 1] * nodes[local[k], 1]
+            cx, cy, tx, ty = segment_curve_point(
+                nodes, segments, segment_previous, segment_next, phantom, i, gauss[g]
+            )
             total += weight[g] * (cx * ty - cy * tx)
         areas[i] = 0.5 * total
 

@@ -43,7 +43,7 @@ from numba import njit
 
 from mpfem.contact.coo import COMPLEX_STEP, emit_tangent
 from mpfem.contact.friction import tangential_traction
-from mpfem.contact.geometry import project_on_spline, spline_weights
+from mpfem.contact.geometry import project_on_spline, segment_curve_point, spline_weights
 from mpfem.contact.normal import normal_pressure, penalty_stiffness
 
 # Gauss points per slave segment; the contact state holds this many columns per slave
@@ -112,25 +112,9 @@ def gauss_point_residual(x, xn, eta, ends, data, friction, force, xi_start=np.na
 def slave_point(nodes, segments, segment_previous, segment_next, phantom, i, eta):
     """Position (x, y) and |c_s'| (mm per unit eta) of the slave curve of segment i at eta;
     phantom : (n_segments, 2) end treatments."""
-    w = np.empty((4, 2))
-    dw = np.empty((4, 2))
-    ddw = np.empty((4, 2))
-    spline_weights(eta, phantom[i, 0], phantom[i, 1], w, dw, ddw)
-    local = (
-        segments[segment_previous[i], 0],
-        segments[i, 0],
-        segments[i, 1],
-        segments[segment_next[i], 1],
+    px, py, tx, ty = segment_curve_point(
+        nodes, segments, segment_previous, segment_next, phantom, i, eta
     )
-    px = 0.0
-    py = 0.0
-    tx = 0.0
-    ty = 0.0
-    for k in range(4):
-        px += w[k, 0] * nodes[local[k], 0]
-        py += w[k, 1] * nodes[local[k], 1]
-        tx += dw[k, 0] * nodes[local[k], 0]
-        ty += dw[k, 1] * nodes[local[k], 1]
     return px, py, np.sqrt(tx * tx + ty * ty)
 
 
