@@ -202,8 +202,13 @@ def project_on_spline(x, end_a, end_b, w, xi_start=np.nan):
     potential (conservative) and the gap, the normal and xi vary continuously (C1 curve) as a
     slave slides from one segment to the next.
     """
-    dw = np.empty_like(w)
-    ddw = np.empty_like(w)
+    return project_on_spline_into(x, end_a, end_b, w, np.empty_like(w), np.empty_like(w), xi_start)
+
+
+@njit(cache=True)
+def project_on_spline_into(x, end_a, end_b, w, dw, ddw, xi_start):
+    """:func:`project_on_spline` with the caller's scratch arrays dw, ddw (4, 2) of x's dtype
+    for the weights' derivatives (the narrow phase calls it many times per contact search)."""
     dx = x[3, 0] - x[2, 0]
     dy = x[3, 1] - x[2, 1]
     if np.isnan(xi_start):
@@ -246,8 +251,17 @@ def segment_curve_point(nodes, segments, segment_previous, segment_next, phantom
     curve of boundary segment i at eta; phantom : (n_segments, 2) end treatments
     (:func:`spline_weights`)."""
     w = np.empty((4, 2))
-    dw = np.empty((4, 2))
-    ddw = np.empty((4, 2))
+    return segment_curve_point_into(
+        nodes, segments, segment_previous, segment_next, phantom, i, eta, w, np.empty_like(w),
+        np.empty_like(w),
+    )  # fmt: skip
+
+
+@njit(cache=True)
+def segment_curve_point_into(
+    nodes, segments, segment_previous, segment_next, phantom, i, eta, w, dw, ddw
+):
+    """:func:`segment_curve_point` with the caller's scratch arrays w, dw, ddw (4, 2)."""
     spline_weights(eta, phantom[i, 0], phantom[i, 1], w, dw, ddw)
     local = (
         segments[segment_previous[i], 0],

@@ -43,7 +43,12 @@ from numba import njit
 
 from mpfem.contact.coo import COMPLEX_STEP, emit_tangent
 from mpfem.contact.friction import tangential_traction
-from mpfem.contact.geometry import project_on_spline, segment_curve_point, spline_weights
+from mpfem.contact.geometry import (
+    project_on_spline,
+    project_on_spline_into,
+    segment_curve_point_into,
+    spline_weights,
+)
 from mpfem.contact.normal import normal_pressure, penalty_stiffness
 
 # Gauss points per slave segment; the contact state holds this many columns per slave
@@ -112,8 +117,18 @@ def gauss_point_residual(x, xn, eta, ends, data, friction, force, xi_start=np.na
 def slave_point(nodes, segments, segment_previous, segment_next, phantom, i, eta):
     """Position (x, y) and |c_s'| (mm per unit eta) of the slave curve of segment i at eta;
     phantom : (n_segments, 2) end treatments."""
-    px, py, tx, ty = segment_curve_point(
-        nodes, segments, segment_previous, segment_next, phantom, i, eta
+    w = np.empty((4, 2))
+    return slave_point_into(
+        nodes, segments, segment_previous, segment_next, phantom, i, eta, w, np.empty_like(w),
+        np.empty_like(w),
+    )  # fmt: skip
+
+
+@njit(cache=True)
+def slave_point_into(nodes, segments, segment_previous, segment_next, phantom, i, eta, w, dw, ddw):
+    """:func:`slave_point` with the caller's scratch arrays w, dw, ddw (4, 2)."""
+    px, py, tx, ty = segment_curve_point_into(
+        nodes, segments, segment_previous, segment_next, phantom, i, eta, w, dw, ddw
     )
     return px, py, np.sqrt(tx * tx + ty * ty)
 
@@ -266,6 +281,8 @@ def gauss_narrow_phase_kernel(
     n_points = points.size
     x = np.empty((5, 2))
     w = np.empty((4, 2))
+    dw = np.empty((4, 2))
+    ddw = np.empty((4, 2))
     longest = 0
     for body in range(body_segment_start.size - 1):
         longest = max(longest, body_segment_start[body + 1] - body_segment_start[body])
@@ -317,9 +334,10 @@ def gauss_narrow_phase_kernel(
                 if count == 0:
                     continue
                 for g in range(n_points):
-                    xs, ys, _ = slave_point(
-                        nodes, segments, segment_previous, segment_next, phantom, i, points[g]
-                    )
+                    xs, ys, _ = slave_point_into(
+                        nodes, segments, segment_previous, segment_next, phantom, i, points[g],
+                        w, dw, ddw,
+                    )  # fmt: skip
                     if xs < x_lo or xs > x_hi or ys < y_lo or ys > y_hi:
                         continue
                     for c in range(count):
@@ -354,7 +372,9 @@ def gauss_narrow_phase_kernel(
                         x[3, 1] = nodes[b, 1]
                         x[4, 0] = nodes[segments[segment_next[m], 1], 0]
                         x[4, 1] = nodes[segments[segment_next[m], 1], 1]
-                        xi, gp, _, _ = project_on_spline(x, phantom[m, 0], phantom[m, 1], w)
+                        xi, gp, _, _ = project_on_spline_into(
+                            x, phantom[m, 0], phantom[m, 1], w, dw, ddw, np.nan
+                        )
                         # NaN (no projection) fails every comparison and is rejected
                         if not (0.0 <= xi <= 1.0) or not (gp >= -depth_limit * np.sqrt(length2)):
                             continue
