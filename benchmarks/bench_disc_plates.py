@@ -54,13 +54,18 @@ patch (2 a = 100 um) narrower than one segment, so the force depends on where th
 on the cubic segments. (b) the force rises in steps of up to 10% per 5 um of travel at
 fineness 24 (smooth and faceted alike) as the contact edge passes each boundary node; the work
 to half height converges smoothly (-3.4, -1.3, -0.7% at fineness 12, 24, 32 against 48).
+On gmsh meshes (``--kind gmsh``, 2026-12-17; a boundary node every element size, 38 at fineness
+12, 76 at 24) the elastic force is -1.4% (smooth) and -54.1% (faceted) at 12, -11.3% and -17.5%
+at 24, -9.2% and -15.3% at 24 with ``--augmented``, -3.5% and -2.3% at 32 augmented: as on the
+structured meshes, below fineness 32 the force depends on where the patch (2 a = 100 um) falls
+among the boundary nodes.
 
 Command::
 
     python benchmarks/bench_disc_plates.py elastic [--fineness 12 16 24 32 48] [--augmented]
-        [--rotation 0]
+        [--rotation 0] [--kind structured|gmsh]
     python benchmarks/bench_disc_plates.py plastic [--fineness 8 12 16 24 32] [--friction 0.2]
-        [--rotation 0]
+        [--rotation 0] [--kind structured|gmsh]
 
 (from the repository root with the package importable, e.g. ``PYTHONPATH=.``; ``--augmented``:
 augmented Lagrangian normal contact, penetration below 1e-3 element sizes, which removes the
@@ -142,8 +147,9 @@ def press_disc(
     increment: float,
     augmented: bool = False,
     rotation: float = 0.0,
+    kind: str = "structured",
 ):
-    """Press the disc (mesh ``fineness`` and ``rotation``, contact ``surface``, plate
+    """Press the disc (mesh ``fineness``, ``rotation`` and ``kind``, contact ``surface``, plate
     ``friction``) by ``travel`` (mm) in increments of at most ``increment`` (mm); returns
     (history rows, model, final state, wall time s)."""
     scene = build_scene(
@@ -155,7 +161,7 @@ def press_disc(
             "surface": surface,
             "augmented_lagrangian": augmented,
         },
-        mesh={"fineness": fineness, "rotation": rotation},
+        mesh={"fineness": fineness, "rotation": rotation, "kind": kind},
         loading={"punch_displacement": travel, "punch_speed": 1.0, "unload": False},
         solver={"kind": "implicit", "initial_increment": increment, "max_increment": increment},
         output={"record_every": 1, "fields_every": 100000},
@@ -195,7 +201,7 @@ def contact_half_width(model, state, surface: str) -> tuple[float, int]:
                 boundary.segments,
                 boundary.segment_previous,
                 boundary.segment_next,
-                boundary.corner,
+                boundary.phantom,
                 i,
                 GAUSS_POINTS[g],
             )
@@ -230,13 +236,15 @@ def disc_turn(model, state) -> float:
     return float(angle / (2 * np.pi / boundary.size))
 
 
-def elastic(finenesses: list[float], augmented: bool, rotation: float) -> None:
+def elastic(
+    finenesses: list[float], augmented: bool, rotation: float, kind: str = "structured"
+) -> None:
     """Part (a): print the elastic disc's force and half-width against Hertz."""
     e_star = ELASTIC["E"] / (1 - ELASTIC["nu"] ** 2)
     f_hertz = hertz_force(ELASTIC_APPROACH, RADIUS, e_star)
     print(
         f"elastic disc R = {RADIUS} mm between rigid frictionless plates, approach D = "
-        f"{ELASTIC_APPROACH} mm, E* = {e_star:.1f} MPa, mesh rotation {rotation:g}, "
+        f"{ELASTIC_APPROACH} mm, E* = {e_star:.1f} MPa, {kind} mesh, rotation {rotation:g}, "
         f"augmented Lagrangian {augmented}: "
         f"F_Hertz = {f_hertz:.3f} N/mm, a_Hertz = "
         f"{hertz_half_width(f_hertz, RADIUS, e_star) * 1e3:.2f} um"
@@ -257,6 +265,7 @@ def elastic(finenesses: list[float], augmented: bool, rotation: float) -> None:
                 ELASTIC_INCREMENT,
                 augmented,
                 rotation,
+                kind,
             )
             last = rows[-1]
             force = 0.5 * (last["punch_pressure_MPa"] + last["bottom_pressure_MPa"]) * DIE_WIDTH
@@ -272,13 +281,15 @@ def elastic(finenesses: list[float], augmented: bool, rotation: float) -> None:
             )
 
 
-def plastic(finenesses: list[float], friction: float, rotation: float) -> None:
+def plastic(
+    finenesses: list[float], friction: float, rotation: float, kind: str = "structured"
+) -> None:
     """Part (b): print the plate force at HEIGHTS, the punch work to half height and the
     differences of each to the finest smooth run."""
     print(
         f"elastoplastic Cu disc (cu-packings-2d) R = {RADIUS} mm flattened to half its height, "
-        f"plate friction mu = {friction}, mesh rotation {rotation:g}; top punch force N/mm at "
-        "cavity height / diameter, punch work W to half height N mm/mm:"
+        f"plate friction mu = {friction}, {kind} mesh, rotation {rotation:g}; top punch force "
+        "N/mm at cavity height / diameter, punch work W to half height N mm/mm:"
     )
     print(
         f"{'fine':>5} {'surface':>8} "
@@ -289,8 +300,9 @@ def plastic(finenesses: list[float], friction: float, rotation: float) -> None:
     for fineness in finenesses:
         for surface in ("smooth", "faceted"):
             rows, _, _, wall = press_disc(
-                fineness, surface, COPPER, friction, RADIUS, PLASTIC_INCREMENT, rotation=rotation
-            )
+                fineness, surface, COPPER, friction, RADIUS, PLASTIC_INCREMENT, rotation=rotation,
+                kind=kind,
+            )  # fmt: skip
             height = np.array([row["cavity_height_mm"] for row in rows])
             travel = np.array([row["punch_displacement_mm"] for row in rows])
             top = np.array([row["punch_pressure_MPa"] for row in rows]) * DIE_WIDTH
@@ -319,11 +331,12 @@ def main() -> None:
     parser.add_argument("--augmented", action="store_true", help="elastic: Uzawa multipliers")
     parser.add_argument("--friction", type=float, default=0.2, help="plastic: plate mu")
     parser.add_argument("--rotation", type=float, default=0.0, help="mesh turn (node spacings)")
+    parser.add_argument("--kind", default="structured", choices=("structured", "gmsh"))
     args = parser.parse_args()
     if args.part == "elastic":
-        elastic(args.fineness or [12, 16, 24, 32, 48], args.augmented, args.rotation)
+        elastic(args.fineness or [12, 16, 24, 32, 48], args.augmented, args.rotation, args.kind)
     else:
-        plastic(args.fineness or [8, 12, 16, 24, 32], args.friction, args.rotation)
+        plastic(args.fineness or [8, 12, 16, 24, 32], args.friction, args.rotation, args.kind)
 
 
 if __name__ == "__main__":
