@@ -17,8 +17,18 @@ the last two recorded configurations (x_n, x of the last increment) it times, be
   other half of an implicit iteration, before the linear solve).
 
 It prints these per-call times, the ratio smooth / faceted of each, the number of active
-contact points, and each run's whole wall time and increments: the cost per step the issue
-asks to keep within 1.5 x, and what it means for a run.
+contact points, and each run's whole wall time and increments. Then the cost of whole steps:
+the wall time per implicit increment of those runs (everything: contact, elements, linear
+solves, cutbacks), and the wall time per explicit step of the same compact pressed at 1000
+mm/s (one-point elements, no mass scaling) for EXPLICIT_STEPS steps from the start, best of
+two runs per surface, with their ratios smooth / faceted.
+
+Measured 2026-12-17 at fineness 12 (``python -u benchmarks/bench_contact_cost.py 12``; 2
+shared cores, another run on the second core): contact forces 1.23 ms faceted, 1.98 ms smooth
+(1.62 x); with the tangent 3.27 ms against 10.50 ms (3.21 x); contact and element tangents of
+one Newton iteration 1.69 x. Whole steps: an implicit increment 1.754 s faceted, 0.967 s smooth
+(0.55 x; the runs took 70 and 51 increments to rho 0.90, cutbacks counted in the time, not in
+the increments), an explicit step 6.99 ms against 8.11 ms (1.16 x).
 """
 
 from __future__ import annotations
@@ -38,6 +48,7 @@ from mpfem.results import MemoryRecorder
 
 TARGET = 0.90
 ROTATION = 0.25
+EXPLICIT_STEPS = 2000
 
 
 def best_time(function, repeats: int) -> float:
@@ -97,6 +108,26 @@ def measure(fineness: float, surface: str, repeats: int) -> dict:
     }
 
 
+def explicit_step(fineness: float, surface: str) -> float:
+    """Wall time per explicit step (s), best of two runs of EXPLICIT_STEPS steps from the start
+    (the first run also compiles nothing new: the kernels are cached by then)."""
+    best = np.inf
+    for _ in range(2):
+        scene = cu_scene(
+            fineness,
+            {"target_density": 0.96, "punch_speed": 1000.0, "unload": False},
+            {"kind": "explicit", "max_steps": EXPLICIT_STEPS},
+            {"record_every": 100 * EXPLICIT_STEPS, "fields_every": 100 * EXPLICIT_STEPS},
+            rotation=ROTATION,
+            contact={"surface": surface},
+        )
+        packing = packings.tetragonal(n=16, diameter=2.0, material="Cu")
+        start = time.perf_counter()
+        summary = run_compaction(scene, packing, MemoryRecorder(), progress=None)
+        best = min(best, (time.perf_counter() - start) / summary["statistics"]["steps"])
+    return best
+
+
 def main(argv: list[str]) -> None:
     """Print the table for the finenesses on the command line."""
     repeats = 20
@@ -129,6 +160,15 @@ def main(argv: list[str]) -> None:
             f"{'':8} {'ratio':>8} {ratio['tangent']:12.2f} {ratio['forces']:10.2f} "
             f"{'':13} {'':12} {ratio['wall']:7.2f}   (contact+K + elements+K per iteration: "
             f"{step_new / step_old:.2f})"
+        )
+        per_increment = {s: r["wall"] / r["steps"] for s, r in rows.items()}
+        per_step = {s: explicit_step(fineness, s) for s in rows}
+        print(
+            f"{'':8} whole steps: implicit increment {per_increment['faceted']:.3f} s faceted, "
+            f"{per_increment['smooth']:.3f} s smooth "
+            f"({per_increment['smooth'] / per_increment['faceted']:.2f} x); explicit step "
+            f"{1e3 * per_step['faceted']:.2f} ms faceted, {1e3 * per_step['smooth']:.2f} ms "
+            f"smooth ({per_step['smooth'] / per_step['faceted']:.2f} x)"
         )
 
 
