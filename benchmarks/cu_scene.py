@@ -26,17 +26,18 @@ def cu_scene(
     rotation: float = 0.0,
     contact: dict[str, Any] | None = None,
     friction: float = 0.2,
+    kind: str = "structured",
 ) -> Scene:
     """The scene at mesh ``fineness`` (diameter / element size) and mesh ``rotation``
     (fraction of the boundary node spacing) with these tables (dicts of scene keys; ``output``
     None: :data:`QUIET_OUTPUT`); ``contact``: more keys of the [contact] table
     (penalty_factor, slip_velocity, ...); ``friction``: the Coulomb coefficient between
-    particles and on the punches."""
+    particles and on the punches; ``kind``: the [mesh] kind ("structured" or "gmsh")."""
     return build_scene(
         "unused.json",
         {"Cu": COPPER},
         contact={"friction": friction, "wall_friction": 0.0, **(contact or {})},
-        mesh={"fineness": fineness, "rotation": rotation},
+        mesh={"fineness": fineness, "rotation": rotation, "kind": kind},
         loading=loading,
         solver=solver,
         output=QUIET_OUTPUT if output is None else output,
