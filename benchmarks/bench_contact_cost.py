@@ -37,6 +37,7 @@ import sys
 import time
 
 import numpy as np
+from bench_contact_search import best_time
 from cu_scene import cu_scene
 
 import packings
@@ -49,16 +50,6 @@ from mpfem.results import MemoryRecorder
 TARGET = 0.90
 ROTATION = 0.25
 EXPLICIT_STEPS = 2000
-
-
-def best_time(function, repeats: int) -> float:
-    """Smallest wall time of ``repeats`` calls, s."""
-    best = np.inf
-    for _ in range(repeats):
-        start = time.perf_counter()
-        function()
-        best = min(best, time.perf_counter() - start)
-    return best
 
 
 def measure(fineness: float, surface: str, repeats: int) -> dict:
