@@ -1,10 +1,11 @@
 """Disc rotation in explicit and implicit runs of the turned tetragonal compact.
 
 Run: ``python -u benchmarks/bench_disc_rotation.py [speed] [--tangent] [--achiral]
-[--write-data]`` (default 2000 mm/s; ``--achiral`` instead runs the control below; ``--tangent``
-also prints, every 6th implicit increment from the 24th, the four lowest eigenvalues of the
-symmetric part of the converged increment's tangent without stabilisation, over the median of
-its diagonal). ``--write-data`` writes the figures ``mpfem plan`` quotes into
+[--write-data] [--stick-slip]`` (default 2000 mm/s; ``--achiral`` instead runs the control below;
+``--tangent`` also prints, every 6th implicit increment from the 24th, the four lowest
+eigenvalues of the symmetric part of the converged increment's tangent without stabilisation,
+over the median of its diagonal; ``--stick-slip``: the explicit runs with the penalty stick /
+slip friction law). ``--write-data`` writes the figures ``mpfem plan`` quotes into
 mpfem/data/plan_notes.json (atomically, with this command line, the date and the machine;
 benchmarks/measured_data.py): the largest relative difference of the explicit P (rotation
 0.25) to the implicit one at rho = 0.80, 0.85, 0.90, 0.95 (two significant digits), the speed
@@ -46,6 +47,15 @@ the explicit run drifts along and the quasi-static path does not take; which of 
 real compact follows is not settled here. This is the explicit-implicit difference of 9.4% at
 2000 mm/s that bench_knobs.py charts.
 
+Friction law (``--stick-slip``, measured 2026-12-17 with a press to rho 0.96 by a script of the
+same scene): the explicit runs' arctan law chatters (bench_friction_chatter.py: about half the
+contact points reverse their traction every step). With the penalty stick / slip law instead, the
+explicit run at 2000 mm/s gives 112.1 / 248.0 / 373.8 / 536.0 MPa at rho 0.80 / 0.85 / 0.90 /
+0.95 against the implicit arctan run's 112.8 / 247.6 / 373.3 / 534.7: -0.6 / +0.2 / +0.1 /
++0.2%, where the explicit arctan run is 9.4% off: the gap goes with the chattering friction
+(whether the discs still turn collectively with the stick / slip law was not recorded then;
+this option prints it).
+
 Control (``--achiral``): the compact's column cell (packings.column_cell: 4 discs between
 smooth walls, exact for unturned meshes by mirror symmetry) at fineness 10, unturned: a mesh
 with the square's mirror symmetry, which cannot turn the discs one way rather than the other.
@@ -79,6 +89,9 @@ ACHIRAL_DENSITIES = (0.80, 0.85, 0.90, 0.95)
 ACHIRAL_FINENESS = 10
 TURNED_DENSITIES = (0.80, 0.85, 0.90, 0.95)  # the densities of the written turned figure
 FINENESS = 12
+# friction law of the explicit runs (--stick-slip: the penalty stick / slip law; the implicit run
+# keeps the arctan law, on which the stick / slip law's Newton iteration stalls here)
+EXPLICIT_LAW = "arctan"
 
 
 def loading(speed: float) -> dict:
@@ -149,7 +162,10 @@ def run(kind: str, rotation: float, speed: float) -> np.ndarray:
     else:
         solver = {"kind": "explicit", "element": "fbar"}
         output = {"record_every": 1, "fields_every": 10}  # explicit rows every 100 steps
-    scene = cu_scene(FINENESS, loading(speed), solver, output, rotation=rotation)
+    law = EXPLICIT_LAW if kind == "explicit" else "arctan"
+    scene = cu_scene(
+        FINENESS, loading(speed), solver, output, rotation=rotation, contact={"friction_law": law}
+    )
     recorder = MemoryRecorder()
     start = time.perf_counter()
     summary = run_compaction(scene, packing, recorder, progress=None)
@@ -157,8 +173,8 @@ def run(kind: str, rotation: float, speed: float) -> np.ndarray:
     rho, pressure = recorder.column("relative_density"), recorder.column("punch_pressure_MPa")
     steps = recorder.column("step")
     print(
-        f"{kind}, rotation {rotation:g}, {speed:g} mm/s: {summary['statistics']['steps']} steps, "
-        f"{wall:.1f} s"
+        f"{kind}, rotation {rotation:g}, {speed:g} mm/s, {law} friction: "
+        f"{summary['statistics']['steps']} steps, {wall:.1f} s"
     )
     on_grid = np.interp(GRID, rho, pressure)
     print("  P (MPa): " + " ".join(f"{r:.2f}:{p:.1f}" for r, p in zip(GRID, on_grid, strict=True)))
@@ -293,8 +309,13 @@ def main() -> None:
         if write_data:
             write_part("achiral_explicit", achiral_values(differences))
         return
-    flags = ("--tangent", "--achiral", "--write-data")
+    flags = ("--tangent", "--achiral", "--write-data", "--stick-slip")
     arguments = [a for a in sys.argv[1:] if a not in flags]
+    if "--stick-slip" in sys.argv[1:]:
+        if write_data:
+            raise SystemExit("--write-data records the arctan runs; drop --stick-slip")
+        global EXPLICIT_LAW
+        EXPLICIT_LAW = "stick_slip"
     speed = float(arguments[0]) if arguments else 2000.0
     if "--tangent" in sys.argv[1:]:
         instrument_tangent()

@@ -1,6 +1,7 @@
 """Chatter of the arctan friction in explicit runs: how often a contact's traction flips sign.
 
-Run: ``python -u benchmarks/bench_friction_chatter.py [--steps N] [--friction MU]``
+Run: ``python -u benchmarks/bench_friction_chatter.py [--steps N] [--friction MU]
+[--law arctan|stick_slip]``
 (from the repository root with the package importable, e.g. ``PYTHONPATH=.``; default 20000
 steps, mu = 0.2).
 
@@ -23,17 +24,19 @@ velocity overshoot zero every step and its traction jump between +mu p and -mu p
 mode around zero slip): the mean force can still hold the contact, but the traction the
 history and the fields report is noise, and the friction dissipation includes the oscillation's.
 
-Measured 2026-12-17 (``python -u benchmarks/bench_friction_chatter.py``: fineness 12, mu =
-0.2, 1000 mm/s, 20000 steps): faceted: 49.5% of the active body contact points and 77.2% of the
-punch contact points reverse their traction every step, |t_T| / (mu p) median 0.99 and 0.98;
-smooth: 83.8% and 60.7%, median 0.99 and 0.98. Implicit runs solve the arctan law with the
-equilibrium and do not chatter. A cap that lets one step's friction impulse stop at most half
-of a point's relative slip (tried, not kept) removes the reversals (below 1%) but makes the
-friction a damper of effective v_c about 1500 mm/s at p = 300 MPa (median |t_T| / (mu p)
-0.05 to 0.44) and leaves the turned compact's collective disc rotation of bench_disc_rotation.py
-(+2.4 to +2.9 degrees; P 13% above implicit at rho 0.85, 8% below at 0.90): an explicit
-stick needs a predictor-corrector friction (the stick force from the trial velocity, capped at
-mu p), not a smaller traction.
+Measured 2026-12-17 (``python -u benchmarks/bench_friction_chatter.py``: fineness 12, mu = 0.2, 1000
+mm/s, 20000 steps): faceted: 49.5% of the active body contact points and 77.2% of the punch contact
+points reverse their traction every step, |t_T| / (mu p) median 0.99 and 0.98; smooth: 83.8% and
+60.7%, median 0.99 and 0.98. Implicit runs solve the arctan law with the equilibrium and do not
+chatter. With ``--law stick_slip`` (the penalty stick / slip law, whose stick is elastic) no point
+reverses its traction on either surface (0.0%), median |t_T| / (mu p) 0.28 (faceted body), 0.33
+(punch), 0.51 and 0.36 (smooth); with it the explicit run of bench_disc_rotation.py agrees with the
+implicit one within 0.6% (``--stick-slip`` there). A cap that lets one step's friction impulse stop
+at most half of a point's relative slip (tried, not kept) removes the reversals (below 1%) but makes
+the friction a damper of effective v_c about 1500 mm/s at p = 300 MPa (median |t_T| / (mu p) 0.05 to
+0.44) and leaves the turned compact's collective disc rotation of bench_disc_rotation.py (+2.4 to
++2.9 degrees; P 13% above implicit at rho 0.85, 8% below at 0.90): an explicit stick needs an
+elastic stick (as the stick / slip law has) or a predictor-corrector, not a smaller traction.
 """
 
 from __future__ import annotations
@@ -54,7 +57,9 @@ ROTATION = 0.25
 SPEED = 1000.0
 
 
-def chatter(surface: str, steps: int, friction: float) -> dict[str, tuple[int, float, float]]:
+def chatter(
+    surface: str, steps: int, friction: float, law: str = "arctan"
+) -> dict[str, tuple[int, float, float]]:
     """{"body" | "punch": (active point-steps, flip fraction, median |t| / (mu p))} of one run
     over its last WINDOW steps."""
     kept = []
@@ -78,7 +83,7 @@ def chatter(surface: str, steps: int, friction: float) -> dict[str, tuple[int, f
         {"kind": "explicit", "max_steps": steps},
         {"record_every": 10 * steps, "fields_every": 10 * steps},
         rotation=ROTATION,
-        contact={"surface": surface},
+        contact={"surface": surface, "friction_law": law},
         friction=friction,
     )
     die_contact.unchecked_contact_forces = keeping
@@ -109,14 +114,17 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=20000)
     parser.add_argument("--friction", type=float, default=0.2)
+    parser.add_argument("--law", default="arctan", choices=("arctan", "stick_slip"))
     args = parser.parse_args()
     print(
         f"16-disc tetragonal Cu, fineness {FINENESS:g}, rotation {ROTATION:g}, explicit at "
-        f"{SPEED:g} mm/s, mu {args.friction:g}, {args.steps} steps; last {WINDOW} steps"
+        f"{SPEED:g} mm/s, mu {args.friction:g} ({args.law}), {args.steps} steps; last {WINDOW} "
+        "steps"
     )
     print("surface  contact  active point-steps  sign flips  median |t|/(mu p)")
     for surface in ("faceted", "smooth"):
-        for name, (active, fraction, median) in chatter(surface, args.steps, args.friction).items():
+        rows = chatter(surface, args.steps, args.friction, args.law)
+        for name, (active, fraction, median) in rows.items():
             print(f"{surface:>7}  {name:>7}  {active:18d}  {100 * fraction:9.1f}%  {median:17.2f}")
 
 
