@@ -47,14 +47,15 @@ the explicit run drifts along and the quasi-static path does not take; which of 
 real compact follows is not settled here. This is the explicit-implicit difference of 9.4% at
 2000 mm/s that bench_knobs.py charts.
 
-Friction law (``--stick-slip``, measured 2026-12-17 with a press to rho 0.96 by a script of the
-same scene): the explicit runs' arctan law chatters (bench_friction_chatter.py: about half the
-contact points reverse their traction every step). With the penalty stick / slip law instead, the
-explicit run at 2000 mm/s gives 112.1 / 248.0 / 373.8 / 536.0 MPa at rho 0.80 / 0.85 / 0.90 /
-0.95 against the implicit arctan run's 112.8 / 247.6 / 373.3 / 534.7: -0.6 / +0.2 / +0.1 /
-+0.2%, where the explicit arctan run is 9.4% off: the gap goes with the chattering friction
-(whether the discs still turn collectively with the stick / slip law was not recorded then;
-this option prints it).
+Friction law (``--stick-slip``, measured 2026-12-17, ``python -u
+benchmarks/bench_disc_rotation.py 2000 --stick-slip``): the explicit runs' arctan law chatters
+(bench_friction_chatter.py: about half the contact points reverse their traction every step).
+With the penalty stick / slip law the explicit run (rotation 0.25, 2000 mm/s, 79267 steps, 580 s)
+gives 112.1 / 248.0 / 373.8 / 536.1 MPa at rho 0.80 / 0.85 / 0.90 / 0.95 against the implicit
+arctan run's 112.8 / 247.6 / 373.3 / 534.7 (-0.6 / +0.2 / +0.1 / +0.3%; at most +0.9%, at rho
+0.81, over the 0.01 grid), and the discs do not turn collectively: mean rotation within +-0.32
+degrees from rho 0.79 to 0.95, largest single disc 1.03 degrees, as in the implicit run. The
+arctan run's drift and its 9.4% go with the chattering friction.
 
 Control (``--achiral``): the compact's column cell (packings.column_cell: 4 discs between
 smooth walls, exact for unturned meshes by mirror symmetry) at fineness 10, unturned: a mesh
