@@ -46,6 +46,7 @@ from mpfem.contact.friction import tangential_traction
 from mpfem.contact.geometry import (
     project_on_spline,
     project_on_spline_into,
+    segment_curve_point,
     segment_curve_point_into,
     spline_weights,
 )
@@ -117,18 +118,8 @@ def gauss_point_residual(x, xn, eta, ends, data, friction, force, xi_start=np.na
 def slave_point(nodes, segments, segment_previous, segment_next, phantom, i, eta):
     """Position (x, y) and |c_s'| (mm per unit eta) of the slave curve of segment i at eta;
     phantom : (n_segments, 2) end treatments."""
-    w = np.empty((4, 2))
-    return slave_point_into(
-        nodes, segments, segment_previous, segment_next, phantom, i, eta, w, np.empty_like(w),
-        np.empty_like(w),
-    )  # fmt: skip
-
-
-@njit(cache=True)
-def slave_point_into(nodes, segments, segment_previous, segment_next, phantom, i, eta, w, dw, ddw):
-    """:func:`slave_point` with the caller's scratch arrays w, dw, ddw (4, 2)."""
-    px, py, tx, ty = segment_curve_point_into(
-        nodes, segments, segment_previous, segment_next, phantom, i, eta, w, dw, ddw
+    px, py, tx, ty = segment_curve_point(
+        nodes, segments, segment_previous, segment_next, phantom, i, eta
     )
     return px, py, np.sqrt(tx * tx + ty * ty)
 
@@ -334,7 +325,7 @@ def gauss_narrow_phase_kernel(
                 if count == 0:
                     continue
                 for g in range(n_points):
-                    xs, ys, _ = slave_point_into(
+                    xs, ys, _, _ = segment_curve_point_into(
                         nodes, segments, segment_previous, segment_next, phantom, i, points[g],
                         w, dw, ddw,
                     )  # fmt: skip
