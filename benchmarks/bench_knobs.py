@@ -69,13 +69,12 @@ from __future__ import annotations
 
 import argparse
 import math
-import time
 
 import numpy as np
-from cu_scene import cu_scene
+from cu_scene import cu_scene, timed_run
 
 import packings
-from mpfem.compaction import CompactionError, ExplicitOptions, build_model, run_compaction
+from mpfem.compaction import ExplicitOptions, build_model
 from mpfem.compaction.explicit import ExplicitSetup
 from mpfem.results import MemoryRecorder
 from packings.deposit import deposit
@@ -131,13 +130,9 @@ def measures(recorder: MemoryRecorder) -> tuple[np.ndarray, np.ndarray]:
 
 def run(scene, packing: packings.Packing) -> dict:
     """One run: its measures, wall time (s), steps, iterations, statistics; or its failure."""
-    recorder = MemoryRecorder()
-    start = time.perf_counter()
-    try:
-        summary = run_compaction(scene, packing, recorder, progress=None)
-    except CompactionError as error:
-        return {"failed": str(error).split(";")[0], "wall": time.perf_counter() - start}
-    wall = time.perf_counter() - start
+    recorder, summary, wall = timed_run(scene, packing)
+    if recorder is None:
+        return {**summary, "wall": wall}
     at_density, at_pressure = measures(recorder)
     stats = summary["statistics"]
     return {

@@ -70,14 +70,11 @@ discs, not the contact geometry.
 from __future__ import annotations
 
 import argparse
-import time
 
 import numpy as np
-from cu_scene import QUIET_OUTPUT, cu_scene
+from cu_scene import QUIET_OUTPUT, cu_scene, timed_run
 
 import packings
-from mpfem.compaction import CompactionError, run_compaction
-from mpfem.results import MemoryRecorder
 
 DENSITIES = (0.80, 0.85, 0.90, 0.95)
 N_DISCS = 16
@@ -101,17 +98,14 @@ def run(fineness: float, args: argparse.Namespace) -> dict:
         kind=args.kind,
     )
     packing = packings.tetragonal(n=N_DISCS, diameter=2.0, material="Cu")
-    recorder = MemoryRecorder()
-    start = time.perf_counter()
-    try:
-        summary = run_compaction(scene, packing, recorder, progress=None)
-    except CompactionError as error:
-        return {"failed": str(error).split(";")[0], "wall": time.perf_counter() - start}
+    recorder, summary, wall = timed_run(scene, packing)
+    if recorder is None:
+        return {**summary, "wall": wall}
     pressure = recorder.column("punch_pressure_MPa")
     return {
         "P": np.interp(DENSITIES, recorder.column("relative_density"), pressure),
         "P_disc": np.interp(DENSITIES, recorder.column("relative_density_disc"), pressure),
-        "wall": time.perf_counter() - start,
+        "wall": wall,
         "elements": summary["model"]["elements"] // N_DISCS,
     }
 

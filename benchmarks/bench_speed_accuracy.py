@@ -40,17 +40,15 @@ from __future__ import annotations
 
 import argparse
 import math
-import time
 
 import measured_data
 import numpy as np
-from cu_scene import cu_scene
+from cu_scene import cu_scene, timed_run
 
 import packings
-from mpfem.compaction import CompactionError, ExplicitOptions, build_model, run_compaction
+from mpfem.compaction import ExplicitOptions, build_model
 from mpfem.compaction.explicit import ExplicitSetup
 from mpfem.plan import plan_scene
-from mpfem.results import MemoryRecorder
 
 
 def loading(speed: float) -> dict:
@@ -88,15 +86,9 @@ def scene(kind: str, fineness: float, speed: float, options: dict):
 def run(kind: str, fineness: float, speed: float, options: dict) -> dict:
     """One run: pressures at DENSITIES (MPa), wall time (s), steps, iterations, sizes; or
     ``{"failed": message, "wall": s}`` when the solver stops with an error."""
-    recorder = MemoryRecorder()
-    start = time.perf_counter()
-    try:
-        summary = run_compaction(
-            scene(kind, fineness, speed, options), packing(), recorder, progress=None
-        )
-    except CompactionError as error:
-        return {"failed": str(error).split(";")[0], "wall": time.perf_counter() - start}
-    wall = time.perf_counter() - start
+    recorder, summary, wall = timed_run(scene(kind, fineness, speed, options), packing())
+    if recorder is None:
+        return {**summary, "wall": wall}
     pressure = recorder.column("punch_pressure_MPa")
     stats = summary["statistics"]
     return {

@@ -9,8 +9,12 @@ is passed to the solver directly, so the packing file is never read.
 
 from __future__ import annotations
 
+import time
 from typing import Any
 
+import packings
+from mpfem.compaction import CompactionError, run_compaction
+from mpfem.results import MemoryRecorder
 from mpfem.scene import Scene, build_scene, paper_material
 
 COPPER = paper_material("cu-packings-2d", "Cu")
@@ -42,3 +46,16 @@ def cu_scene(
         solver=solver,
         output=QUIET_OUTPUT if output is None else output,
     )
+
+
+def timed_run(scene: Scene, packing: packings.Packing) -> tuple[MemoryRecorder, dict, float]:
+    """Run ``scene`` on ``packing`` without progress output; returns (recorder, summary, wall
+    time s), or (None, {"failed": first clause of the error}, wall time s) when the solver
+    stops with a CompactionError."""
+    recorder = MemoryRecorder()
+    start = time.perf_counter()
+    try:
+        summary = run_compaction(scene, packing, recorder, progress=None)
+    except CompactionError as error:
+        return None, {"failed": str(error).split(";")[0]}, time.perf_counter() - start
+    return recorder, summary, time.perf_counter() - start
