@@ -335,3 +335,28 @@ def test_explicit_release_waits_for_the_compact_to_unload():
     assert recorder.rows[-1]["punch_pressure_MPa"] == 0.0
     assert abs(recorder.rows[-1]["bottom_pressure_MPa"]) < 0.01 * peak
     assert summary["springback"]["height_recovered_mm"] > 0.0
+
+
+def test_explicit_run_with_arctan_friction_warns_that_it_chatters():
+    """An explicit run given the arctan law warns, before its first step, that the traction
+    reverses every step above a contact pressure it names (here m / dt is far below the law's
+    viscous slope: the pressure is under 100 MPa, arctan_chatter_pressure); the default law of
+    the explicit solver (stick / slip) does not warn."""
+    packing = packings.tetragonal(n=4, diameter=2.0, material="Cu")
+    loading = {"punch_displacement": 0.05, "punch_speed": 2000.0}
+    warnings = {}
+    for law in ("arctan", "auto"):
+        scene = _scene("explicit", loading, {"max_steps": 20})
+        scene = cu_scene(
+            "unused.json",
+            contact={"friction": 0.2, "friction_law": law},
+            mesh=scene.mesh,
+            loading=scene.loading,
+            solver=scene.solver,
+            output=scene.output,
+        )
+        recorder = MemoryRecorder()
+        summary = run_compaction(scene, packing, recorder, progress=None)
+        warnings[law] = [w for w in summary["warnings"] if w.startswith("[friction]")]
+    assert len(warnings["arctan"]) == 1 and "reverses its traction" in warnings["arctan"][0]
+    assert warnings["auto"] == []

@@ -301,3 +301,75 @@ def test_punch_friction_is_its_own_pair(tmp_path):
     assert [die.pair_names[k] for k in die.pair] == ["wall", "wall", "punch", "punch"]
     with pytest.raises(SceneError, match="punch_friction"):
         cu_scene(tmp_path / "p.json", loading=loading, contact={"punch_friction": -0.1})
+
+
+def test_auto_friction_law_is_arctan_implicit_and_stick_slip_explicit(tmp_path):
+    """[contact] friction_law "auto" (the default) gives each solver the law it integrates: the
+    arctan law under the implicit solver, penalty stick / slip under the explicit one (whose
+    steps chatter with the arctan law, benchmarks/bench_friction_chatter.py); a law given by
+    name is kept by both solvers."""
+    from mpfem.contact import PenaltyCoulomb
+
+    packings.save(
+        packings.lattice.tetragonal(n=1, diameter=2.0, material="Cu"), tmp_path / "p.json"
+    )
+    packing = packings.load(tmp_path / "p.json")
+
+    def laws(kind, contact):
+        scene = cu_scene(
+            tmp_path / "p.json",
+            loading={"target_density": 0.9},
+            solver={"kind": kind},
+            contact={"friction": 0.2, **contact},
+        )
+        model = build_model(scene, packing)
+        return type(model.settings.particle_friction), type(model.punch_friction)
+
+    assert laws("implicit", {}) == (ArctanCoulomb, ArctanCoulomb)
+    assert laws("explicit", {}) == (PenaltyCoulomb, PenaltyCoulomb)
+    assert laws("explicit", {"friction_law": "arctan"}) == (ArctanCoulomb, ArctanCoulomb)
+    assert laws("implicit", {"friction_law": "stick_slip"}) == (PenaltyCoulomb, PenaltyCoulomb)
+
+
+def test_arctan_chatter_pressure_is_where_one_step_reverses_the_slip(tmp_path):
+    """arctan_chatter_pressure gives p_1 = pi m v_c / (2 mu L dt) from the closed form of the
+    law's slope. Independent check: the traction kernel's own slope at zero slip (central
+    difference of tangential_traction), times the tributary length L, is the damper c; the
+    explicit update v <- v + dt c_v / m of a sliding node keeps the sign of v exactly while
+    c dt / m < 1, so at p_1 the factor 1 - c dt / m is 0 (to the 1e-6 of the difference)."""
+    from mpfem.compaction.explicit import arctan_chatter_pressure
+    from mpfem.contact.friction import tangential_traction
+
+    packings.save(
+        packings.lattice.tetragonal(n=1, diameter=2.0, material="Cu"), tmp_path / "p.json"
+    )
+    packing = packings.load(tmp_path / "p.json")
+    scene = cu_scene(
+        tmp_path / "p.json",
+        loading={"target_density": 0.9},
+        solver={"kind": "explicit"},
+        contact={"friction": 0.2, "friction_law": "arctan", "slip_velocity": 10.0},
+    )
+    model = build_model(scene, packing)
+    dt = 1e-8
+    mass = model.node_mass
+    pressure = arctan_chatter_pressure(model, mass, dt)
+    # the median m / L of the slaves, the one the function uses
+    lengths = tributary_lengths(model.boundary, model.mesh.nodes)
+    ratio = mass[model.boundary.slave_nodes] / lengths
+    m_over_l = float(np.median(ratio))
+    law = model.settings.particle_friction.pack()
+    speed = 1e-6 * law[2]  # far inside the linear range of arctan
+    slope = -(
+        tangential_traction(law, pressure, speed * dt, dt, 0.0, 1.0)
+        - tangential_traction(law, pressure, -speed * dt, dt, 0.0, 1.0)
+    ) / (2.0 * speed)  # MPa s / mm, per unit tributary length
+    assert 1.0 - slope * dt / m_over_l == pytest.approx(0.0, abs=1e-6)
+    # no arctan law, nothing to warn about
+    stick = cu_scene(
+        tmp_path / "p.json",
+        loading={"target_density": 0.9},
+        solver={"kind": "explicit"},
+        contact={"friction": 0.2},
+    )
+    assert arctan_chatter_pressure(build_model(stick, packing), mass, dt) is None

@@ -48,6 +48,13 @@ def test_honeycomb_has_the_lowest_double_log_r2(study):
     assert min(r2, key=r2.get) == "honeycomb", r2
 
 
+@pytest.mark.xfail(
+    reason="with the explicit default stick / slip friction the tetragonal compact's R^2 (0.981) "
+    "falls just below the random packing's (0.983); HCP's (0.990) is above (README)",
+    # not strict: the random packing's side of the margin depends on its deposit, which another
+    # pymunk build or platform lays differently; an XPASS is reported (-ra), not failed
+    strict=False,
+)
 def test_lattices_fit_the_double_log_law_better_than_random(study):
     """'R^2 very high for tetragonal and HCP, high for random': both lattices' double-log R^2
     exceed the random packing's (quasi-static part, as above). Holds on turned meshes (the quick
@@ -84,8 +91,8 @@ def test_random_coordination_shifts_up_and_five_six_dominate(study):
 
 
 @pytest.mark.xfail(
-    reason="a coarse-mesh effect: at fineness 6 P(0.95) spreads 492-720 MPa; at fineness 12 "
-    "tetragonal and HCP agree within 5% (503.8, 529.4 MPa; study README)",
+    reason="a coarse-mesh effect: at fineness 6 P(0.95) spreads 556-745 MPa; at fineness 12 "
+    "tetragonal and HCP agreed within 5% (503.8, 529.4 MPa, arctan law; study README)",
     strict=True,
 )
 def test_curves_nearly_coincide_above_095(study):

@@ -47,8 +47,9 @@ def test_release_frees_the_compact_and_interiors_relax_but_keep_residual_stress(
 
 
 @pytest.mark.xfail(
-    reason="the surface layer keeps the same fraction of its peak stress as the interior: 0.668 "
-    "vs 0.678 at fineness 6, 0.629 vs 0.627 at fineness 12 (README)",
+    reason="the surface layer keeps no larger a fraction of its peak stress than the interior: "
+    "0.686 vs 0.716 at fineness 6 (stick / slip friction; 0.668 vs 0.678 with arctan), 0.629 vs "
+    "0.627 at fineness 12 (arctan, README)",
     strict=True,
 )
 def test_residual_stress_stays_at_particle_surfaces(study):
@@ -61,8 +62,8 @@ def test_residual_stress_stays_at_particle_surfaces(study):
 
 @pytest.mark.xfail(
     reason="20 discs in about four layers with smooth walls form no stress gradient with height "
-    "(correlation near 0 at peak and after release, README); the paper's statement rests on three "
-    "tracked particles",
+    "(correlation 0.15 at peak and -0.47 after release, README); the paper's statement rests on "
+    "three tracked particles",
     strict=True,
 )
 def test_particles_near_the_upper_punch_keep_higher_stress(study):

@@ -87,15 +87,13 @@ def test_heckel_slope_decreases_as_friction_rises(study):
     assert np.all(np.diff(slopes) < 0.0), slopes
 
 
-@pytest.mark.xfail(
-    reason="at fineness 5 the mean pressure of mu = 0.30 (862 MPa) lies below that of mu = 0.10 "
-    "(928 MPa); at fineness 10 mu = 0.30 needs 12% more than mu = 0.01 (README)",
-    strict=True,
-)
 def test_higher_friction_needs_higher_pressure(study):
     """'Higher interparticle friction needs higher pressure for the same density' (Fig. 5(b)):
     the mean bottom pressure over the common quasi-static density range (the mean over density
-    of P(rho), which smooths the pressure's step-to-step noise) rises strictly with friction."""
+    of P(rho), which smooths the pressure's step-to-step noise) rises strictly with friction.
+    Holds with the explicit default friction law, penalty stick / slip (808 < 880 < 953 MPa,
+    README); with the arctan law, whose traction reverses every explicit step, mu = 0.30 came
+    out below 0.10 (862 against 928 MPa)."""
     pressures = [case["mean_pressure_MPa"] for case in cases(study)]
     assert np.all(np.diff(pressures) > 0.0), pressures
 

@@ -48,6 +48,7 @@ from mpfem.compaction.loading import LOAD, LoadingProgram
 from mpfem.compaction.model import CompactionModel
 from mpfem.compaction.quasi_static import check_end_of_loading, check_quasi_static
 from mpfem.compaction.state import SolverState
+from mpfem.contact import ArctanCoulomb, tributary_measures
 from mpfem.element import (
     HEX8,
     ElementInversionError,
@@ -73,6 +74,11 @@ BALANCE_FLOOR_STRAIN = 1e-3
 RELEASE_BOTTOM_FRACTION = 0.01
 # the kinetic / internal ratio is judged once the punch has done this fraction of its travel
 KINETIC_RATIO_FROM_TRAVEL = 0.1
+# contact pressure (MPa) that the compactions reach over most of their run: P is 98-117 MPa at
+# rho 0.80 in the 16-disc Cu compact (benchmarks/bench_mesh_convergence.py), and the contact
+# pressures are above the punch pressure. An arctan friction law that chatters below it is
+# warned about (arctan_chatter_pressure).
+CHATTER_PRESSURE_SCALE = 100.0
 
 
 class ExplicitSetup:
@@ -130,6 +136,28 @@ class ExplicitSetup:
                 )
             return options.time_step, stable
         return options.safety_factor * stable, stable
+
+
+def arctan_chatter_pressure(model: CompactionModel, mass: np.ndarray, dt: float) -> float | None:
+    """Contact pressure (MPa) above which the model's arctan friction chatters in explicit steps
+    of ``dt`` s with the nodal masses ``mass`` (n,) tonne; None without an arctan law.
+
+    Near stick the arctan traction on a slave of tributary measure L is a damper of slope
+    c = mu p L (2 / pi) / v_c (N s / mm); a central-difference step integrates a damper on a
+    mass m without reversing the velocity only while c dt / m < 1. The pressure where
+    c dt / m = 1, p_1 = pi m v_c / (2 mu L dt), is taken at the median m / L of the slaves
+    (benchmarks/bench_friction_chatter.py measures the reversals themselves)."""
+    laws = [model.settings.particle_friction, model.settings.plane_friction, model.punch_friction]
+    arctan = [law for law in laws if isinstance(law, ArctanCoulomb) and law.coefficient > 0.0]
+    if not arctan:
+        return None
+    boundary = model.boundary
+    measure = tributary_measures(boundary, model.mesh.nodes)
+    mass_per_measure = float(np.median(mass[boundary.slave_nodes] / measure))
+    return min(
+        np.pi * mass_per_measure * law.sliding_velocity / (2.0 * law.coefficient * dt)
+        for law in arctan
+    )
 
 
 def _check_element(model: CompactionModel, options: ExplicitOptions) -> None:
@@ -350,6 +378,20 @@ class ExplicitStepper:
         self.elastic_floor = _balance_floor(model, setup, 0.0)
         travel = min(program.target_displacement, model.initial_height)
         self.judge_from = KINETIC_RATIO_FROM_TRAVEL * travel
+        try:
+            dt, _ = setup.time_step(model, state.nodes, self.options)
+        except TimeStepError:  # the first step reports it
+            return
+        chatter = arctan_chatter_pressure(model, setup.mass, dt)
+        if chatter is not None and chatter < CHATTER_PRESSURE_SCALE:
+            log.warn(
+                f"arctan friction in explicit steps of {dt:.3g} s reverses its traction every "
+                f"step wherever the contact pressure exceeds {chatter:.3g} MPa (its viscous "
+                "slope is then above what a step integrates); the compact may turn and P drift "
+                '(benchmarks/bench_friction_chatter.py): use [contact] friction_law = "auto" or '
+                '"stick_slip"',
+                "friction",
+            )
 
     def advance(self, state: SolverState, stage: Stage, log: RunLog) -> Step:
         """One step at the current stable step (updated every stable_step_every steps), the

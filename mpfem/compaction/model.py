@@ -262,15 +262,20 @@ def nominal_speed(scene: Scene) -> float:
     return EXPLICIT_PUNCH_SPEED if scene.solver.kind == "explicit" else IMPLICIT_PUNCH_SPEED
 
 
-def contact_settings(spec: ContactSpec, speed: float) -> tuple[ContactSettings, FrictionLaw]:
+def contact_settings(
+    spec: ContactSpec, speed: float, solver_kind: str = "implicit"
+) -> tuple[ContactSettings, FrictionLaw]:
     """Contact settings (normal law, particle-particle and particle-wall friction) and the
     particle-punch friction law of a scene's [contact] table (``speed``: punch speed, mm/s,
-    which sets the arctan slip velocity where the scene gives none)."""
+    which sets the arctan slip velocity where the scene gives none; ``solver_kind``:
+    "implicit" or "explicit", which picks the law of friction_law "auto",
+    :meth:`ContactSpec.law_for`)."""
+    law = spec.law_for(solver_kind)
 
     def friction(mu: float):
         if mu == 0.0:
             return Frictionless()
-        if spec.friction_law == "stick_slip":
+        if law == "stick_slip":
             return PenaltyCoulomb(mu)
         if spec.slip_velocity > 0.0:
             return ArctanCoulomb(mu, spec.slip_velocity)
@@ -316,7 +321,7 @@ def build_model(scene: Scene, packing) -> CompactionModel:
             "the packing's die walls are mirror planes (die.mirror_walls), which carry no "
             f"shear: set [contact] wall_friction = 0 (it is {scene.contact.wall_friction:g})"
         )
-    settings, punch_friction = contact_settings(scene.contact, speed)
+    settings, punch_friction = contact_settings(scene.contact, speed, scene.solver.kind)
     boundary = contact_boundary(mesh, [spec.law for spec in specs])
     return CompactionModel(
         mesh=mesh,

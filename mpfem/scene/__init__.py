@@ -35,7 +35,7 @@ The scene file::
     friction = 0.2                  # particle-particle Coulomb coefficient
     punch_friction = 0.2            # particle-punch coefficient (default: friction)
     wall_friction = 0.0             # particle-die wall coefficient
-    friction_law = "arctan"         # or "stick_slip"
+    friction_law = "auto"           # arctan (implicit) / stick_slip (explicit), or either
     slip_velocity = 0.0             # v_c of the arctan law, mm/s (0: 1% of the punch speed)
     penalty_factor = 10.0           # normal penalty = factor x E*/h
     augmented_lagrangian = false    # Uzawa iterations to bound penetration

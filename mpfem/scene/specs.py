@@ -152,6 +152,10 @@ class MaterialSpec:
         return out
 
 
+# [contact] friction_law values (ContactSpec.law_for resolves "auto")
+FRICTION_LAWS = ("auto", "arctan", "stick_slip")
+
+
 @dataclass(frozen=True)
 class ContactSpec:
     """Contact settings (coefficients dimensionless, slip velocity mm/s).
@@ -163,12 +167,23 @@ class ContactSpec:
     = factor x E*/h. ``surface``: the contact geometry of the particles, "faceted" (node-to-segment
     on the boundary polygon, default) or "smooth" (Gauss points on the C1 curves through the
     boundary nodes, opt-in); see :class:`mpfem.contact.ContactSettings`.
+
+    ``friction_law``: "arctan" (arctan-regularised Coulomb, MSC Marc's law, the one of the
+    papers' implicit runs), "stick_slip" (penalty stick and Coulomb slip, the "penalty
+    formulation" of Abaqus/Explicit that ti64-hvc-2d3d uses) or "auto" (default): arctan under
+    the implicit solver, stick_slip under the explicit one (:meth:`law_for`). The arctan law's
+    viscous slope mu p (2/pi) L / v_c is, in an explicit step, 13-38 times the node's m / dt, so
+    the traction reverses every step (benchmarks/bench_friction_chatter.py: 49.5-83.8% of the
+    contact points) and the turned 16-disc compact turns collectively and ends 9.4% off the
+    implicit run; with stick_slip it reverses at none and agrees within 0.9%
+    (benchmarks/bench_disc_rotation.py --stick-slip). The implicit solver does not converge on
+    that compact with stick_slip, hence the split.
     """
 
     friction: float = 0.2
     wall_friction: float = 0.0
     punch_friction: float | None = None
-    friction_law: str = "arctan"
+    friction_law: str = "auto"
     slip_velocity: float = 0.0
     penalty_factor: float = 10.0
     augmented_lagrangian: bool = False
@@ -185,9 +200,16 @@ class ContactSpec:
             "penalty_factor",
             number(self.penalty_factor, "penalty_factor", where, low=0.0, low_open=True),
         )
-        choice(self.friction_law, "friction_law", where, ("arctan", "stick_slip"))
+        choice(self.friction_law, "friction_law", where, FRICTION_LAWS)
         flag(self.augmented_lagrangian, "augmented_lagrangian", where)
         choice(self.surface, "surface", where, ("smooth", "faceted"))
+
+    def law_for(self, solver_kind: str) -> str:
+        """The friction law a run with this solver ("implicit" or "explicit") uses: the given
+        one, or for "auto" arctan (implicit) or stick_slip (explicit)."""
+        if self.friction_law != "auto":
+            return self.friction_law
+        return "stick_slip" if solver_kind == "explicit" else "arctan"
 
 
 @dataclass(frozen=True)
