@@ -279,7 +279,8 @@ def achiral_values(differences: dict[float, np.ndarray]) -> dict:
 DESCRIPTIONS = {
     "turned_explicit": "explicit runs (F-bar, no mass scaling) of the 16-disc 4 x 4 tetragonal "
     "Cu compact on turned meshes ([mesh] rotation 0.25) against the implicit run (increments "
-    "of h0 / 400) on the same meshes, mu = 0.2 particle-particle and particle-punch, smooth wall",
+    "of h0 / 400) on the same meshes, mu = 0.2 particle-particle and particle-punch, smooth "
+    "wall, arctan friction law",
     "achiral_explicit": "explicit runs (F-bar, no mass scaling) of the column cell of the "
     "16-disc tetragonal Cu compact (4 discs between smooth walls) on unturned, mirror-symmetric "
     "meshes against the implicit run (increments of h0 / 400), mu = 0.2",

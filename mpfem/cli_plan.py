@@ -68,7 +68,9 @@ def run_plan(args: argparse.Namespace) -> None:
     info = packings.detect_lattice(packing)
     notes = (
         lattice_warning(info, packing, scene.mesh.rotation),
-        chirality_note(info, scene.mesh.rotation, scene.solver.kind),
+        chirality_note(
+            info, scene.mesh.rotation, scene.solver.kind, scene.contact.law_for(scene.solver.kind)
+        ),
         cell_note(info, packing),
     )
     for note in notes:
@@ -134,13 +136,18 @@ def cell_note(info: packings.LatticeInfo | None, packing: packings.Packing) -> s
     )
 
 
-def chirality_note(info: packings.LatticeInfo | None, rotation: float, kind: str) -> str | None:
+def chirality_note(
+    info: packings.LatticeInfo | None, rotation: float, kind: str, law: str = "arctan"
+) -> str | None:
     """A note for an explicit run of a lattice (``info``: its detect_lattice result) on turned
-    meshes: the turned meshes are chiral and the explicit run turns the discs collectively
-    (the "turned_explicit" and "achiral_explicit" parts of mpfem/data/plan_notes.json, written
-    by benchmarks/bench_knobs.py and benchmarks/bench_disc_rotation.py --achiral); None
-    otherwise."""
-    if info is None or kind != "explicit" or rotation == 0.0:
+    meshes with the arctan friction law (``law``: the run's resolved friction law,
+    ContactSpec.law_for): the turned meshes are chiral and the explicit run turns the discs
+    collectively (the "turned_explicit" and "achiral_explicit" parts of
+    mpfem/data/plan_notes.json, written by benchmarks/bench_knobs.py and
+    benchmarks/bench_disc_rotation.py --achiral); None otherwise. With the stick / slip law the
+    discs do not turn (benchmarks/bench_disc_rotation.py --stick-slip): the turn went with the
+    arctan law's chatter."""
+    if info is None or kind != "explicit" or rotation == 0.0 or law != "arctan":
         return None
     from mpfem import plan
 

@@ -23,17 +23,18 @@ else:  # pragma: no cover - Python 3.10
 
 def scene(
     kind="implicit", fineness=8, target=None, hold=0.0, options=None, mesh="structured",
-    rotation=None, packing="p.json",
+    rotation=None, packing="p.json", law="auto",
 ):  # fmt: skip
-    """The Cu test scene: friction 0.2, ``target`` (a [loading] stop, default target density
-    0.85) at 1000 mm/s, ``hold`` s, no unloading; ``options`` the solver's keys."""
+    """The Cu test scene: friction 0.2 (friction_law ``law``), ``target`` (a [loading] stop,
+    default target density 0.85) at 1000 mm/s, ``hold`` s, no unloading; ``options`` the
+    solver's keys."""
     mesh_table = {"fineness": fineness, "kind": mesh}
     if rotation is not None:
         mesh_table["rotation"] = rotation
     loading = {"punch_speed": 1000.0, "hold_time": hold, "unload": False}
     return cu_scene(
         packing,
-        contact={"friction": 0.2},
+        contact={"friction": 0.2, "friction_law": law},
         mesh=mesh_table,
         loading={**(target or {"target_density": 0.85}), **loading},
         solver={"kind": kind, **(options or {})},
@@ -238,13 +239,18 @@ def test_command_prints_and_refuses_bad_scenes(tmp_path, capsys):
     # a lattice gets its symmetry cell offered, with the measured accuracy and cost
     assert "its column cell ('mpfem pack cell PACKING -o cell.json')" in out
     assert "within 2.3e-5 of the compact's pressure" in out
-    # turned lattice meshes are chiral: said for an explicit run only
+    # turned lattice meshes are chiral: said for an explicit run with the arctan law only (the
+    # turn goes with its chatter; the explicit default, stick / slip, does not turn the discs)
     assert "turn the discs collectively" not in out
     explicit = tmp_path / "e.toml"
-    explicit_scene = scene(kind="explicit", fineness=8, rotation=0.25, packing=tmp_path / "p.json")
-    explicit.write_text(explicit_scene.to_toml(base=tmp_path))
-    assert main(["plan", str(explicit)]) == 0
-    assert "explicit runs\n  turn the discs collectively" in capsys.readouterr().out
+    for law, noted in (("auto", False), ("arctan", True)):
+        explicit_scene = scene(
+            kind="explicit", fineness=8, rotation=0.25, packing=tmp_path / "p.json", law=law
+        )
+        explicit.write_text(explicit_scene.to_toml(base=tmp_path))
+        assert main(["plan", str(explicit)]) == 0
+        out = capsys.readouterr().out
+        assert ("explicit runs\n  turn the discs collectively" in out) is noted, law
     bad = tmp_path / "bad.toml"
     # an unknown key only a scene file can hold: written into the built scene's tables
     tables = tomllib.loads(scene(packing=tmp_path / "p.json").to_toml(base=tmp_path))

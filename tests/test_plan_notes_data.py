@@ -110,6 +110,8 @@ def test_notes_print_the_old_text_exactly(kind):
                                     measured=OLD_CELL_MEASURED[kind])  # fmt: skip
     assert cell_note(info, lattice) == expected
     assert chirality_note(info, 0.25, "explicit") == CHIRALITY_NOTE.format(kind=kind)
+    # the discs turn with the arctan law's chatter: with stick / slip there is nothing to note
+    assert chirality_note(info, 0.25, "explicit", "stick_slip") is None
     box = packings.hcp(rows=2, columns=3, diameter=2.0)
     assert cell_note(packings.detect_lattice(box), box) == OLD_BOX_HCP_NOTE
 
