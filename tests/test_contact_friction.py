@@ -108,3 +108,51 @@ def test_arctan_creep_rate_below_mu_n():
         expected = v_c * np.tan(np.pi * push / (2 * MU * normal_force))
         assert abs(velocity / expected - 1) < 1e-3
         assert abs(push / (MU * normal_force) - ratio) < 1e-2
+
+
+def test_stick_spring_energy_is_stored_not_dissipated():
+    """Penalty stick / slip with mu = 1 (with MU the pressing alone makes the corners slip: their
+    Poisson expansion needs 1.0 MU p): the block is pressed, then pushed sideways by 0.04-0.2
+    mu N in five increments, every floor contact sticking, and the tangential springs store what
+    the contact's tangential forces took. Conservation law: the penalty energy's tangential part
+    (the result with the law less the frictionless evaluation of the same configuration and
+    history, whose normal part is the same) equals the tangential work, the trapezoidal sum of
+    -f_T . dx over the increments. That is exact for a spring of fixed stiffness and length;
+    here the tributary length L and eps_T (proportional to 1 / L) are taken at each increment's
+    start and change with the block's elastic strain, and the spring's energy goes with
+    L / eps_T ~ L^2: the tolerance is twice the largest relative change of L over the run
+    (0.53%; the two differ by 0.14%). Without the tangential part the stored energy would be 0.
+    So the ledger's D_f = W_ext - W_c - E_pen, which subtracts it, counts no dissipation in
+    stick."""
+    from mpfem.contact import Frictionless, tributary_lengths
+
+    mu = 1.0
+    step, state, bottom = block_problem(PenaltyCoulomb(mu))
+    nodes, _ = block_mesh(8, 4, 1.0, 0.5)
+    index = np.arange(len(nodes)).reshape(5, 9)
+    loop = np.concatenate([index[0, :], index[1:, -1], index[-1, -2::-1], index[-2:0:-1, 0]])
+    boundary = single_body_boundary(nodes, loop, E / (1 - NU**2))
+    frictionless = ContactSettings(plane_friction=Frictionless())
+    floor = [RigidPlane("floor", (0.0, 0.0), (0.0, 1.0))]
+    u, normal_force = np.zeros(2 * 45), 0.0
+    work, f_before = 0.0, np.zeros(len(bottom))
+    lengths = [tributary_lengths(boundary, nodes)]
+    for k in range(6):  # pressed (the springs take the Poisson expansion), then pushed
+        u_n = u
+        u, result = step(u_n, state, push=0.04 * k * mu * normal_force)
+        normal_force = normal_force or -result.plane_reactions[0, 1]
+        x, x_n = nodes + u.reshape(-1, 2), nodes + u_n.reshape(-1, 2)
+        plain = contact_forces(boundary, x, x_n, floor, frictionless, state, DT)
+        f_tangential = (result.force - plain.force)[bottom, 0]
+        work -= 0.5 * float(np.sum((f_before + f_tangential) * (u[2 * bottom] - u_n[2 * bottom])))
+        f_before = f_tangential
+        state = result.next_state()
+        lengths.append(tributary_lengths(boundary, x))
+        pressure, traction = result.plane_pressure[:, 0, 0], result.plane_traction[:, 0, 0]
+        active = pressure > 0.0
+        assert active.sum() == len(bottom)
+        assert np.all(np.abs(traction[active]) < mu * pressure[active])  # nothing slips
+    stored = result.penalty_energy - plain.penalty_energy
+    assert work > 0.0
+    change = float(np.max(np.abs(np.array(lengths) / lengths[0] - 1.0)))
+    assert stored == pytest.approx(work, rel=2.0 * change)

@@ -12,7 +12,8 @@
   internal W_int += 1/2 (f_int,n + f_int,n+1) . dx (stress power: elastic + plastic, plus
   hourglass in the explicit element), contact work on the nodes W_c += 1/2 (f_c,n + f_c,n+1) . dx,
   external (punch) work W_ext += 1/2 (F_n + F_n+1) dd (F the top punch force, dd its travel),
-  penalty energy (stored in the penalty springs, current), friction dissipation
+  penalty energy (stored in the penalty springs, normal and the stick / slip law's tangential
+  one, current), friction dissipation
   D_f = W_ext - W_c - E_pen (the contact interaction, punch included, stores E_pen and
   dissipates D_f), kinetic 1/2 v . M v. Balance: W_c = W_int + E_kin + D_num, D_num the energy
   taken by the stabilisation (implicit) or bulk viscosity (explicit); its residual is reported.

@@ -50,7 +50,11 @@ from numba import njit
 
 from mpfem.contact.boundary import ContactSurface
 from mpfem.contact.coo import COMPLEX_STEP, emit_tangent
-from mpfem.contact.friction import tangential_traction, tangential_traction_3d
+from mpfem.contact.friction import (
+    stored_tangential_energy,
+    tangential_traction,
+    tangential_traction_3d,
+)
 from mpfem.contact.geometry import (
     project_on_segment,
     tributary_areas_kernel,
@@ -234,6 +238,11 @@ def segment_kernel(
             continue
         worst = max(worst, -g / length)
         energy += 0.5 * two_pass_weight * length * p * p / data[DATA_STIFFNESS]
+        energy += (
+            two_pass_weight
+            * length
+            * stored_tangential_energy(particle_friction, t, data[DATA_STIFFNESS])
+        )
         for r in range(5):
             force[local_nodes[r], 0] += local_force[r, 0]
             force[local_nodes[r], 1] += local_force[r, 1]
@@ -330,6 +339,9 @@ def plane_kernel(
                     continue
                 worst = max(worst, -gap / size[i])
                 energy += 0.5 * measure[i] * p * p / data[DATA_STIFFNESS]
+                energy += measure[i] * stored_tangential_energy(
+                    plane_friction[k], t, data[DATA_STIFFNESS]
+                )
                 for c in range(dim):
                     force[s, c] += local_force[0, c]
                     reactions[k, c] -= local_force[0, c]

@@ -47,6 +47,19 @@ def tangential_traction(friction, pressure, slip, dt, previous, normal_stiffness
     return 0.0 * pressure
 
 
+@njit(cache=True)
+def stored_tangential_energy(friction, traction, normal_stiffness):
+    """Elastic energy per unit contact length held by the tangential penalty spring, N mm / mm^2
+    (x length in mm: N mm per mm thickness): t_T^2 / (2 eps_T) for the penalty stick / slip law
+    (eps_T = (eps_T / eps_N) x normal_stiffness, MPa/mm; in slip too, t_T being the spring's
+    force), 0 for the arctan law and no friction, which store nothing. Adding it to the penalty
+    energy leaves the ledger's friction dissipation D_f = W_ext - W_c - E_pen the dissipated part
+    of the tangential work alone."""
+    if int(friction[0]) != PENALTY_COULOMB:
+        return 0.0
+    return 0.5 * traction * traction / (friction[2] * normal_stiffness)
+
+
 # below this (|v| / v_c)^2 the arctan ratio is taken from its series (relative error < 1e-25)
 SERIES_LIMIT = 1e-6
 

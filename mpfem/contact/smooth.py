@@ -42,7 +42,7 @@ import numpy as np
 from numba import njit
 
 from mpfem.contact.coo import COMPLEX_STEP, emit_tangent
-from mpfem.contact.friction import tangential_traction
+from mpfem.contact.friction import stored_tangential_energy, tangential_traction
 from mpfem.contact.geometry import (
     project_on_spline,
     project_on_spline_into,
@@ -224,6 +224,11 @@ def gauss_segment_kernel(
                 continue
             worst = max(worst, -gap / sizes[i])
             energy += 0.5 * two_pass_weight * length * p * p / data[DATA_STIFFNESS]
+            energy += (
+                two_pass_weight
+                * length
+                * stored_tangential_energy(particle_friction, t, data[DATA_STIFFNESS])
+            )
             for r in range(8):
                 force[local[r], 0] += local_force[r, 0]
                 force[local[r], 1] += local_force[r, 1]
@@ -523,6 +528,7 @@ def gauss_plane_kernel(
                         continue
                     worst = max(worst, -gap / sizes[i])
                     energy += 0.5 * lengths[g] * p * p / stiffness
+                    energy += lengths[g] * stored_tangential_energy(plane_friction[k], t, stiffness)
                     for r in range(4):
                         for c in range(2):
                             force[local[r], c] += local_force[r, c]

@@ -75,8 +75,9 @@ class ContactResult:
         planes, columns as ContactState.plane_multiplier (the gap is computed for every pair
         within reach, +inf elsewhere; pressure and traction are 0 out of contact).
     max_penetration_fraction : largest penetration / local element size over active contacts.
-    penalty_energy : sum over active contacts of w L p^2 / (2 eps_N), N mm per mm thickness
-        (the stored penalty energy for lambda = 0).
+    penalty_energy : sum over active contacts of w L p^2 / (2 eps_N), plus w L t_T^2 / (2 eps_T)
+        for the penalty stick / slip law (its tangential spring), N mm per mm thickness (the
+        stored penalty energy for lambda = 0).
     state_n : the state the result was computed from.
     augmented : whether the normal law is augmented-Lagrangian.
     pair_names : the surface pairs of the planes, in the order their forces were summed.
