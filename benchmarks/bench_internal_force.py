@@ -15,11 +15,14 @@ import time
 import numpy as np
 
 from mpfem.element import OnePointState, QuadState, fbar_quad_kernel, onepoint_quad_kernel
+from mpfem.element.shape import QUAD4_CENTRE_DERIVATIVES, QUAD4_GAUSS_DERIVATIVES
+from mpfem.element.types import QUAD4
 from mpfem.material.kernels import update_points
 from mpfem.material.laws import LinearHardening
 from mpfem.scene import paper_material
 
 SIDE = 316
+QUAD4_WEIGHTS = np.array(QUAD4.gauss_weights)
 DT = 1e-6
 
 
@@ -101,6 +104,9 @@ def run_regime(name, law, gradient, pre_strain, ebar_n):
             nodes,
             nodes_n,
             elements,
+            QUAD4_GAUSS_DERIVATIVES,
+            QUAD4_CENTRE_DERIVATIVES,
+            QUAD4_WEIGHTS,
             params,
             implicit.elastic_left_cauchy_green,
             implicit.equivalent_plastic_strain,

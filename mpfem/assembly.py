@@ -15,7 +15,7 @@ import scipy.sparse as sp
 
 from mpfem.element.hex_fbar import HexResult, HexState, fbar_hex_forces
 from mpfem.element.quad_fbar import QuadResult, QuadState, fbar_quad_forces
-from mpfem.element.types import HEX8, QUAD4, ElementType
+from mpfem.element.types import HEX8, QUAD4, QUAD9, ElementType
 
 
 @dataclass(frozen=True)
@@ -109,12 +109,14 @@ def internal_force_and_tangent(
 ) -> tuple[np.ndarray, sp.csr_matrix, QuadResult | HexResult]:
     """Global internal force (k n,), tangent (k n, k n) CSR and element results of a mesh.
 
-    Q4 (default; N/mm per mm thickness) calls :func:`mpfem.element.fbar_quad_forces`, Hex8 (N,
-    N/mm) :func:`mpfem.element.fbar_hex_forces`, with their parameters; ``pattern`` comes from
-    :func:`sparsity_pattern` for the same elements and descriptor.
+    Q4 (default) and Q9 (N/mm per mm thickness) call :func:`mpfem.element.fbar_quad_forces`,
+    Hex8 (N, N/mm) :func:`mpfem.element.fbar_hex_forces`, with their parameters; ``pattern``
+    comes from :func:`sparsity_pattern` for the same elements and descriptor.
     """
-    if element is QUAD4:
-        result = fbar_quad_forces(nodes, nodes_n, elements, params, state_n, dt, True, fbar)
+    if element is QUAD4 or element is QUAD9:
+        result = fbar_quad_forces(
+            nodes, nodes_n, elements, params, state_n, dt, True, fbar, element=element
+        )
     elif element is HEX8:
         result = fbar_hex_forces(nodes, nodes_n, elements, params, state_n, dt, True, fbar)
     else:

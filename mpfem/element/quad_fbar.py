@@ -17,6 +17,11 @@ order [11, 22, 12, 21]. The factor (1 - 1/d) follows from linearising J sigma(F_
 with det F_bar = J0: it is 2/3 in 3D (the book's value) and 1/2 in plane strain; the element
 tangent test checks it against finite differences. With ``fbar=False`` the element is the plain
 fully integrated Q4 (q = 0), kept for locking comparisons.
+
+The same kernel integrates the biquadratic Quad9 (``element=QUAD9``: 3 x 3 Gauss points with
+their weights, F-bar with j0 at the element centre, i.e. the mean-dilatation Q9/P0 constraint of
+one volumetric mode per element); its node and point order is that of
+:data:`mpfem.element.types.QUAD9`. Quad9 is not yet a mesh type of the compaction driver.
 """
 
 from __future__ import annotations
@@ -35,28 +40,41 @@ from mpfem.element.shape import (
     gather_element,
     spatial_gradients,
 )
+from mpfem.element.types import QUAD4, QUAD9, ElementType
 from mpfem.material.kernels import update_point
+
+# natural derivatives at the Gauss points (g, 2, n) and centre (2, n), and the Gauss weights,
+# of each element type this kernel integrates
+_TABLES = {
+    "Quad4": (QUAD4_GAUSS_DERIVATIVES, QUAD4_CENTRE_DERIVATIVES, np.array(QUAD4.gauss_weights)),
+    "Quad9": (
+        QUAD9.natural_derivatives(QUAD9.gauss_points),
+        QUAD9.natural_derivatives(QUAD9.centre_point)[0],
+        np.array(QUAD9.gauss_weights),
+    ),
+}
 
 
 @dataclass
 class QuadState:
-    """Material state of Q4 elements at their four Gauss points.
+    """Material state of plane quads at their Gauss points (4 for Q4, 9 for Q9).
 
     Attributes
     ----------
-    elastic_left_cauchy_green : (m, 4, 4) array, [b11, b22, b33, b12] per Gauss point.
-    equivalent_plastic_strain : (m, 4) array.
+    elastic_left_cauchy_green : (m, g, 4) array, [b11, b22, b33, b12] per Gauss point.
+    equivalent_plastic_strain : (m, g) array.
     """
 
     elastic_left_cauchy_green: np.ndarray
     equivalent_plastic_strain: np.ndarray
 
     @classmethod
-    def initial(cls, n_elements: int) -> QuadState:
-        """The stress-free virgin state of n_elements elements (b_e = I, ebar = 0)."""
-        be = np.zeros((n_elements, 4, 4))
+    def initial(cls, n_elements: int, points: int = 4) -> QuadState:
+        """The stress-free virgin state of n_elements elements with ``points`` Gauss points each
+        (b_e = I, ebar = 0)."""
+        be = np.zeros((n_elements, points, 4))
         be[:, :, :3] = 1.0
-        return cls(be, np.zeros((n_elements, 4)))
+        return cls(be, np.zeros((n_elements, points)))
 
 
 @dataclass
@@ -65,9 +83,10 @@ class QuadResult:
 
     Attributes
     ----------
-    internal_force : (m, 8) element internal force vectors, N per unit thickness (mm).
-    stiffness : (m, 8, 8) element tangent stiffness, N/mm per mm thickness (zeros if not asked).
-    stress : (m, 4, 4) Cauchy stress [s11, s22, s33, s12] per Gauss point, MPa.
+    internal_force : (m, 2 n) element internal force vectors, N per unit thickness (mm).
+    stiffness : (m, 2 n, 2 n) element tangent stiffness, N/mm per mm thickness (zeros if not
+        asked).
+    stress : (m, g, 4) Cauchy stress [s11, s22, s33, s12] per Gauss point, MPa.
     state : the new :class:`QuadState` at the current configuration.
     """
 
@@ -82,6 +101,9 @@ def fbar_quad_kernel(
     nodes,
     nodes_n,
     elements,
+    dn,
+    dn0,
+    weights,
     params,
     be_n,
     ebar_n,
@@ -94,23 +116,25 @@ def fbar_quad_kernel(
     be,
     ebar,
 ):
-    """Loop over F-bar Q4 elements; fill f_element (m,8), k_element (m,8,8), sigma, be, ebar.
+    """Loop over F-bar plane quads; fill f_element (m, 2n), k_element (m, 2n, 2n), sigma, be,
+    ebar. ``dn`` (g, 2, n), ``dn0`` (2, n), ``weights`` (g,): the element type's natural
+    derivatives at its Gauss points and centre and its Gauss weights.
 
     Returns -1 on success, 2 e if element e is not positive at t_n and 2 e + 1 if it is not
     positive in the current configuration (the first such element stops the loop).
     """
-    dn = QUAD4_GAUSS_DERIVATIVES.copy()
-    dn0 = QUAD4_CENTRE_DERIVATIVES.copy()
-    xe = np.empty((4, 2))
-    xne = np.empty((4, 2))
-    grad = np.empty((2, 4))
-    grad_n = np.empty((2, 4))
-    grad0 = np.empty((2, 4))
+    n = dn.shape[2]
+    points = dn.shape[0]
+    xe = np.empty((n, 2))
+    xne = np.empty((n, 2))
+    grad = np.empty((2, n))
+    grad_n = np.empty((2, n))
+    grad0 = np.empty((2, n))
     f = np.empty((2, 2))
     amat = np.zeros((4, 4))
-    ag = np.empty((4, 8))
-    gv = np.empty(8)
-    dvec = np.empty(8)
+    ag = np.empty((4, 2 * n))
+    gv = np.empty(2 * n)
+    dvec = np.empty(2 * n)
     v = np.empty(4)
     for e in range(elements.shape[0]):
         gather_element(nodes, nodes_n, elements, e, xe, xne)
@@ -123,7 +147,7 @@ def fbar_quad_kernel(
         j0 = det0 / det_n0
         f_element[e, :] = 0.0
         k_element[e, :, :] = 0.0
-        for g in range(4):
+        for g in range(points):
             det_n = spatial_gradients(dn[g], xne, grad_n)
             if det_n <= 0.0:
                 return 2 * e
@@ -133,7 +157,7 @@ def fbar_quad_kernel(
             for i in range(2):
                 for j in range(2):
                     s = 1.0 if i == j else 0.0
-                    for a in range(4):
+                    for a in range(n):
                         s += (xe[a, i] - xne[a, i]) * grad_n[j, a]
                     f[i, j] = s
             if fbar:
@@ -145,21 +169,22 @@ def fbar_quad_kernel(
             ebar[e, g] = update_point(
                 params[e], f, be_n[e, g], ebar_n[e, g], dt, tangent, sg, be[e, g], amat
             )
-            for a in range(4):
-                f_element[e, 2 * a] += det * (sg[0] * grad[0, a] + sg[3] * grad[1, a])
-                f_element[e, 2 * a + 1] += det * (sg[3] * grad[0, a] + sg[1] * grad[1, a])
+            wdet = weights[g] * det  # Quad4: weight 1, the same numbers as det
+            for a in range(n):
+                f_element[e, 2 * a] += wdet * (sg[0] * grad[0, a] + sg[3] * grad[1, a])
+                f_element[e, 2 * a + 1] += wdet * (sg[3] * grad[0, a] + sg[1] * grad[1, a])
             if not tangent:
                 continue
             for r in range(4):
-                for a in range(4):
+                for a in range(n):
                     g1 = grad[0, a]
                     g2 = grad[1, a]
                     ag[r, 2 * a] = amat[r, 0] * g1 + amat[r, 2] * g2
                     ag[r, 2 * a + 1] = amat[r, 1] * g2 + amat[r, 3] * g1
-            for a in range(4):
-                g1 = det * grad[0, a]
-                g2 = det * grad[1, a]
-                for c in range(8):
+            for a in range(n):
+                g1 = wdet * grad[0, a]
+                g2 = wdet * grad[1, a]
+                for c in range(2 * n):
                     k_element[e, 2 * a, c] += g1 * ag[0, c] + g2 * ag[2, c]
                     k_element[e, 2 * a + 1, c] += g2 * ag[1, c] + g1 * ag[3, c]
             if not fbar:
@@ -168,13 +193,13 @@ def fbar_quad_kernel(
             v[1] = 0.5 * (amat[1, 0] + amat[1, 1]) - 0.5 * sg[1]
             v[2] = 0.5 * (amat[2, 0] + amat[2, 1]) - 0.5 * sg[3]
             v[3] = 0.5 * (amat[3, 0] + amat[3, 1]) - 0.5 * sg[3]
-            for a in range(4):
-                gv[2 * a] = det * (grad[0, a] * v[0] + grad[1, a] * v[2])
-                gv[2 * a + 1] = det * (grad[1, a] * v[1] + grad[0, a] * v[3])
+            for a in range(n):
+                gv[2 * a] = wdet * (grad[0, a] * v[0] + grad[1, a] * v[2])
+                gv[2 * a + 1] = wdet * (grad[1, a] * v[1] + grad[0, a] * v[3])
                 dvec[2 * a] = grad0[0, a] - grad[0, a]
                 dvec[2 * a + 1] = grad0[1, a] - grad[1, a]
-            for r in range(8):
-                for c in range(8):
+            for r in range(2 * n):
+                for c in range(2 * n):
                     k_element[e, r, c] += gv[r] * dvec[c]
     return -1
 
@@ -188,50 +213,59 @@ def fbar_quad_forces(
     dt: float,
     tangent: bool = True,
     fbar: bool = True,
+    element: ElementType = QUAD4,
 ) -> QuadResult:
-    """Internal forces, tangents and updated state of plane-strain Q4 elements.
+    """Internal forces, tangents and updated state of plane-strain Q4 (or Q9) elements.
 
     Parameters
     ----------
     nodes : (n, 2) current nodal coordinates x, mm.
     nodes_n : (n, 2) nodal coordinates at t_n (reference of the increment), mm.
-    elements : (m, 4) node numbers, counter-clockwise.
+    elements : (m, 4) node numbers, counter-clockwise ((m, 9) for Q9, its descriptor's order).
     params : (m, 9) packed material law per element (``law.pack()``), MPa.
-    state_n : state at t_n, arrays (m, 4, 4) and (m, 4).
+    state_n : state at t_n, arrays (m, g, 4) and (m, g), g = 4 Gauss points (Q9: 9).
     dt : time increment, s, > 0 (used by rate-dependent laws).
     tangent : compute the consistent tangent stiffness.
-    fbar : use F-bar (True) or the plain fully integrated Q4 (False).
+    fbar : use F-bar (True) or the plain fully integrated element (False).
+    element : QUAD4 (default) or QUAD9.
 
     Returns
     -------
-    QuadResult with f_int (m, 8) in N per mm thickness, K (m, 8, 8), stress (m, 4, 4) MPa and
-    the new state.
+    QuadResult with f_int (m, 2 k) in N per mm thickness, K (m, 2 k, 2 k), stress (m, g, 4) MPa
+    and the new state, k the element's node count.
 
     Raises
     ------
     ElementInversionError if an element has a non-positive Jacobian at a Gauss point or centre.
     """
-    nodes, elements = check_mesh_arrays(nodes, elements)
+    if element.name not in _TABLES:
+        raise ValueError(f"fbar_quad_forces integrates Quad4 and Quad9, not {element.name}")
+    dn, dn0, weights = _TABLES[element.name]
+    nodes, elements = check_mesh_arrays(nodes, elements, element)
     nodes_n = check_shape("nodes_n", nodes_n, nodes.shape)
     m = elements.shape[0]
+    k, g = element.nodes_per_element, element.n_gauss
     params = check_shape("params", params, (m, 9))
     be_n = check_shape(
-        "state_n.elastic_left_cauchy_green", state_n.elastic_left_cauchy_green, (m, 4, 4)
+        "state_n.elastic_left_cauchy_green", state_n.elastic_left_cauchy_green, (m, g, 4)
     )
     ebar_n = check_shape(
-        "state_n.equivalent_plastic_strain", state_n.equivalent_plastic_strain, (m, 4)
+        "state_n.equivalent_plastic_strain", state_n.equivalent_plastic_strain, (m, g)
     )
     if not dt > 0.0:
         raise ValueError(f"dt must be a positive time increment in s, got {dt}")
-    f_element = np.empty((m, 8))
-    k_element = np.zeros((m, 8, 8))
-    sigma = np.empty((m, 4, 4))
-    be = np.empty((m, 4, 4))
-    ebar = np.empty((m, 4))
+    f_element = np.empty((m, 2 * k))
+    k_element = np.zeros((m, 2 * k, 2 * k))
+    sigma = np.empty((m, g, 4))
+    be = np.empty((m, g, 4))
+    ebar = np.empty((m, g))
     code = fbar_quad_kernel(
         nodes,
         nodes_n,
         elements,
+        dn,
+        dn0,
+        weights,
         params,
         be_n,
         ebar_n,

@@ -41,15 +41,17 @@ def gather_element(nodes, nodes_n, elements, e, xe, xne):
 
 @njit(cache=True)
 def spatial_gradients(dn: np.ndarray, xe: np.ndarray, grad: np.ndarray) -> float:
-    """Fill grad (2, 4) with dN_a/dx_i for element coordinates xe (4, 2); return det(dx/dxi).
+    """Fill grad (2, n) with dN_a/dx_i for element coordinates xe (n, 2) and natural derivatives
+    dn (2, n) (n = 4: Quad4, 9: Quad9); return det(dx/dxi).
 
     The gradients are left untouched when the determinant is not positive.
     """
+    n = dn.shape[1]
     j11 = 0.0
     j12 = 0.0
     j21 = 0.0
     j22 = 0.0
-    for a in range(4):
+    for a in range(n):
         j11 += dn[0, a] * xe[a, 0]
         j12 += dn[1, a] * xe[a, 0]
         j21 += dn[0, a] * xe[a, 1]
@@ -59,7 +61,7 @@ def spatial_gradients(dn: np.ndarray, xe: np.ndarray, grad: np.ndarray) -> float
         return det
     inv = 1.0 / det
     # dN/dx = dN/dxi dxi/dx with dxi/dx = inverse of [[j11, j12], [j21, j22]]
-    for a in range(4):
+    for a in range(n):
         grad[0, a] = (dn[0, a] * j22 - dn[1, a] * j21) * inv
         grad[1, a] = (-dn[0, a] * j12 + dn[1, a] * j11) * inv
     return det
