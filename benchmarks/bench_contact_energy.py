@@ -64,6 +64,24 @@ it reversed. Check (``--surfaces smooth --frictions 0.1 --slip-velocity 12.87``,
 v_c, the slope a tenth): flip 20.9%, direct 17.84% against the ledger's 16.30% (closure
 0.000%, normal -0.02%), the gap 1.5 points instead of 9.7, D_f itself nearly unchanged.
 
+Explicit with the penalty stick / slip law, the explicit solver's default since 2026-12-17
+(``[contact] friction_law = "auto"``; the rows above are of the arctan law, the default then),
+measured 2026-12-17, ``python -u benchmarks/bench_contact_energy.py --solver explicit`` (2
+shared cores; before the penalty energy held the stick springs' energy, which is at most
+mu^2 of the normal penalty energy, below 0.02% of W_ext here):
+
+    solver   surface  mu   rho     W_ext    D_f/W  closure  min    direct  fric   normal flip
+    explicit smooth   0.01 0.9318  125.4     3.88  0.000     3.88   3.89   3.89  -0.01    0.7
+    explicit smooth   0.10 0.9318  146.3    11.91  0.000    11.91  11.93  11.93  -0.02    0.3
+    explicit faceted  0.01 0.8915   90.09  -10.75  0.000   -52.58   5.72   5.71 -16.46    1.8
+    explicit faceted  0.10 0.8915  109.3    11.14  0.000    11.14  17.32  17.20  -6.05    1.9
+
+The friction no longer chatters (flip 0.3-1.9% against 49% with the arctan law at mu = 0.1),
+so the step-by-step friction work (direct) and the ledger's trapezoidal one agree (11.93 against
+11.93%, smooth, mu = 0.1; 26.43 against 16.73% with the arctan law). Smooth: D_f >= 0 at every
+row and the balance closes to 1e-5 at both frictions. Faceted: the normal contact still creates
+16.5% of W_ext at mu = 0.01, whatever the friction law.
+
 Implicit (default controls; 150 s per run, then stopped): no run leaves the rearrangement.
 Smooth mu = 0.01 / 0.1: travel 0.0149 / 0.0140 mm of 0.257 (rho 0.7406 / 0.7400, W_ext
 1.03e-5 / 1.04e-5 N mm/mm, 185 / 168 increments); faceted 0.0377 mm then no convergence
