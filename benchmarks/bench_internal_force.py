@@ -23,6 +23,7 @@ from mpfem.scene import paper_material
 
 SIDE = 316
 QUAD4_WEIGHTS = np.array(QUAD4.gauss_weights)
+CENTRE_DILATATION = np.zeros((4, 0))  # F-bar j0 at the element centre (quad_fbar.dilatation_basis)
 DT = 1e-6
 
 
@@ -107,6 +108,7 @@ def run_regime(name, law, gradient, pre_strain, ebar_n):
             QUAD4_GAUSS_DERIVATIVES,
             QUAD4_CENTRE_DERIVATIVES,
             QUAD4_WEIGHTS,
+            CENTRE_DILATATION,
             params,
             implicit.elastic_left_cauchy_green,
             implicit.equivalent_plastic_strain,

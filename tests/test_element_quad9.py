@@ -196,11 +196,11 @@ def distorted_rotated_q9():
 
 
 @pytest.mark.parametrize("law", ["linear", "power"])
-@pytest.mark.parametrize("fbar", [True, False])
-def test_tangent_matches_finite_differences(law, fbar):
+@pytest.mark.parametrize(("fbar", "dilatation"), [(True, "linear"), (True, "mean"), (False, None)])
+def test_tangent_matches_finite_differences(law, fbar, dilatation):
     """K = d f_int / d x to 1e-6 relative (max entry) with every Gauss point plastic, as for Q4
     (tests/test_element_tangent.py: step 1e-6 mm, an exact tangent gives ~1e-9, a missing term
-    >= 1e-3)."""
+    >= 1e-3), for the default linear dilatation projection and the mean dilatation."""
     nodes, nodes_n, elements = distorted_rotated_q9()
     params = TANGENT_LAWS[law].pack()[None, :]
     state = QuadState.initial(1, 9)
@@ -208,7 +208,9 @@ def test_tangent_matches_finite_differences(law, fbar):
     state.equivalent_plastic_strain[:] = 0.05
 
     def run(x, tangent):
-        return fbar_quad_forces(x, nodes_n, elements, params, state, DT, tangent, fbar, QUAD9)
+        return fbar_quad_forces(
+            x, nodes_n, elements, params, state, DT, tangent, fbar, QUAD9, dilatation
+        )
 
     result = run(nodes, True)
     assert np.all(result.state.equivalent_plastic_strain > state.equivalent_plastic_strain)
@@ -222,6 +224,27 @@ def test_tangent_matches_finite_differences(law, fbar):
         columns.append(difference / (2 * step))
     numeric = np.column_stack(columns)
     assert np.abs(result.stiffness[0] - numeric).max() / np.abs(numeric).max() < 1e-6
+
+
+@pytest.mark.parametrize(("dilatation", "zero_modes"), [("linear", 3), ("mean", 5), (None, 3)])
+def test_no_spurious_zero_energy_modes(dilatation, zero_modes):
+    """The elastic stiffness of one Q9 at rest (a sheared, turned parallelogram, so that
+    polynomials of x, y of degree 2 lie in its space) has the three rigid-body modes as its
+    only zero eigenvalues with the linear dilatation projection (as the plain Q9, ``None``),
+    and two more with the mean dilatation: the conformal fields (z - z_c)^2 and i (z - z_c)^2
+    keep f_bar = f (j0 / j)^(1/2) isochoric at every point while their mean dilatation is zero
+    (mpfem.element.quad_fbar). Zero: below 1e-8 of the largest eigenvalue (round-off ~1e-16;
+    the smallest true stiffness here is above 1e-3 of the largest; on the curved element of
+    the tangent test the two modes are not exact and cost 4e-4 of it)."""
+    shape = np.array([[1.2, 0.3], [-0.2, 0.9]])
+    nodes = QUAD9.reference_nodes @ shape.T + [0.4, -0.1]
+    result = fbar_quad_forces(
+        nodes, nodes, np.arange(9)[None, :], ELASTIC.pack()[None, :], QuadState.initial(1, 9),
+        DT, True, dilatation is not None, QUAD9, dilatation,
+    )  # fmt: skip
+    stiffness = result.stiffness[0]
+    eigenvalues = np.linalg.eigvalsh(0.5 * (stiffness + stiffness.T))
+    assert np.count_nonzero(np.abs(eigenvalues) < 1e-8 * eigenvalues.max()) == zero_modes
 
 
 def test_wrong_state_shape_is_refused():
@@ -288,10 +311,11 @@ def q9_punch_pressures(fbar, steps=40):
 def test_punch_fbar_q9_reaches_a_limit_load():
     """Perfect plasticity has a limit load: between 40 and 80 um of indentation the F-bar Q9's
     punch pressure rises by less than the 4% that geometry change alone allows (the Q4 test's
-    bound, tests/test_element_locking.py; measured 0.93%, against 0.75% for the F-bar Q4 and
+    bound, tests/test_element_locking.py; measured 0.89%, against 0.75% for the F-bar Q4 and
     9.5% for the locking plain Q4 on the same node lattice; the plain Q9 rises 2.4%). Measured
-    besides, not asserted: the Q9 limit pressure at 80 um, 268.9 MPa, is 7.3% below the F-bar
-    Q4's on a 48 x 32 mesh (290.2 MPa; 12 x 8: 309.4, 24 x 16: 296.6), where the Q4 on this node
-    lattice is 6.6% above it."""
+    besides, not asserted: the Q9 limit pressure at 80 um, 309.5 MPa, is that of the F-bar Q4 on
+    the same node lattice (12 x 8: 309.4; 24 x 16: 296.6, 48 x 32: 290.2 MPa); with the mean
+    dilatation instead of the linear projection it was 269.3 MPa, 7.2% below the 48 x 32 Q4
+    (mpfem.element.quad_fbar: two zero-energy modes)."""
     pressures = q9_punch_pressures(True)[[19, 39]]
     assert pressures[1] / pressures[0] - 1.0 < 0.04

@@ -19,8 +19,23 @@ tangent test checks it against finite differences. With ``fbar=False`` the eleme
 fully integrated Q4 (q = 0), kept for locking comparisons.
 
 The same kernel integrates the biquadratic Quad9 (``element=QUAD9``: 3 x 3 Gauss points with
-their weights, F-bar with j0 at the element centre, i.e. the mean-dilatation Q9/P0 constraint of
-one volumetric mode per element); its node and point order is that of
+their weights). Its F-bar cannot take j0 at the centre, nor the mean dilatation (j0 = v / v_n,
+the Q9/P0 constraint): in plane strain f_bar = (j0 / j)^(1/2) f leaves only the in-plane
+isochoric part of f to the deviatoric response, and the Q9 space holds two conformal fields,
+u + i v = (z - z_c)^2 and i (z - z_c)^2, whose dilatation 4 (x - x_c) (and 4 (y - y_c)) is
+linear with zero mean: with one volumetric mode per element they deform at no energy. The
+elastic disc between rigid plates (benchmarks/bench_disc_element.py) comes out 58% / 17.5% below
+Hertz at fineness 12 / 24 with the mean dilatation. So the Q9 j is projected per element onto
+{1, xi, eta} (the dilatation field of the stable Q9/P3 element; Simo, Taylor & Pister 1985,
+the F-bar form of de Souza Neto et al. sec. 15.4):
+
+    j_bar(x_g) = sum_q W_gq det_q,   W_gq = w_q p(x_g)^T M^-1 p(x_q),
+    M = sum_q w_q det_n,q p(x_q) p(x_q)^T,
+
+with p the basis at the Gauss points and det (det_n) the Jacobians of the current (t_n)
+configuration, which reproduces any linear j exactly and gives the mean dilatation for p = {1}.
+Then d ln j_bar_g = G0_g . du with G0_g = (1 / j_bar_g) sum_q W_gq det_q G_q, and the tangent
+above holds point by point with that G0. Its node and point order is that of
 :data:`mpfem.element.types.QUAD9`. Quad9 is not yet a mesh type of the compaction driver.
 """
 
@@ -53,6 +68,25 @@ _TABLES = {
         np.array(QUAD9.gauss_weights),
     ),
 }
+
+#: the dilatation bases of the F-bar, their values at an element type's Gauss points (g, k):
+#: "centre" (k = 0) takes j0 at the element centre (Quad4), "mean" ({1}) the mean dilatation,
+#: "linear" ({1, xi, eta}) the projection of the Quad9
+DILATATIONS = ("centre", "mean", "linear")
+DEFAULT_DILATATION = {"Quad4": "centre", "Quad9": "linear"}
+
+
+def dilatation_basis(element: ElementType, dilatation: str) -> np.ndarray:
+    """The F-bar dilatation basis of ``element`` at its Gauss points, (g, k) (dimensionless):
+    k = 0 for "centre", 1 for "mean", 1 + dim for "linear"."""
+    points = np.asarray(element.gauss_points, dtype=float)
+    if dilatation == "centre":
+        return np.zeros((points.shape[0], 0))
+    if dilatation == "mean":
+        return np.ones((points.shape[0], 1))
+    if dilatation == "linear":
+        return np.hstack([np.ones((points.shape[0], 1)), points])
+    raise ValueError(f"dilatation must be one of {DILATATIONS}, got {dilatation!r}")
 
 
 @dataclass
@@ -104,6 +138,7 @@ def fbar_quad_kernel(
     dn,
     dn0,
     weights,
+    basis,
     params,
     be_n,
     ebar_n,
@@ -118,7 +153,9 @@ def fbar_quad_kernel(
 ):
     """Loop over F-bar plane quads; fill f_element (m, 2n), k_element (m, 2n, 2n), sigma, be,
     ebar. ``dn`` (g, 2, n), ``dn0`` (2, n), ``weights`` (g,): the element type's natural
-    derivatives at its Gauss points and centre and its Gauss weights.
+    derivatives at its Gauss points and centre and its Gauss weights. ``basis`` (g, k): the
+    dilatation basis at the Gauss points (:func:`dilatation_basis`); k = 0 takes j0 and G0 at
+    the element centre, k > 0 projects j onto the basis (module docstring).
 
     Returns -1 on success, 2 e if element e is not positive at t_n and 2 e + 1 if it is not
     positive in the current configuration (the first such element stops the loop).
@@ -136,15 +173,56 @@ def fbar_quad_kernel(
     gv = np.empty(2 * n)
     dvec = np.empty(2 * n)
     v = np.empty(4)
+    k_basis = basis.shape[1]
+    grads = np.empty((points, 2, n))
+    dets = np.empty(points)
+    j0s = np.empty(points)
+    grad0s = np.empty((points, 2, n))
+    mass = np.empty((k_basis, k_basis))
     for e in range(elements.shape[0]):
         gather_element(nodes, nodes_n, elements, e, xe, xne)
-        det_n0 = spatial_gradients(dn0, xne, grad_n)
-        if det_n0 <= 0.0:
-            return 2 * e
-        det0 = spatial_gradients(dn0, xe, grad0)
-        if det0 <= 0.0:
-            return 2 * e + 1
-        j0 = det0 / det_n0
+        if k_basis == 0:
+            det_n0 = spatial_gradients(dn0, xne, grad_n)
+            if det_n0 <= 0.0:
+                return 2 * e
+            det0 = spatial_gradients(dn0, xe, grad0)
+            if det0 <= 0.0:
+                return 2 * e + 1
+            for g in range(points):
+                j0s[g] = det0 / det_n0
+                grad0s[g] = grad0
+        else:
+            mass[:, :] = 0.0
+            for g in range(points):
+                det_n = spatial_gradients(dn[g], xne, grad_n)
+                if det_n <= 0.0:
+                    return 2 * e
+                det = spatial_gradients(dn[g], xe, grads[g])
+                if det <= 0.0:
+                    return 2 * e + 1
+                dets[g] = det
+                for i in range(k_basis):
+                    for j in range(k_basis):
+                        mass[i, j] += weights[g] * det_n * basis[g, i] * basis[g, j]
+            coefficients = np.linalg.solve(mass, basis.T.copy())  # (k, g): M^-1 p(x_g)
+            for g in range(points):
+                j_bar = 0.0
+                grad0s[g] = 0.0
+                for q in range(points):
+                    w_gq = 0.0
+                    for i in range(k_basis):
+                        w_gq += coefficients[i, g] * basis[q, i]
+                    w_gq *= weights[q] * dets[q]
+                    j_bar += w_gq
+                    for i in range(2):
+                        for a in range(n):
+                            grad0s[g, i, a] += w_gq * grads[q, i, a]
+                if j_bar <= 0.0:
+                    return 2 * e + 1
+                j0s[g] = j_bar
+                for i in range(2):
+                    for a in range(n):
+                        grad0s[g, i, a] /= j_bar
         f_element[e, :] = 0.0
         k_element[e, :, :] = 0.0
         for g in range(points):
@@ -161,7 +239,7 @@ def fbar_quad_kernel(
                         s += (xe[a, i] - xne[a, i]) * grad_n[j, a]
                     f[i, j] = s
             if fbar:
-                scale = np.sqrt(j0 * det_n / det)
+                scale = np.sqrt(j0s[g] * det_n / det)
                 for i in range(2):
                     for j in range(2):
                         f[i, j] *= scale
@@ -196,8 +274,8 @@ def fbar_quad_kernel(
             for a in range(n):
                 gv[2 * a] = wdet * (grad[0, a] * v[0] + grad[1, a] * v[2])
                 gv[2 * a + 1] = wdet * (grad[1, a] * v[1] + grad[0, a] * v[3])
-                dvec[2 * a] = grad0[0, a] - grad[0, a]
-                dvec[2 * a + 1] = grad0[1, a] - grad[1, a]
+                dvec[2 * a] = grad0s[g, 0, a] - grad[0, a]
+                dvec[2 * a + 1] = grad0s[g, 1, a] - grad[1, a]
             for r in range(2 * n):
                 for c in range(2 * n):
                     k_element[e, r, c] += gv[r] * dvec[c]
@@ -214,6 +292,7 @@ def fbar_quad_forces(
     tangent: bool = True,
     fbar: bool = True,
     element: ElementType = QUAD4,
+    dilatation: str | None = None,
 ) -> QuadResult:
     """Internal forces, tangents and updated state of plane-strain Q4 (or Q9) elements.
 
@@ -228,6 +307,8 @@ def fbar_quad_forces(
     tangent : compute the consistent tangent stiffness.
     fbar : use F-bar (True) or the plain fully integrated element (False).
     element : QUAD4 (default) or QUAD9.
+    dilatation : the F-bar's dilatation field, one of :data:`DILATATIONS`; None takes the
+        element type's default (Quad4 "centre", Quad9 "linear"; module docstring).
 
     Returns
     -------
@@ -241,6 +322,7 @@ def fbar_quad_forces(
     if element.name not in _TABLES:
         raise ValueError(f"fbar_quad_forces integrates Quad4 and Quad9, not {element.name}")
     dn, dn0, weights = _TABLES[element.name]
+    basis = dilatation_basis(element, dilatation or DEFAULT_DILATATION[element.name])
     nodes, elements = check_mesh_arrays(nodes, elements, element)
     nodes_n = check_shape("nodes_n", nodes_n, nodes.shape)
     m = elements.shape[0]
@@ -266,6 +348,7 @@ def fbar_quad_forces(
         dn,
         dn0,
         weights,
+        basis,
         params,
         be_n,
         ebar_n,
