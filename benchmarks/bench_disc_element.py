@@ -14,8 +14,9 @@ factor (eps_N h / E*) is 1000 by default, so the penalty's compliance (about h /
 approach at factor 10, bench_disc_plates.py) is below 0.1%.
 
 Meshes: the structured O-grid (mpfem.mesh.disc, unturned: a node on the load axis) at each
-fineness, as Quad4 elements, and as Quad9 elements whose element size is the same (the Q4
-lattice of twice the divisions, grouped in 2 x 2 blocks: twice the boundary nodes). Elements:
+fineness, as Quad4 elements, and as Quad9 elements whose element size is the same
+(mpfem.mesh.disc.structured_unit_disc_quad9: the Q4 lattice of twice the divisions, grouped in
+2 x 2 blocks, twice the boundary nodes). Elements:
 F-bar (the solver's, mpfem.element.quad_fbar; Quad9 with its dilatation projected onto
 {1, xi, eta}) and plain full integration. Contact: the boundary nodes on the plates
 ("faceted") or the Gauss points of the smooth C1 curve through the boundary nodes ("smooth",
@@ -72,7 +73,11 @@ from mpfem.contact.boundary import boundary_corners
 from mpfem.element import QuadState
 from mpfem.element.types import QUAD4, QUAD9
 from mpfem.material.laws import LinearHardening
-from mpfem.mesh.disc import divisions_for_fineness, structured_unit_disc
+from mpfem.mesh.disc import (
+    divisions_for_fineness,
+    structured_unit_disc,
+    structured_unit_disc_quad9,
+)
 from mpfem.solver import newton_solve
 
 E, NU, RADIUS = 120e3, 0.3, 1.0
@@ -80,39 +85,6 @@ CONTACT_MODULUS = E / (1.0 - NU**2)
 ELASTIC = LinearHardening(youngs_modulus=E, poisson_ratio=NU, yield_stress=1e9, hardening_modulus=0)
 APPROACH = 0.005 * 2.0 * RADIUS  # mm, total
 INCREMENTS = 4
-
-
-def quad9_disc(divisions: int, layers: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Quad9 O-grid of the unit disc: the Q4 O-grid of (2 m, 2 k) divisions with its elements
-    grouped in 2 x 2 blocks. Returns nodes (n, 2), elements (m^2 + 4 m k, 9) in the descriptor's
-    order, and the boundary node loop (counter-clockwise, 8 m nodes on the circle)."""
-    m, k = divisions, layers
-    fine = structured_unit_disc(2 * m, 2 * k)
-    side, ring_count = 2 * m, 8 * m
-
-    def core(i: int, j: int) -> int:
-        return i + (side + 1) * j
-
-    elements = []
-    for j in range(0, side, 2):
-        for i in range(0, side, 2):
-            corners = [core(i, j), core(i + 2, j), core(i + 2, j + 2), core(i, j + 2)]
-            middles = [core(i + 1, j), core(i + 2, j + 1), core(i + 1, j + 2), core(i, j + 1)]
-            elements.append([*corners, *middles, core(i + 1, j + 1)])
-    # the ring node ids of structured_unit_disc: layer 0 the core boundary, then the layers
-    steps = np.arange(side)
-    i = np.concatenate([np.full(side, side), side - steps, np.zeros(side, int), steps])
-    j = np.concatenate([steps, np.full(side, side), side - steps, np.zeros(side, int)])
-    rings = np.empty((2 * k + 1, ring_count), dtype=np.int64)
-    rings[0] = i + (side + 1) * j
-    rings[1:] = (side + 1) ** 2 + np.arange(2 * k * ring_count).reshape(2 * k, ring_count)
-    for layer in range(0, 2 * k, 2):
-        for p in range(0, ring_count, 2):
-            q, r = (p + 1) % ring_count, (p + 2) % ring_count
-            corners = [rings[layer, p], rings[layer + 2, p], rings[layer + 2, r], rings[layer, r]]
-            middles = [rings[layer + 1, p], rings[layer + 2, q], rings[layer + 1, r]]
-            elements.append([*corners, *middles, rings[layer, q], rings[layer + 1, q]])
-    return np.array(fine.nodes), np.array(elements), np.array(fine.boundary)
 
 
 def hertz_force(approach: float) -> float:
@@ -129,7 +101,8 @@ def plate_force(kind: str, fineness: float, fbar: bool, surface: str, penalty: f
     """(F N/mm, elements, boundary nodes) of one disc, element ``kind`` "Q4" or "Q9"."""
     m, k = divisions_for_fineness(fineness)
     if kind == "Q9":
-        nodes, elements, loop = quad9_disc(m, k)
+        disc = structured_unit_disc_quad9(m, k)
+        nodes, elements, loop = np.array(disc.nodes), np.array(disc.elements), disc.boundary
         element = QUAD9
     else:
         disc = structured_unit_disc(m, k)

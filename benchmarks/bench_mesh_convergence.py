@@ -1,7 +1,7 @@
 """Mesh convergence of the 16-disc compact by mesh kind, contact surface, rotation and solver.
 
 Run: ``python -u benchmarks/bench_mesh_convergence.py FINENESS [FINENESS ...]
-[--kind structured|gmsh] [--surface faceted|smooth]
+[--kind structured|gmsh] [--order 1|2] [--surface faceted|smooth]
 [--rotation R] [--solver implicit|explicit] [--speed V]``
 (from the repository root with the package importable, e.g. ``PYTHONPATH=.``). The last
 fineness given is the reference of the difference table.
@@ -96,6 +96,7 @@ def run(fineness: float, args: argparse.Namespace) -> dict:
         rotation=args.rotation,
         contact={"surface": args.surface},
         kind=args.kind,
+        order=args.order,
     )
     packing = packings.tetragonal(n=N_DISCS, diameter=2.0, material="Cu")
     recorder, summary, wall = timed_run(scene, packing)
@@ -116,6 +117,7 @@ def main() -> None:
     parser.add_argument("--kind", default="structured", choices=("structured", "gmsh"))
     parser.add_argument("--surface", default="faceted", choices=("faceted", "smooth"))
     parser.add_argument("--rotation", type=float, default=0.0)
+    parser.add_argument("--order", type=int, default=1, choices=(1, 2), help="element order")
     parser.add_argument("--solver", default="implicit", choices=("implicit", "explicit"))
     parser.add_argument("--speed", type=float, default=None, help="explicit punch speed, mm/s")
     parser.add_argument(
@@ -125,7 +127,8 @@ def main() -> None:
     if args.speed is None:
         args.speed = 2000.0 if args.solver == "explicit" else 1.0
     print(
-        f"16-disc tetragonal Cu, {args.kind} meshes, rotation {args.rotation:g}, "
+        f"16-disc tetragonal Cu, {args.kind} meshes of order {args.order}, rotation "
+        f"{args.rotation:g}, "
         f"{args.surface} contact, {args.solver}"
         + (f" ({args.element}) at {args.speed:g} mm/s" if args.solver == "explicit" else "")
     )

@@ -31,17 +31,19 @@ def cu_scene(
     contact: dict[str, Any] | None = None,
     friction: float = 0.2,
     kind: str = "structured",
+    order: int = 1,
 ) -> Scene:
     """The scene at mesh ``fineness`` (diameter / element size) and mesh ``rotation``
     (fraction of the boundary node spacing) with these tables (dicts of scene keys; ``output``
     None: :data:`QUIET_OUTPUT`); ``contact``: more keys of the [contact] table
     (penalty_factor, slip_velocity, ...); ``friction``: the Coulomb coefficient between
-    particles and on the punches; ``kind``: the [mesh] kind ("structured" or "gmsh")."""
+    particles and on the punches; ``kind``: the [mesh] kind ("structured" or "gmsh"); ``order``:
+    the [mesh] element order (1 Quad4, 2 Quad9)."""
     return build_scene(
         "unused.json",
         {"Cu": COPPER},
         contact={"friction": friction, "wall_friction": 0.0, **(contact or {})},
-        mesh={"fineness": fineness, "rotation": rotation, "kind": kind},
+        mesh={"fineness": fineness, "rotation": rotation, "kind": kind, "order": order},
         loading=loading,
         solver=solver,
         output=QUIET_OUTPUT if output is None else output,

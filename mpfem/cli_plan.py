@@ -72,6 +72,7 @@ def run_plan(args: argparse.Namespace) -> None:
             info, scene.mesh.rotation, scene.solver.kind, scene.contact.law_for(scene.solver.kind)
         ),
         cell_note(info, packing),
+        order_note(scene.mesh.order),
     )
     for note in notes:
         if note:
@@ -133,6 +134,18 @@ def cell_note(info: packings.LatticeInfo | None, packing: packings.Packing) -> s
         f"{measured},\n  measured at fineness {cell['fineness']:g}, [mesh] rotation = "
         f"{cell['rotation']:g}, wall_friction = {cell['wall_friction']:g} "
         "(benchmarks/bench_unit_cell.py)"
+    )
+
+
+def order_note(order: int) -> str | None:
+    """The caveat of a plan of second-order meshes (None for order 1): its wall time and
+    memory come from tables measured with Quad4 elements, scaled by the element count."""
+    if order == 1:
+        return None
+    return (
+        "note: [mesh] order = 2: the wall time and memory above are Quad4 figures scaled by the "
+        "element count, and a Quad9 (9 Gauss points, 18 DOFs) costs several times a Quad4: "
+        "expect more"
     )
 
 

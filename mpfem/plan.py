@@ -34,7 +34,7 @@ import packings
 from mpfem.compaction.loading import LoadingProgram
 from mpfem.compaction.model import build_model, nominal_speed
 from mpfem.element.measures import element_measures
-from mpfem.element.types import QUAD4
+from mpfem.element.types import element_type_of
 from mpfem.mesh import accuracy
 from mpfem.mesh.accuracy import (  # noqa: F401 (the accuracy figures are part of a plan)
     DATA_DIR,
@@ -52,6 +52,7 @@ from mpfem.mesh.disc import (
     MeshParameterError,
     divisions_for_fineness,
     structured_unit_disc,
+    structured_unit_disc_quad9,
 )
 from mpfem.mesh.multibody import half_disc
 from mpfem.scene import Scene, SceneError
@@ -265,8 +266,10 @@ def mesh_sizes(scene: Scene, packing: packings.Packing) -> MeshSizes:
                 len(u.elements),
                 len(u.nodes),
                 len(u.boundary),
-                element_measures(QUAD4, u.nodes, u.elements).sum(),
-                _element_lengths(u.nodes[u.elements]).min(),
+                element_measures(
+                    element_type_of(2, u.elements.shape[1]), u.nodes, u.elements
+                ).sum(),
+                _element_lengths(u.nodes[u.elements[:, :4]]).min(),
             )
             for u in units
         ]
@@ -291,6 +294,8 @@ def _unit_mesh(scene: Scene, side: int) -> DiscMesh:
     divisions = divisions_for_fineness(scene.mesh.fineness)
     if side:
         return half_disc(divisions, side)
+    if scene.mesh.order == 2:
+        return structured_unit_disc_quad9(*divisions)
     return structured_unit_disc(*divisions)
 
 

@@ -46,8 +46,9 @@ def hertz_force(approach: float) -> float:
     return brentq(excess, 1e-9, E_STAR, xtol=1e-14, rtol=1e-14)
 
 
-def press(fineness, rotation, material, friction, travel, increment, augmented=False):
-    """History rows of the disc pressed by ``travel`` mm (increments <= ``increment`` mm)."""
+def press(fineness, rotation, material, friction, travel, increment, augmented=False, order=1):
+    """History rows of the disc pressed by ``travel`` mm (increments <= ``increment`` mm) on
+    a mesh of element ``order`` (1 Quad4, 2 Quad9)."""
     scene = build_scene(
         "unused.json",
         {"disc": material},
@@ -57,7 +58,7 @@ def press(fineness, rotation, material, friction, travel, increment, augmented=F
             "surface": "smooth",
             "augmented_lagrangian": augmented,
         },
-        mesh={"fineness": fineness, "rotation": rotation},
+        mesh={"fineness": fineness, "rotation": rotation, "order": order},
         loading={"punch_displacement": travel, "punch_speed": 1.0, "unload": False},
         solver={"kind": "implicit", "initial_increment": increment, "max_increment": increment},
         output={"record_every": 1, "fields_every": 100000},
@@ -75,9 +76,9 @@ def press(fineness, rotation, material, friction, travel, increment, augmented=F
     return recorder.rows
 
 
-def elastic_force(fineness, rotation, augmented):
+def elastic_force(fineness, rotation, augmented, order=1):
     """Mean punch reaction (N/mm) of the elastic disc at the approach APPROACH."""
-    last = press(fineness, rotation, ELASTIC, 0.0, APPROACH, APPROACH / 4, augmented)[-1]
+    last = press(fineness, rotation, ELASTIC, 0.0, APPROACH, APPROACH / 4, augmented, order)[-1]
     return 0.5 * (last["punch_pressure_MPa"] + last["bottom_pressure_MPa"]) * DIE_WIDTH
 
 
@@ -128,10 +129,10 @@ REFERENCE_WORK = 796.26
 PLASTIC_INCREMENT = 0.02  # mm, as the benchmark
 
 
-def plastic_run(fineness):
+def plastic_run(fineness, order=1):
     """(forces at HEIGHTS, punch work to half height) of the Cu disc flattened to half its
-    height between plates with mu = 0.2, smooth contact, rotation 0."""
-    rows = press(fineness, 0.0, COPPER, 0.2, RADIUS, PLASTIC_INCREMENT)
+    height between plates with mu = 0.2, smooth contact, rotation 0, elements of ``order``."""
+    rows = press(fineness, 0.0, COPPER, 0.2, RADIUS, PLASTIC_INCREMENT, order=order)
     height = [row["cavity_height_mm"] for row in rows]
     travel = [row["punch_displacement_mm"] for row in rows]
     top = [row["punch_pressure_MPa"] * DIE_WIDTH for row in rows]

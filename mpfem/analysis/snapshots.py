@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from mpfem.element.measures import element_measures
-from mpfem.element.types import QUAD4
+from mpfem.element.types import QUAD4, QUAD9
 from mpfem.results.files import HISTORY, read_history
 from mpfem.results.recorder import FieldSnapshot
 
@@ -60,7 +60,8 @@ class Snapshot:
     nodes : ndarray, shape (n_nodes, 2)
         Current node coordinates, mm.
     quads : ndarray of int, shape (n_elements, 4)
-        Connectivity, counter-clockwise.
+        Connectivity, counter-clockwise (Quad9 runs: the four bilinear quads of every
+        element, :func:`linear_cells`).
     element_body : ndarray of int, shape (n_elements,)
         Body (particle) of each element, 0 .. n_bodies - 1.
     element_material : ndarray of int, shape (n_elements,)
@@ -205,6 +206,25 @@ class Snapshot:
         return boundary_of_quads(self.quads, self.element_body)
 
 
+# the four bilinear quads of a Quad9 (its node order: corners, mid-edge nodes, centre), each
+# counter-clockwise: the analysis reads Quad9 snapshots on this linear refinement
+QUAD9_SUBQUADS = np.array([[0, 4, 8, 7], [4, 1, 5, 8], [8, 5, 2, 6], [7, 8, 6, 3]])
+
+
+def linear_cells(
+    elements: np.ndarray, cell_data: dict[str, np.ndarray]
+) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    """Quad4 cells (m', 4) and their cell data for a snapshot's elements: Quad4 as they are,
+    Quad9 split into their four bilinear quads (:data:`QUAD9_SUBQUADS`, each taking its
+    element's cell values: the body boundary becomes the polygon through all boundary nodes,
+    mid-edge nodes included)."""
+    elements = np.asarray(elements, dtype=np.int64)
+    if elements.ndim != 2 or elements.shape[1] != QUAD9.nodes_per_element:
+        return elements, cell_data
+    quads = elements[:, QUAD9_SUBQUADS].reshape(-1, 4)
+    return quads, {name: np.repeat(np.asarray(v), 4, axis=0) for name, v in cell_data.items()}
+
+
 def boundary_of_quads(quads: np.ndarray, element_body: np.ndarray) -> Boundary:
     """The edges used by one quad only, oriented as in their quad, grouped by body.
 
@@ -235,7 +255,9 @@ def snapshot_from_fields(fields: FieldSnapshot, **context) -> Snapshot:
     ``context`` takes the optional :class:`Snapshot` fields (``die_width``, ``cavity_height``,
     ``body_material``, ``punch_pressure``, ``stage``).
     """
-    cells = {k: np.asarray(v) for k, v in fields.cell_data.items()}
+    quads, cells = linear_cells(
+        fields.elements, {k: np.asarray(v) for k, v in fields.cell_data.items()}
+    )
     if "body_id" not in cells:
         raise AnalysisError("the field snapshot has no cell field 'body_id'")
     body = cells["body_id"]
@@ -244,7 +266,7 @@ def snapshot_from_fields(fields: FieldSnapshot, **context) -> Snapshot:
     return Snapshot(
         time_s=float(fields.time_s),
         nodes=nodes[:, :2],
-        quads=fields.elements,
+        quads=quads,
         element_body=body,
         element_material=material,
         cell_data=cells,
@@ -265,12 +287,14 @@ def read_snapshot(path: str | os.PathLike, **context) -> Snapshot:
     if points.shape[1] == 3 and np.any(points[:, 2] != 0.0):
         raise AnalysisError(f"{path}: 3D snapshots are not analysed yet (points have z != 0)")
     kinds = [block.type for block in mesh.cells]
-    if kinds != [QUAD4.meshio_cell]:
+    if kinds not in ([QUAD4.meshio_cell], [QUAD9.meshio_cell]):
         raise AnalysisError(
-            f"{path}: the particle analysis reads one block of {QUAD4.meshio_cell!r} cells (2D "
-            f"snapshots), got {kinds}"
+            f"{path}: the particle analysis reads one block of {QUAD4.meshio_cell!r} or "
+            f"{QUAD9.meshio_cell!r} cells (2D snapshots), got {kinds}"
         )
-    cells = {name: np.asarray(values[0]) for name, values in mesh.cell_data.items()}
+    quads, cells = linear_cells(
+        mesh.cells[0].data, {name: np.asarray(values[0]) for name, values in mesh.cell_data.items()}
+    )
     if "body_id" not in cells:
         raise AnalysisError(f"{path}: no cell field 'body_id'")
     body = cells["body_id"]
@@ -282,7 +306,7 @@ def read_snapshot(path: str | os.PathLike, **context) -> Snapshot:
     return Snapshot(
         time_s=float(time_s),
         nodes=points[:, :2],
-        quads=mesh.cells[0].data,
+        quads=quads,
         element_body=body,
         element_material=cells.get("material_id", np.zeros_like(body)),
         cell_data=cells,

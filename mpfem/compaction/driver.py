@@ -187,7 +187,7 @@ def record_start(log: RunLog, state: SolverState, contacts: PunchForces) -> None
     """Record the first row (step 0) and the "start" snapshot of a fresh run, the contacts
     evaluated in the state's configuration with the punch at rest."""
     log.record(log.row(0, 0.0, state.stage, 0.0, state.nodes, contacts, state.energy, 0, 0.0))
-    fields = element_fields(state.stress, state.plastic_strain)
+    fields = element_fields(state.stress, state.plastic_strain, log.model.element.gauss_weights)
     log.snapshot(0, 0.0, state.nodes, fields, "start", state.contact_force)
 
 
@@ -294,5 +294,5 @@ def _snapshot(state: SolverState, finished: str, due: bool, log: RunLog) -> None
         label = "periodic"
     else:
         return
-    fields = element_fields(state.stress, state.plastic_strain)
+    fields = element_fields(state.stress, state.plastic_strain, log.model.element.gauss_weights)
     log.snapshot(state.step, state.time, state.nodes, fields, label, state.contact_force)

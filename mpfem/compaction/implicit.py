@@ -48,9 +48,13 @@ def material_state_class(model: CompactionModel) -> type[QuadState] | type[HexSt
 
 def initial_implicit_state(model: CompactionModel, options: ImplicitOptions) -> SolverState:
     """Virgin state at t = 0: undeformed mesh, no stress, no contact history (material state
-    and stress per Gauss point of the model's element: (m, 4, 4) Q4, (m, 8, 6) Hex8)."""
+    and stress per Gauss point of the model's element: (m, 4, 4) Q4, (m, 9, 4) Q9, (m, 8, 6)
+    Hex8)."""
     m = model.mesh.n_elements
-    quad = material_state_class(model).initial(m)
+    if model.element is HEX8:
+        quad = HexState.initial(m)
+    else:
+        quad = QuadState.initial(m, model.element.n_gauss)
     initial, _, _ = options.increments(model.initial_height)
     components = 6 if model.dim == 3 else 4
     return SolverState.at_rest(

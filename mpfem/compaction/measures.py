@@ -56,7 +56,9 @@ def mean_pressure(stress: np.ndarray) -> np.ndarray:
     return -(stress[..., 0] + stress[..., 1] + stress[..., 2]) / 3.0
 
 
-def element_fields(stress: np.ndarray, plastic_strain: np.ndarray) -> dict[str, np.ndarray]:
+def element_fields(
+    stress: np.ndarray, plastic_strain: np.ndarray, weights: np.ndarray | None = None
+) -> dict[str, np.ndarray]:
     """Element averages over Gauss points of von Mises, pressure and plastic strain.
 
     Parameters
@@ -64,14 +66,20 @@ def element_fields(stress: np.ndarray, plastic_strain: np.ndarray) -> dict[str, 
     stress : (m, c) or (m, g, c) Cauchy stress per element (Gauss point), MPa, c = 4
         (plane strain) or 6 (3D).
     plastic_strain : (m,) or (m, g) equivalent plastic strain.
+    weights : (g,) the element type's Gauss weights (the average in the reference element);
+        None, or a stress of one point per element (the explicit one-point quad): equal
+        weights, exact for Quad4 and Hex8, whose weights are all 1.
     """
     if stress.ndim == 2:
         stress = stress[:, None, :]
         plastic_strain = plastic_strain[:, None]
+    if weights is None or len(weights) != stress.shape[1]:
+        weights = np.ones(stress.shape[1])
+    share = np.asarray(weights, dtype=float) / np.sum(weights)
     return {
-        "von_mises": von_mises(stress).mean(axis=1),
-        "equivalent_plastic_strain": plastic_strain.mean(axis=1),
-        "pressure": mean_pressure(stress).mean(axis=1),
+        "von_mises": von_mises(stress) @ share,
+        "equivalent_plastic_strain": plastic_strain @ share,
+        "pressure": mean_pressure(stress) @ share,
     }
 
 

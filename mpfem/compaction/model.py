@@ -46,7 +46,7 @@ from mpfem.contact import (
 from mpfem.contact.settings import ContactParameterError, FrictionLaw
 from mpfem.element.mass import GRAM_PER_CUBIC_CENTIMETRE, lumped_mass
 from mpfem.element.measures import element_measures
-from mpfem.element.types import HEX8, QUAD4, ElementType
+from mpfem.element.types import HEX8, QUAD4, ElementType, element_type_of
 from mpfem.material.flow_stress import youngs_modulus
 from mpfem.material.laws import FlowStressLaw
 from mpfem.mesh import MultiBodyMesh, mesh_packing
@@ -102,7 +102,7 @@ class CompactionModel:
         faces of half discs on mirror walls, x held (the symmetry condition of the mirror
         plane; the reaction there is not part of the wall force); 3D the brick's point
         constraints.
-    element : the element descriptor of the mesh (QUAD4 for particle meshes, HEX8).
+    element : the element descriptor of the mesh (QUAD4 or QUAD9 for particle meshes, HEX8).
     depth : extent of the punch face along y in 3D, mm (the punch area is width x depth);
         unused in 2D (per mm thickness).
     side_walls : whether the die has side walls (2D particle compacts); without them the
@@ -301,9 +301,19 @@ def build_model(scene: Scene, packing) -> CompactionModel:
             "particles need sphere meshes and 3D body-body contact, neither implemented; a "
             "single 3D body is modelled by solid_model"
         )
+    if scene.mesh.order == 2 and scene.solver.kind == "explicit":
+        raise SceneError(
+            "[mesh] order = 2 (Quad9) runs with the implicit solver only: the explicit "
+            'elements are bilinear; use order = 1 or [solver] kind = "implicit"'
+        )
     mesh = mesh_packing(
-        packing, fineness=scene.mesh.fineness, kind=scene.mesh.kind, rotation=scene.mesh.rotation
+        packing,
+        fineness=scene.mesh.fineness,
+        kind=scene.mesh.kind,
+        rotation=scene.mesh.rotation,
+        order=scene.mesh.order,
     )
+    element = element_type_of(2, mesh.elements.shape[1])
     missing = [label for label in mesh.materials if label not in scene.materials]
     if missing:
         raise SceneError(
@@ -328,7 +338,7 @@ def build_model(scene: Scene, packing) -> CompactionModel:
         params=np.ascontiguousarray(params),
         element_density=element_density,
         has_density=has_density,
-        node_mass=lumped_mass(mesh.nodes, mesh.elements, element_density),
+        node_mass=lumped_mass(mesh.nodes, mesh.elements, element_density, element),
         boundary=boundary,
         settings=settings,
         punch_friction=punch_friction,
@@ -343,6 +353,7 @@ def build_model(scene: Scene, packing) -> CompactionModel:
         disc_area=float(mesh.body_reference_measures().sum()),
         nominal_speed=speed,
         symmetry_nodes=mesh.cut_face_nodes(),
+        element=element,
     )
 
 

@@ -258,11 +258,11 @@ QUAD9 = ElementType(
     order=2,
 )
 """Biquadratic (Lagrange) quadrilateral, VTK_BIQUADRATIC_QUAD node order; facets are its four
-edges as (start corner, end corner, mid-edge node). Not yet a mesh type of the compaction
-driver (it is not in ELEMENT_TYPES): its kernel is :func:`mpfem.element.fbar_quad_forces` with
-``element=QUAD9``."""
+edges as (start corner, end corner, mid-edge node). Its kernel is
+:func:`mpfem.element.fbar_quad_forces` with ``element=QUAD9``; particle meshes of it come from
+``[mesh] order = 2`` (implicit solver only)."""
 
-ELEMENT_TYPES = (QUAD4, HEX8)
+ELEMENT_TYPES = (QUAD4, QUAD9, HEX8)
 
 
 def element_type_of(dim: int, nodes_per_element: int) -> ElementType:

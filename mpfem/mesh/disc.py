@@ -56,8 +56,9 @@ class DiscMesh:
     ----------
     nodes : ndarray, shape (n_nodes, 2)
         Node coordinates (unit disc centred at the origin for cached meshes).
-    elements : ndarray of int, shape (n_elements, 4)
-        Quadrilateral connectivity, counter-clockwise.
+    elements : ndarray of int, shape (n_elements, 4) or (n_elements, 9)
+        Quadrilateral connectivity, counter-clockwise (Quad4, or Quad9 in the order of
+        :data:`mpfem.element.types.QUAD9`).
     boundary : ndarray of int, shape (n_boundary,)
         Nodes on the circle in counter-clockwise order (closed loop: last connects to first).
     """
@@ -298,6 +299,61 @@ def structured_unit_disc(divisions: int, layers: int) -> DiscMesh:
     for array in (nodes, elements, boundary):
         array.setflags(write=False)
     return DiscMesh(nodes=nodes, elements=elements, boundary=boundary)
+
+
+@lru_cache(maxsize=256)
+def structured_unit_disc_quad9(divisions: int, layers: int) -> DiscMesh:
+    """The O-grid of :func:`structured_unit_disc` with biquadratic elements, cached, read-only.
+
+    The Q4 O-grid of ``(2 m, 2 k)`` divisions, its elements grouped in 2 x 2 blocks: the
+    ``m^2 + 4 m k`` elements of the (m, k) Q4 mesh, each with nine nodes in the order of
+    :data:`mpfem.element.types.QUAD9` (corners counter-clockwise, mid-edge nodes, centre), and
+    ``8 m`` nodes on the circle, so that every element edge on it is a parabola through three
+    points of the circle. The element size, hence the fineness, is that of the (m, k) mesh.
+
+    Returns
+    -------
+    DiscMesh
+        ``elements`` (m^2 + 4 m k, 9); ``boundary`` the 8 m circle nodes counter-clockwise,
+        corners and mid-edge nodes alternating (the corner first).
+    """
+    m, k = int(divisions), int(layers)
+    if m != divisions or k != layers or m < 1 or k < 1:
+        raise MeshParameterError(
+            f"divisions and layers must be positive integers, got {divisions!r}, {layers!r}"
+        )
+    fine = structured_unit_disc(2 * m, 2 * k)
+    side, n_ring = 2 * m, 8 * m
+    i, j = np.meshgrid(np.arange(0, side, 2), np.arange(0, side, 2), indexing="xy")
+    first = (i + (side + 1) * j).ravel()
+    row = side + 1
+    core = np.stack(
+        [
+            first, first + 2, first + 2 + 2 * row, first + 2 * row,
+            first + 1, first + 2 + row, first + 1 + 2 * row, first + row,
+            first + 1 + row,
+        ],
+        axis=1,
+    )  # fmt: skip
+    rings = np.empty((2 * k + 1, n_ring), dtype=np.int64)
+    rings[0] = _core_boundary_ids(side)
+    rings[1:] = row**2 + np.arange(2 * k * n_ring).reshape(2 * k, n_ring)
+    p = np.arange(0, n_ring, 2)
+    q, r = (p + 1) % n_ring, (p + 2) % n_ring
+    layer = np.arange(0, 2 * k, 2)[:, None]
+    blocks = np.stack(
+        [
+            rings[layer, p], rings[layer + 2, p], rings[layer + 2, r], rings[layer, r],
+            rings[layer + 1, p], rings[layer + 2, q], rings[layer + 1, r], rings[layer, q],
+            rings[layer + 1, q],
+        ],
+        axis=-1,
+    ).reshape(-1, 9)  # fmt: skip
+    elements = np.concatenate([core, blocks]).astype(np.int64)
+    boundary = fine.boundary.copy()
+    elements.setflags(write=False)
+    boundary.setflags(write=False)
+    return DiscMesh(nodes=fine.nodes, elements=elements, boundary=boundary)
 
 
 @lru_cache(maxsize=256)

@@ -16,7 +16,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from mpfem.element.measures import element_measures
-from mpfem.element.types import QUAD4, element_type_of
+from mpfem.element.types import element_type_of
 from mpfem.mesh.accuracy import DEFAULT_FINENESS
 from mpfem.mesh.disc import (
     DiscMesh,
@@ -26,6 +26,7 @@ from mpfem.mesh.disc import (
     divisions_for_fineness,
     half_unit_disc,
     structured_unit_disc,
+    structured_unit_disc_quad9,
 )
 
 if TYPE_CHECKING:
@@ -35,6 +36,8 @@ if TYPE_CHECKING:
 # 200 a single particle has ~30000 elements, far beyond any MPFEM use (the papers use 10-22).
 FINENESS_RANGE = (2.0, 200.0)
 MESH_KINDS = ("structured", "gmsh")
+#: element orders of particle meshes: 1 bilinear Quad4, 2 biquadratic Quad9 (structured only)
+MESH_ORDERS = (1, 2)
 
 
 @dataclass(frozen=True, eq=False)
@@ -46,7 +49,8 @@ class MultiBodyMesh:
     nodes : ndarray, shape (n_nodes, dim)
         Node coordinates, mm.
     elements : ndarray of int, shape (n_elements, nodes_per_element)
-        Connectivity (2D: 4-node quads, counter-clockwise).
+        Connectivity (2D: 4-node quads, counter-clockwise, or 9-node quads in the order of
+        :data:`mpfem.element.types.QUAD9`).
     element_body : ndarray of int, shape (n_elements,)
         Body (particle) index of each element.
     element_material : ndarray of int, shape (n_elements,)
@@ -179,7 +183,8 @@ class MultiBodyMesh:
         """Signed element measures, (n_elements,): areas in 2D (mm^2), volumes in 3D (mm^3).
 
         :func:`mpfem.element.measures.element_measures` of the descriptor of this mesh's
-        dimension and element width (Quad4 exact for bilinear quads, Hex8 for trilinear bricks).
+        dimension and element width (Quad4 exact for bilinear quads, Quad9 and Hex8 by their
+        Gauss rules, exact for their own geometry).
         """
         element = element_type_of(self.dim, self.elements.shape[1])
         return element_measures(element, self.nodes, self.elements)
@@ -214,6 +219,7 @@ def mesh_packing(
     divisions: tuple[int, int] | None = None,
     subdivide: bool = False,
     rotation: float = 0.0,
+    order: int = 1,
 ) -> MultiBodyMesh:
     """Mesh every particle of a 2D packing and join the meshes.
 
@@ -244,6 +250,11 @@ def mesh_packing(
         spacing (angle = rotation x 2 pi / boundary nodes), in [0, 1). 0 leaves a node on the
         circle at 0, 90, 180 and 270 degrees (structured meshes), exactly where the contacts of
         a tetragonal lattice sit (see ``MeshSpec`` in :mod:`mpfem.scene`).
+    order : {1, 2}
+        Element order: 1 the bilinear Quad4, 2 the biquadratic Quad9 of the same element size
+        (:func:`mpfem.mesh.disc.structured_unit_disc_quad9`: twice the boundary nodes, every
+        boundary edge a parabola through three points of the circle); 2 is structured only and
+        takes whole discs.
 
     Returns
     -------
@@ -274,6 +285,13 @@ def mesh_packing(
         raise MeshParameterError(
             f"rotation is a fraction of the boundary node spacing in [0, 1), got {rotation!r}"
         )
+    if order not in MESH_ORDERS:
+        raise MeshParameterError(f"order must be one of {MESH_ORDERS}, got {order!r}")
+    if order == 2 and (kind != "structured" or sides.any()):
+        raise MeshParameterError(
+            "second-order (Quad9) particle meshes are structured O-grids of whole discs: use "
+            "kind = 'structured' and a packing without half discs on mirror walls"
+        )
     if divisions is not None and len(divisions) != 2:
         raise MeshParameterError(f"divisions must be a pair (m, k), got {divisions!r}")
     if sides.any() and (kind != "structured" or rotation != 0.0):
@@ -285,12 +303,12 @@ def mesh_packing(
     if target_elements is not None or divisions is not None:
         mk = divisions_for_element_count(target_elements) if divisions is None else divisions
         keys = [tuple(int(v) for v in mk)] * len(radii)
-        build = structured_unit_disc
+        build = structured_unit_disc if order == 1 else structured_unit_disc_quad9
     else:
         per_particle = _particle_fineness(radii, fineness, element_size)
         if kind == "structured":
             keys = [divisions_for_fineness(f) for f in per_particle]
-            build = structured_unit_disc
+            build = structured_unit_disc if order == 1 else structured_unit_disc_quad9
         else:
             keys = [(float(f), subdivide) for f in per_particle]
             build = _gmsh_builder()
@@ -303,7 +321,8 @@ def mesh_packing(
     ]
     for (key, side), unit in zip(unique_keys, units, strict=True):
         whole = np.pi * (0.5 if side else 1.0)
-        loss = 1.0 - float(element_measures(QUAD4, unit.nodes, unit.elements).sum()) / whole
+        element = element_type_of(2, unit.elements.shape[1])
+        loss = 1.0 - float(element_measures(element, unit.nodes, unit.elements).sum()) / whole
         check_area_loss(loss, len(unit.boundary), _setting_name(kind, key, fineness))
     which = np.array([lookup[key] for key in keys], dtype=np.int64)
     return _assemble(centres, radii, labels, units, which, sides)
@@ -413,7 +432,7 @@ def _assemble(
     starts = np.zeros((n_bodies + 1, 3), dtype=np.int64)
     starts[1:] = np.cumsum(counts, axis=0)
     nodes = np.empty((starts[-1, 0], 2))
-    elements = np.empty((starts[-1, 1], 4), dtype=np.int64)
+    elements = np.empty((starts[-1, 1], units[0].elements.shape[1]), dtype=np.int64)
     segments = np.empty((starts[-1, 2], 2), dtype=np.int64)
     for index, unit in enumerate(units):
         bodies = np.flatnonzero(which == index)

@@ -46,6 +46,7 @@ The scene file::
     kind = "structured"             # or "gmsh"
     rotation = 0.25                 # turn of each particle mesh, fraction of its node spacing
                                     # (default 0.25 from fineness 12 on, 0 below)
+    order = 1                       # element order: 1 Quad4, 2 Quad9 (structured, implicit)
     # accuracy = 0.02               # instead of fineness: the cheapest charted fineness within
                                     # this relative pressure error (mpfem.mesh.accuracy)
 

@@ -223,6 +223,10 @@ class MeshSpec:
     same densities on every mesh (benchmarks/bench_speed_accuracy.py). A turn of a quarter
     spacing moves the contacts between nodes.
 
+    ``order``: 1 (default) bilinear Quad4 elements, 2 biquadratic Quad9 elements of the same
+    element size (structured only, implicit solver only; :func:`mpfem.mesh.mesh_packing`): twice
+    the boundary nodes, and every boundary edge a parabola through three points of the circle.
+
     ``accuracy`` (relative, instead of ``fineness``): the fineness is the cheapest one charted
     within it at this rotation, or at any charted rotation when none is given
     (:mod:`mpfem.mesh.accuracy`); None when the fineness was given. Both may be given only
@@ -240,10 +244,22 @@ class MeshSpec:
     kind: str = "structured"
     rotation: float | None = None
     accuracy: float | None = None
+    order: int = 1
 
     def __post_init__(self) -> None:
         where = "mesh"
         choice(self.kind, "kind", where, ("structured", "gmsh"))
+        if self.order not in (1, 2) or isinstance(self.order, bool):
+            raise SceneError(
+                f"[mesh] order is the element order, 1 (Quad4) or 2 (Quad9), got {self.order!r}"
+            )
+        if self.order == 2 and self.kind != "structured":
+            raise SceneError('[mesh] order = 2 (Quad9) meshes are structured: kind = "structured"')
+        if self.order == 2 and self.accuracy is not None:
+            raise SceneError(
+                "[mesh] accuracy picks a fineness from charts measured with Quad4 meshes; give "
+                "the fineness of an order = 2 mesh"
+            )
         if self.fineness is not None:
             _set(self, "fineness", number(self.fineness, "fineness", where, low=2.0, high=200.0))
         if self.rotation is not None:
@@ -268,7 +284,7 @@ class MeshSpec:
             _set(self, "fineness", DEFAULT_FINENESS)
         if self.rotation is None:
             _set(self, "rotation", default_rotation(self.fineness))
-        if self.kind == "structured":
+        if self.kind == "structured" and self.order == 1:
             _check_structured_area(self.fineness)
 
 

@@ -1,0 +1,68 @@
+"""A whole implicit compaction run on second-order (Quad9) particle meshes.
+
+The 2 x 2 tetragonal Cu compact of tests/test_compaction_runs.py (cu-packings-2d copper, mu =
+0.2 between particles and on the punches, smooth die wall) with ``[mesh] order = 2`` at fineness
+6 (33 Q9 per disc, 24 boundary nodes) and the smooth contact, pressed to rho = 0.95 and
+released: the driver, the F-bar Q9 (mpfem.element.quad_fbar), its lumped masses, fields and
+snapshots carry the nine-node elements end to end.
+"""
+
+import numpy as np
+import pytest
+from cu_material import cu_scene
+
+import packings
+from mpfem.analysis import snapshot_from_fields
+from mpfem.compaction import run_compaction
+from mpfem.results import MemoryRecorder
+
+
+@pytest.fixture(scope="module")
+def quad9_run():
+    scene = cu_scene(
+        "unused.json",
+        contact={"friction": 0.2, "wall_friction": 0.0, "surface": "smooth"},
+        mesh={"fineness": 6, "order": 2, "rotation": 0.0},
+        loading={"target_density": 0.95, "punch_speed": 1.0},
+        solver={"kind": "implicit", "max_increment": 0.02},
+        output={"record_every": 1, "fields_every": 10},
+    )
+    packing = packings.tetragonal(n=4, diameter=2.0, material="Cu")
+    recorder = MemoryRecorder()
+    summary = run_compaction(scene, packing, recorder, progress=None)
+    return recorder, summary
+
+
+def test_quad9_compact_is_pressed_released_and_balanced(quad9_run):
+    """Loading stops at rho = 0.95 (a density target is met exactly: 1e-12) and release ends
+    with zero punch force; the start density is that of the discs inside the smooth curves
+    (pi / 4 within 1e-4: the Catmull-Rom area through 24 nodes per disc, mpfem.contact.smooth);
+    equilibrium closes the energy balance W_c = W_int + D_num to 1e-3 of the external work (the
+    Newton residual and the trapezoidal rule, as for Q4 in tests/test_compaction_runs.py) with
+    friction dissipating (> 0)."""
+    recorder, summary = quad9_run
+    assert summary["status"] == "completed"
+    assert summary["model"]["elements"] == 4 * 33
+    assert summary["peak"]["relative_density"] == pytest.approx(0.95, rel=1e-12)
+    assert recorder.rows[0]["relative_density"] == pytest.approx(np.pi / 4, abs=1e-4)
+    assert recorder.rows[-1]["stage"] == "release"
+    assert recorder.rows[-1]["punch_pressure_MPa"] == 0.0
+    energies = summary["energies"]
+    assert abs(energies["balance_error"]) < 1e-3 * energies["external_work"]
+    assert energies["friction_dissipation"] > 0.0
+
+
+def test_quad9_compact_mirrors_left_right(quad9_run):
+    """The compact is mirror symmetric about x = W / 2 (the unturned O-grid is too): at peak
+    load the particle mean pressures (area-weighted over the linear refinement of the Q9,
+    mpfem.analysis.snapshots.linear_cells) of particles 0 / 1 and 2 / 3 agree within 1% (the
+    Q4 test's bound: the Newton tolerance and the two-pass contact's slave / master order)."""
+    recorder, _ = quad9_run
+    end_of_load = max(row["step"] for row in recorder.rows if row["stage"] == "load")
+    peak = snapshot_from_fields(next(s for s in recorder.snapshots if s.step == end_of_load))
+    assert peak.quads.shape == (4 * 33 * 4, 4)
+    area = peak.element_areas
+    body = peak.element_body
+    means = np.bincount(body, area * peak.cell_data["pressure"]) / np.bincount(body, area)
+    assert abs(means[0] - means[1]) < 0.01 * abs(means[:2].mean())
+    assert abs(means[2] - means[3]) < 0.01 * abs(means[2:].mean())
