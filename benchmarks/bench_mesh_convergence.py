@@ -55,6 +55,25 @@ Measured 2026-12-17 (2 shared cores; implicit unless said; P in MPa at rho 0.80 
   17.5 / 10.6 / 6.6 / 4.4% below. The explicit runs' arctan friction chatters
   (bench_friction_chatter.py); whether that or the punch speed lowers P is not separated here.
 
+- Quad9 (``--order 2``: biquadratic elements of the same element size, 8 m boundary nodes,
+  curved edges), smooth, rotation 0.25: fineness 8 (48 elements per disc) 99.9 / 230.2 / 348.1
+  / 517.9 (73.5 s); 10 (85) 109.3 / 251.5 / 356.0 / 503.6 (145.7 s); 12 (108) 125.4 / 246.0 /
+  361.7 / 529.8 (228.5 s, beside the suite on the other core); 16 (192) 114.8 / 244.3 / 372.4
+  / 521.0 (486.6 s); 24 (432) 116.8 / 249.5 / 372.1 / 533.8 (2114.7 s). Fineness 12 against
+  24: +7.4 / -1.4 / -2.8 / -0.7%; 16 against 24: -1.7 / -2.1 / +0.1 / -2.4%. The Quad4 runs of
+  this rotation repeated beside them (two runs at once on the 2 cores): fineness 12 30.2 s, 24
+  161.1 s, the same pressures as above. Against the Quad9 at 24, the Quad4 at 24 is -1.6 /
+  -2.6 / -2.7 / -4.2% and at 32 +0.3 / -1.3 / -2.5 / -2.8%. So the curved discs take fineness
+  12 to within 2.8% of 24 where the Quad4 is 5-15% off, at 1.4 times the wall time of the
+  Quad4 at 24 (the same node lattice); what is left scatters by 2-3% between finenesses (at
+  rho 0.95: 518 / 504 / 530 / 521 / 534 MPa from 8 to 24) rather than falling with the mesh.
+  These were run before the direct solver's minimum-degree ordering (DIRECT_ORDERING in
+  mpfem.solver.static), which takes 0.55 times as long per solve.
+- Quad9, smooth, rotation 0: 8: 126.9 / 271.2 / 317.5 / 522.1; 10: 122.1 / 246.5 / 373.7 /
+  534.5; 12: 119.2 / 236.7 / 378.4 / 488.6; 16: 120.5 / 256.6 / 383.0 / 523.8: the steps of
+  vertex-against-vertex contacts remain (fineness 8 is 17% below 16 at rho 0.90), so curved
+  elements do not make the turn unnecessary.
+
 Every implicit run listed converged (with the smooth contact also the turned structured meshes
 at fineness 6, 8 and 10, where the faceted contact stalls).
 

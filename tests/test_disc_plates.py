@@ -112,7 +112,12 @@ def test_elastic_disc_fineness_24_within_5_percent_of_hertz(rotation):
     +6.7%. Two causes: the penalty's compliance, a penetration p0 h / (10 E*) per contact,
     about h / (39 a) of the approach D (h = 131 um boundary segments, a = 51 um: 7%); and the
     contact patch (2 a = 100 um) narrower than one segment, so the force depends on where the
-    patch sits on the cubic segments."""
+    patch sits on the cubic segments. The F-bar Quad9 of the same size (``[mesh] order = 2``)
+    gives -6.05% at both rotations (-4.85% and -4.38% with the augmented Lagrangian); at
+    fineness 12 / 14 / 16 / 18 / 20 (rotation 0) -24.8 / +8.1 / -27.1 / +2.8 / -14.7%: its
+    projected dilatation softens it while the patch lies inside one element
+    (benchmarks/bench_disc_element.py), and at rotation 0.5 Newton stalls at fineness 14 and
+    16 (relative residual ~3e-3; not examined)."""
     force = elastic_force(24, rotation, augmented=False)
     assert abs(force / hertz_force(APPROACH) - 1) < 0.05
 
@@ -159,7 +164,12 @@ def test_plastic_disc_fineness_12_within_2_percent_of_reference():
     segment next to the edge lies almost flat when its outer node reaches the plate, and the
     Catmull-Rom curve through the kink between the flattened face and the free surface dips
     below its nodes, so the segment's Gauss points engage together; the faceted surface steps
-    alike (the values at half height match by chance of the step's phase)."""
+    alike (the values at half height match by chance of the step's phase). Quad9 elements of
+    the same size (``[mesh] order = 2``, 48 boundary nodes) at fineness 12: +7.4 / -6.4 / +0.9
+    / +1.6 / -0.3%, work -1.0%; the Q9 at 24: +3.8 / +0.4 / -1.0 / -0.4 / -2.0%, work +0.04%;
+    at 48: +4.0 / -0.2 / 0.0 / +0.1 / -0.1%, work +0.99%. Against the Q9 at 48 the Q9 at 12 is
+    +3.3 / -6.2 / +0.9 / +1.5 / -0.3%, work -2.0%, and the Q9 at 24 within 2% everywhere, so
+    the Q4 reference at 0.9 D (4% below both Q9 runs) carries a step of its own."""
     forces, work = plastic_run(12)
     worst = max(abs(f / r - 1) for f, r in zip(forces, REFERENCE_FORCES, strict=True))
     assert worst < 0.02
