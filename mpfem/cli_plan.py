@@ -144,8 +144,9 @@ def order_note(order: int) -> str | None:
         return None
     return (
         "note: [mesh] order = 2: the wall time and memory above are Quad4 figures scaled by the "
-        "element count, and a Quad9 (9 Gauss points, 18 DOFs) costs several times a Quad4: "
-        "expect more"
+        "element count; a Quad9 (9 Gauss points, 18 DOFs) took 5.7 times the wall time per "
+        "element of a Quad4 on the 16-disc compact (benchmarks/bench_mesh_convergence.py: Quad9 "
+        "at fineness 12, 228.5 s, against Quad4 at 24, 161.1 s for 4 times the elements)"
     )
 
 

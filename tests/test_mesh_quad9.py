@@ -144,3 +144,23 @@ def test_element_fields_average_with_the_gauss_weights():
     assert element_fields(stress, plastic)["equivalent_plastic_strain"] == pytest.approx(
         [0.4, 0.4], abs=1e-14
     )
+
+
+def test_plan_counts_the_quad9_mesh():
+    """mpfem plan's arithmetic on the unit meshes (no meshing) gives the element, node and
+    boundary segment counts and the solid area of the packing meshed with order 2 (exact
+    counts; the area to 1e-12 relative, the same element measures summed in another order)."""
+    from mpfem import plan
+
+    packing = packings.tetragonal(n=4, diameter=2.0, material="Cu")
+    scene = build_scene(
+        "unused.json",
+        {"Cu": paper_material("cu-packings-2d", "Cu")},
+        mesh={"fineness": 8, "order": 2},
+        loading={"target_density": 0.9},
+    )
+    sizes = plan.mesh_sizes(scene, packing)
+    mesh = mesh_packing(packing, fineness=8, order=2, rotation=scene.mesh.rotation)
+    assert (sizes.n_elements, sizes.n_nodes) == (mesh.n_elements, mesh.n_nodes)
+    assert int(sizes.segments.sum()) == len(mesh.boundary_segments)
+    assert sizes.solid_area == pytest.approx(mesh.element_areas().sum(), rel=1e-12)
