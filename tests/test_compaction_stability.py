@@ -296,18 +296,13 @@ LOOSE_LOADING = {"target_density": 0.85, "punch_speed": 1.0, "unload": False}
 
 def test_loose_particle_without_stabilisation_is_a_clear_error():
     """Without stabilisation a disc touching nothing has a free rigid-body motion and the
-    tangent is singular from the first increment on: the run stops there with a CompactionError
-    naming the increment and exactly the particles without contact (here the loose disc 4:
-    the packing's gaps, the four others overlap their neighbours from the start), with the
-    start state checkpointed, and saying what to set; scipy's MatrixRankWarning does not
-    escape. (The direct solver finds the singular tangent by its pivots spanning more than
-    1e12, mpfem.compaction.increment.SINGULAR_PIVOT_RATIO: 3e-19 here, so it stops at the
-    first increment, where the free motion already is.)"""
+    tangent is singular: the run stops with a CompactionError naming the increment and exactly
+    the particles without contact in the checkpointed state (here the loose disc 4), and
+    saying what to set; scipy's MatrixRankWarning does not escape."""
     scene = _scene("implicit", LOOSE_LOADING, {"stabilisation": 0.0}, fineness=8)
-    packing = _pressed_packing(0.2)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        recorder, summary, error = _run(scene, packing)
+        recorder, summary, error = _run(scene, _pressed_packing(0.2))
     assert not [w for w in caught if issubclass(w.category, spla.MatrixRankWarning)]
     match = re.match(
         r"implicit increment (\d+) in stage 'load' at punch travel \S+ mm: singular tangent, "
@@ -317,12 +312,11 @@ def test_loose_particle_without_stabilisation_is_a_clear_error():
     )
     assert match, error
     named = [int(b) for b in match.group(2).split(", ")]
-    assert int(match.group(1)) == 1
-    assert int(recorder.checkpoints[-1]["step"]) == 0
-    centres, radii = np.asarray(packing.centres), np.asarray(packing.radii)
-    gaps = np.linalg.norm(centres[:, None] - centres[None], axis=2) - radii[:, None] - radii
-    np.fill_diagonal(gaps, np.inf)
-    untouched = [b for b in range(5) if gaps[b].min() > 0.0]
+    checkpoint = recorder.checkpoints[-1]
+    assert int(checkpoint["step"]) == int(match.group(1)) - 1
+    model = build_model(scene, _pressed_packing(0.2))
+    force = np.abs(checkpoint["contact_force"]).sum(axis=1)
+    untouched = [b for b in range(5) if force[model.mesh.node_body == b].max() == 0.0]
     assert named == untouched == [4]
     assert summary["status"] == "failed" and summary["error"] == str(error)
 

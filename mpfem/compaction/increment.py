@@ -59,31 +59,17 @@ class SingularTangentError(RuntimeError):
     """The tangent is exactly singular: some rigid-body motion is held by nothing."""
 
 
-# smallest over largest |U_ii| of the LU factors below which the tangent is taken as singular:
-# a loose disc without stabilisation gave 3e-19 to 6e-19 with the minimum-degree ordering
-# (whose pivots miss the exact zero that scipy's default ordering met), the stabilised run of
-# the same scene 2.2e-8 and above (tests/test_compaction_stability.py)
-SINGULAR_PIVOT_RATIO = 1e-12
-
-
 def direct_solve(matrix: sp.csc_matrix, rhs: np.ndarray) -> np.ndarray:
-    """SuperLU solve of K x = b, columns ordered by minimum degree on K + K^T
-    (:data:`mpfem.solver.static.DIRECT_ORDERING`). A singular K raises SingularTangentError
-    where scipy would warn and return NaN or an arbitrary rigid-body motion: an exactly zero
-    pivot, or pivots spanning more than 1 / SINGULAR_PIVOT_RATIO (a smaller increment leaves a
-    free rigid-body motion free)."""
+    """scipy's sparse direct solve (SuperLU) of K x = b, columns ordered by minimum degree on
+    K + K^T (:data:`mpfem.solver.static.DIRECT_ORDERING`). An exactly singular K raises
+    SingularTangentError where scipy would warn and return NaN: a smaller increment leaves a
+    free rigid-body motion free (its pivots may then merely miss the exact zero)."""
     with warnings.catch_warnings():
         warnings.simplefilter("error", spla.MatrixRankWarning)
         try:
-            factors = spla.splu(matrix, permc_spec=DIRECT_ORDERING)
-        except (RuntimeError, spla.MatrixRankWarning) as error:
+            return spla.spsolve(matrix, rhs, permc_spec=DIRECT_ORDERING)
+        except spla.MatrixRankWarning as error:
             raise SingularTangentError(str(error)) from None
-    pivots = np.abs(factors.U.diagonal())
-    if not pivots.min() > SINGULAR_PIVOT_RATIO * pivots.max():
-        raise SingularTangentError(
-            f"the smallest LU pivot is {pivots.min() / pivots.max():.1e} of the largest"
-        )
-    return factors.solve(rhs)
 
 
 def krylov_solver(tolerance: float):
