@@ -33,7 +33,7 @@ from mpfem.contact import ContactState
 from mpfem.element import HexResult, HexState, QuadResult, QuadState
 from mpfem.scene.solver import ImplicitOptions
 from mpfem.solver.augmented import augmented_lagrangian
-from mpfem.solver.static import DIRECT_ORDERING, newton_solve
+from mpfem.solver.static import newton_solve
 
 
 @dataclass
@@ -60,14 +60,13 @@ class SingularTangentError(RuntimeError):
 
 
 def direct_solve(matrix: sp.csc_matrix, rhs: np.ndarray) -> np.ndarray:
-    """scipy's sparse direct solve (SuperLU) of K x = b, columns ordered by minimum degree on
-    K + K^T (:data:`mpfem.solver.static.DIRECT_ORDERING`). An exactly singular K raises
+    """scipy's sparse direct solve of K x = b. An exactly singular K raises
     SingularTangentError where scipy would warn and return NaN: a smaller increment leaves a
     free rigid-body motion free (its pivots may then merely miss the exact zero)."""
     with warnings.catch_warnings():
         warnings.simplefilter("error", spla.MatrixRankWarning)
         try:
-            return spla.spsolve(matrix, rhs, permc_spec=DIRECT_ORDERING)
+            return spla.spsolve(matrix, rhs)
         except spla.MatrixRankWarning as error:
             raise SingularTangentError(str(error)) from None
 

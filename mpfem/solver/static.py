@@ -52,18 +52,6 @@ class NewtonResult:
     auxiliary: Any
 
 
-#: SuperLU column ordering of the direct solves: minimum degree on K + K^T, which suits the
-#: structurally symmetric FE tangents; it solved a Quad9 compact's tangent (11552 DOFs) in
-#: 0.061 s against 0.109 s for scipy's default COLAMD, and a Quad4 one (14624 DOFs) in 0.088
-#: against 0.162 s, residuals alike (3e-14; 2 shared cores)
-DIRECT_ORDERING = "MMD_AT_PLUS_A"
-
-
-def _direct_solve(matrix: sp.csc_matrix, rhs: np.ndarray) -> np.ndarray:
-    """SuperLU solve of K x = b with :data:`DIRECT_ORDERING`."""
-    return spla.spsolve(matrix, rhs, permc_spec=DIRECT_ORDERING)
-
-
 def _check_dirichlet(n_dofs, prescribed_dofs, prescribed_values):
     prescribed_dofs = np.asarray(prescribed_dofs, dtype=np.int64).ravel()
     prescribed_values = np.asarray(prescribed_values, dtype=np.float64).ravel()
@@ -147,7 +135,7 @@ def newton_solve(
         if iteration == max_iterations:
             break
         k_free = k.tocsr()[free][:, free]
-        solve = _direct_solve if linear_solver is None else linear_solver
+        solve = spla.spsolve if linear_solver is None else linear_solver
         du = solve(k_free.tocsc(), -r_free)
         if not np.all(np.isfinite(du)):
             raise NewtonConvergenceError("singular tangent", step, residuals)
