@@ -67,8 +67,6 @@ Measured 2026-12-17 (2 shared cores; implicit unless said; P in MPa at rho 0.80 
   12 to within 2.8% of 24 where the Quad4 is 5-15% off, at 1.4 times the wall time of the
   Quad4 at 24 (the same node lattice); what is left scatters by 2-3% between finenesses (at
   rho 0.95: 518 / 504 / 530 / 521 / 534 MPa from 8 to 24) rather than falling with the mesh.
-  These were run before the direct solver's minimum-degree ordering (DIRECT_ORDERING in
-  mpfem.solver.static), which takes 0.55 times as long per solve.
 - Quad9, smooth, rotation 0: 8: 126.9 / 271.2 / 317.5 / 522.1; 10: 122.1 / 246.5 / 373.7 /
   534.5; 12: 119.2 / 236.7 / 378.4 / 488.6; 16: 120.5 / 256.6 / 383.0 / 523.8: the steps of
   vertex-against-vertex contacts remain (fineness 8 is 17% below 16 at rho 0.90), so curved
