@@ -175,7 +175,9 @@ def fbar_quad_kernel(
     v = np.empty(4)
     k_basis = basis.shape[1]
     grads = np.empty((points, 2, n))
+    grad_ns = np.empty((points, 2, n))
     dets = np.empty(points)
+    det_ns = np.empty(points)
     j0s = np.empty(points)
     grad0s = np.empty((points, 2, n))
     mass = np.empty((k_basis, k_basis))
@@ -194,13 +196,14 @@ def fbar_quad_kernel(
         else:
             mass[:, :] = 0.0
             for g in range(points):
-                det_n = spatial_gradients(dn[g], xne, grad_n)
+                det_n = spatial_gradients(dn[g], xne, grad_ns[g])
                 if det_n <= 0.0:
                     return 2 * e
                 det = spatial_gradients(dn[g], xe, grads[g])
                 if det <= 0.0:
                     return 2 * e + 1
                 dets[g] = det
+                det_ns[g] = det_n
                 for i in range(k_basis):
                     for j in range(k_basis):
                         mass[i, j] += weights[g] * det_n * basis[g, i] * basis[g, j]
@@ -226,12 +229,17 @@ def fbar_quad_kernel(
         f_element[e, :] = 0.0
         k_element[e, :, :] = 0.0
         for g in range(points):
-            det_n = spatial_gradients(dn[g], xne, grad_n)
-            if det_n <= 0.0:
-                return 2 * e
-            det = spatial_gradients(dn[g], xe, grad)
-            if det <= 0.0:
-                return 2 * e + 1
+            if k_basis == 0:
+                det_n = spatial_gradients(dn[g], xne, grad_n)
+                if det_n <= 0.0:
+                    return 2 * e
+                det = spatial_gradients(dn[g], xe, grad)
+                if det <= 0.0:
+                    return 2 * e + 1
+            else:  # computed for the projection above
+                det_n, det = det_ns[g], dets[g]
+                grad_n[:, :] = grad_ns[g]
+                grad[:, :] = grads[g]
             for i in range(2):
                 for j in range(2):
                     s = 1.0 if i == j else 0.0
