@@ -1,10 +1,12 @@
-"""A whole implicit compaction run on second-order (Quad9) particle meshes.
+"""Whole compaction runs on second-order (Quad9) particle meshes, implicit and explicit.
 
 The 2 x 2 tetragonal Cu compact of tests/test_compaction_runs.py (cu-packings-2d copper, mu =
 0.2 between particles and on the punches, smooth die wall) with ``[mesh] order = 2`` at fineness
 6 (33 Q9 per disc, 24 boundary nodes) and the smooth contact, pressed to rho = 0.95 and
 released: the driver, the F-bar Q9 (mpfem.element.quad_fbar), its lumped masses, fields and
-snapshots carry the nine-node elements end to end.
+snapshots carry the nine-node elements end to end. The same compact pressed explicitly (F-bar
+Q9, the element-eigenvalue stable step and Gauss-integrated bulk viscosity of
+mpfem.compaction.dynamics) checks the explicit path against the implicit one.
 """
 
 import numpy as np
@@ -31,6 +33,49 @@ def quad9_run():
     recorder = MemoryRecorder()
     summary = run_compaction(scene, packing, recorder, progress=None)
     return recorder, summary
+
+
+@pytest.fixture(scope="module")
+def quad9_explicit_run():
+    scene = cu_scene(
+        "unused.json",
+        contact={"friction": 0.2, "wall_friction": 0.0, "surface": "smooth"},
+        mesh={"fineness": 6, "order": 2, "rotation": 0.0},
+        loading={"target_density": 0.95, "punch_speed": 2000.0, "unload": False},
+        solver={"kind": "explicit"},
+        output={"record_every": 1, "fields_every": 100000},
+    )
+    packing = packings.tetragonal(n=4, diameter=2.0, material="Cu")
+    recorder = MemoryRecorder()
+    summary = run_compaction(scene, packing, recorder, progress=None)
+    return recorder, summary
+
+
+def _load_pressure(recorder, density):
+    """Punch pressure (MPa) at a relative density of the loading stage (interpolated)."""
+    load = recorder.column("stage") == "load"
+    rho = recorder.column("relative_density")[load]
+    return float(np.interp(density, rho, recorder.column("punch_pressure_MPa")[load]))
+
+
+def test_explicit_quad9_agrees_with_implicit(quad9_run, quad9_explicit_run):
+    """The explicit F-bar Q9 at 2 m/s (the stable step, 53412 steps, from the element
+    eigenvalue bound; auto element and friction: F-bar, penalty stick / slip) and the implicit
+    one (quasi-static, arctan friction) give the same punch pressure within the 2% issue 16
+    asks of explicit against implicit in the quasi-static limit, at rho 0.85 / 0.90 / 0.95
+    (measured 0.0 / +0.5 / +0.4%). The explicit run is quasi-static by its own monitor and
+    closes its energy balance (W_c = W_int + E_kin + D_bv + D_f + penalty) to 1e-3 of the
+    work (measured 9e-9) with friction dissipating."""
+    explicit_recorder, summary = quad9_explicit_run
+    assert summary["status"] == "completed"
+    assert summary["statistics"]["quasi_static"]
+    energies = summary["energies"]
+    assert abs(energies["balance_error"]) < 1e-3 * energies["external_work"]
+    assert energies["friction_dissipation"] > 0.0
+    implicit_recorder, _ = quad9_run
+    for density in (0.85, 0.90, 0.95):
+        implicit = _load_pressure(implicit_recorder, density)
+        assert _load_pressure(explicit_recorder, density) == pytest.approx(implicit, rel=0.02)
 
 
 def test_quad9_compact_is_pressed_released_and_balanced(quad9_run):

@@ -61,11 +61,13 @@ def test_counts_that_cannot_be_zero_are_refused(kind, key):
 
 
 def test_explicit_element_choice_is_checked():
-    """[solver] element takes "fbar" or "onepoint"; anything else is a SceneError naming the
-    key and the allowed words (no silent fallback to the default element)."""
+    """[solver] element takes "auto" (the default), "fbar" or "onepoint"; anything else is a
+    SceneError naming the key and the allowed words (no silent fallback to the default
+    element)."""
+    assert parse_options("explicit", {}).element == "auto"
     assert parse_options("explicit", {"element": "onepoint"}).element == "onepoint"
     assert parse_options("explicit", {"element": "fbar"}).element == "fbar"
-    with pytest.raises(SceneError, match="element must be 'fbar' or 'onepoint'"):
+    with pytest.raises(SceneError, match="element must be 'auto' or 'fbar' or 'onepoint'"):
         parse_options("explicit", {"element": "q8"})
     with pytest.raises(SceneError, match="element"):
         parse_options("explicit", {"element": 1})

@@ -9,8 +9,9 @@ two, held by nothing but the stabilisation).
 
 Issue 16's acceptance: the elastic force within 5% of the 2D Hertz solution at an approach of
 0.5% of the diameter at fineness 24, and the elastoplastic disc at half height within 2% of a
-converged reference at fineness 12. Both fail on the smooth contact as it stands (measured
-numbers in the xfail tests below); the passing tests pin what holds.
+converged reference at fineness 12. The Hertz point holds for the Quad9 at fineness 24 with the
+penalty's compliance removed (augmented Lagrangian), and for the Quad4 at 48; the Quad4 at 24
+with the penalty and the plastic disc at 12 fail (measured numbers in the xfail tests below).
 """
 
 import math
@@ -90,6 +91,18 @@ def test_elastic_disc_augmented_fineness_48_within_5_percent_of_hertz(rotation):
     (measured -2.5% at rotation 0, +0.4% at 0.5; at fineness 96: +0.05% and -1.9%, the FE
     converging on Hertz, what remains being the finite-strain effect of a / R = 0.05)."""
     force = elastic_force(48, rotation, augmented=True)
+    assert abs(force / hertz_force(APPROACH) - 1) < 0.05
+
+
+@pytest.mark.parametrize("rotation", [0.0, 0.5])
+def test_elastic_quad9_augmented_fineness_24_within_5_percent_of_hertz(rotation):
+    """Issue 16's Hertz point with curved elements: the F-bar Quad9 at fineness 24 (``[mesh]
+    order = 2``, 96 boundary nodes, the parabolic edges meeting the plate) with the penalty's
+    compliance removed (augmented Lagrangian) is within the issue's 5% of the analytic 2D
+    Hertz force at both orientations. Measured -4.85% (rotation 0) and -4.38% (0.5): a thin
+    margin, what is left being the discs' discretisation where the contact patch (2 a = 100
+    um) spans one element (131 um); the Quad4 of the same size gives -4.93% and +5.20%."""
+    force = elastic_force(24, rotation, augmented=True, order=2)
     assert abs(force / hertz_force(APPROACH) - 1) < 0.05
 
 

@@ -114,12 +114,11 @@ def test_order_two_settings_are_checked(settings, message):
         ({"order": True}, "implicit", "element order, 1"),
         ({"order": 2, "kind": "gmsh"}, "implicit", "structured"),
         ({"order": 2, "accuracy": 0.05}, "implicit", "measured with Quad4"),
-        ({"order": 2}, "explicit", "implicit solver only"),
     ],
 )
 def test_scene_refuses_what_order_two_cannot_do(mesh, solver, message):
     """The scene names what an order-2 mesh cannot do: another order, gmsh, the Quad4 accuracy
-    charts, the explicit solver (its elements are bilinear)."""
+    charts."""
     packing = packings.tetragonal(n=4, diameter=2.0, material="Cu")
     with pytest.raises(SceneError, match=message):
         scene = build_scene(

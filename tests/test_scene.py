@@ -280,7 +280,7 @@ def test_unknown_solver_key_is_refused_when_the_scene_is_read(tmp_path):
         parse_scene(BASE.replace('kind = "implicit"', 'kind = "implicit"\ngrowth = 0.5'))
     with pytest.raises(SceneError, match=r"\[solver\] growth must lie in"):
         ImplicitOptions(growth=0.5)
-    with pytest.raises(SceneError, match=r"\[solver\] element must be 'fbar' or 'onepoint'"):
+    with pytest.raises(SceneError, match=r"\[solver\] element must be 'auto' or 'fbar' or"):
         ExplicitOptions(element="q8")
     with pytest.raises(SceneError, match="kind 'implicit' with options of kind 'explicit'"):
         SolverSpec(kind="implicit", options=ExplicitOptions())

@@ -22,6 +22,14 @@ penalty spring of a slave of tributary area A is eps_N A = factor E* sqrt(A), do
 as f_a = -q dV/dx_a, the exact derivative of the (Gauss-integrated, exact) element volume:
 dV/dx_a,i = sum_g w_g cof(J_g)_ir dN_a/dxi_r.
 
+Quad9 (2D, ``[mesh] order = 2``): the element bound is the element's own largest eigenvalue
+of M_e^-1 K_e (:func:`mpfem.solver.explicit.element_frequencies`, K_e elastic at the current
+nodes, M_e the element's row-sum masses of the scaled density in the initial mesh, which do not
+change), with the penalty springs as in Q4. Bulk viscosity: the Hex8 form in 2D,
+eps_v' = (A - A_n) / (A_mid dt), L = sqrt(A), f_a = -q dA/dx_a with the exact derivative of
+the Gauss-integrated area (:func:`plane_area_gradients`; the 3 x 3 rule integrates the Q9's
+det J exactly).
+
 The P-wave modulus lambda + 2 mu is :func:`mpfem.material.flow_stress.p_wave_modulus`
 (imported here, where the explicit stepper takes it with the other ingredients).
 
@@ -36,11 +44,15 @@ import numpy as np
 
 from mpfem.compaction.model import CompactionModel
 from mpfem.contact import tributary_measures
-from mpfem.element.mass import lumped_mass
+from mpfem.element.mass import element_lumped_masses, lumped_mass
 from mpfem.element.measures import element_measures
-from mpfem.element.types import HEX8, QUAD4
+from mpfem.element.types import HEX8, QUAD4, QUAD9, ElementType
 from mpfem.material.flow_stress import p_wave_modulus
-from mpfem.solver.explicit import hex_characteristic_lengths, stable_time_step
+from mpfem.solver.explicit import (
+    element_frequencies,
+    hex_characteristic_lengths,
+    stable_time_step,
+)
 
 # corner a's successor a + 1 and predecessor a - 1 around a quad (np.roll by -1 and +1)
 NEXT_CORNER = np.array([1, 2, 3, 0])
@@ -84,7 +96,11 @@ def _shoelace(x, y, x_next, y_next) -> np.ndarray:
 
 def element_time_steps(nodes, elements, params, density, element=QUAD4) -> np.ndarray:
     """Element bound L_e / c_d (m,), s, with L_e = area / longest diagonal (Q4) or
-    V / (sqrt 3 A_max) (Hex8)."""
+    V / (sqrt 3 A_max) (Hex8); Quad9: 2 / omega_e, the element's own largest frequency with
+    its row-sum masses of ``density`` (module docstring)."""
+    if element is QUAD9:
+        masses = element_lumped_masses(nodes, elements, density, QUAD9)
+        return 2.0 / np.sqrt(element_frequencies(nodes, elements, params, masses, QUAD9))
     if element is HEX8:
         length = hex_characteristic_lengths(nodes, elements)
         return length / np.sqrt(p_wave_modulus(params) / density)
@@ -144,6 +160,13 @@ def stable_step(
         current = current / element_measures(HEX8, nodes, mesh.elements)
         springs = contact_springs(model, nodes)
         dt = stable_time_step(nodes, mesh.elements, model.params, current, mass, springs, HEX8)
+        return dt * (np.sqrt(1.0 + bulk_linear**2) - bulk_linear)
+    if model.element is QUAD9:
+        masses = element_lumped_masses(mesh.nodes, mesh.elements, density, QUAD9)
+        dt = stable_time_step(
+            nodes, mesh.elements, model.params, density, mass, contact_springs(model), QUAD9,
+            element_masses=masses,
+        )  # fmt: skip
         return dt * (np.sqrt(1.0 + bulk_linear**2) - bulk_linear)
     current = density * element_measures(QUAD4, mesh.nodes, mesh.elements)
     current = current / element_measures(QUAD4, nodes, mesh.elements)
@@ -216,6 +239,34 @@ def hex_volume_gradients(nodes: np.ndarray, elements: np.ndarray) -> tuple[np.nd
     return volume, gradient
 
 
+def plane_area_gradients(
+    element: ElementType, nodes: np.ndarray, elements: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Areas A (m,) mm^2 and their nodal derivatives dA/dx (m, k, 2) mm of plane elements
+    (Quad9): A = sum_g w_g det J_g, exact when the rule integrates det J (3 x 3 Gauss for the
+    biquadratic map), and dA/dx_a,i = sum_g w_g cof(J_g)_ir dN_a/dxi_r with
+    cof(J) = [[J_11, -J_10], [-J_01, J_00]] for J_ir = dx_i/dxi_r."""
+    xe = np.asarray(nodes, dtype=np.float64)[elements]  # (m, k, 2)
+    dn = element.natural_derivatives(element.gauss_points)  # (g, 2, k)
+    area = np.zeros(len(elements))
+    gradient = np.zeros(xe.shape)
+    for g in range(dn.shape[0]):
+        jacobian = np.einsum("ra,mai->mir", dn[g], xe)  # (m, i, r)
+        weight = element.gauss_weights[g]
+        area += weight * (
+            jacobian[:, 0, 0] * jacobian[:, 1, 1] - jacobian[:, 0, 1] * jacobian[:, 1, 0]
+        )
+        cofactor = np.stack(
+            [
+                np.stack([jacobian[:, 1, 1], -jacobian[:, 1, 0]], axis=1),
+                np.stack([-jacobian[:, 0, 1], jacobian[:, 0, 0]], axis=1),
+            ],
+            axis=1,
+        )  # (m, i, r)
+        gradient += weight * np.einsum("mir,ra->mai", cofactor, dn[g])
+    return area, gradient
+
+
 def bulk_viscosity_force_solid(
     nodes: np.ndarray,
     nodes_n: np.ndarray,
@@ -227,24 +278,30 @@ def bulk_viscosity_force_solid(
     linear: float,
     quadratic: float,
     volumes_n: np.ndarray | None = None,
+    element: ElementType = HEX8,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Nodal bulk-viscosity force (n, 3), N, of Hex8 elements and their volumes (m,) at
-    ``nodes`` (the next step's ``volumes_n``), mm^3 (see the module docstring).
+    """Nodal bulk-viscosity force (n, d), N (2D: N/mm), of Hex8 (or Quad9) elements and their
+    volumes (areas) (m,) at ``nodes`` (the next step's ``volumes_n``), mm^3 (mm^2) (see the
+    module docstring).
 
-    density0, volume0, modulus : (m,) initial density (tonne/mm^3), volume (mm^3), P-wave
-        modulus (MPa); volumes_n : (m,) the volumes at ``nodes_n`` when the caller has them.
+    density0, volume0, modulus : (m,) initial density (tonne/mm^3), volume (mm^3; 2D mm^2),
+        P-wave modulus (MPa); volumes_n : (m,) the measures at ``nodes_n`` when the caller has
+        them. element : HEX8 (default) or QUAD9.
     """
-    volume, gradient = hex_volume_gradients(nodes, elements)
+    if element is HEX8:
+        volume, gradient = hex_volume_gradients(nodes, elements)
+    else:
+        volume, gradient = plane_area_gradients(element, nodes, elements)
     if volumes_n is None:
-        volumes_n = element_measures(HEX8, nodes_n, elements)
+        volumes_n = element_measures(element, nodes_n, elements)
     rate = (volume - volumes_n) / (0.5 * (volume + volumes_n) * dt)
     rho = density0 * volume0 / volume
-    length = np.cbrt(volume)
+    length = np.cbrt(volume) if element.dim == 3 else np.sqrt(volume)
     q = -linear * rho * np.sqrt(modulus / rho) * length * rate
     q += np.where(rate < 0.0, rho * (quadratic * length * rate) ** 2, 0.0)
     element_force = -q[:, None, None] * gradient  # (m, 8, 3)
-    force = np.empty((nodes.shape[0], 3))
+    force = np.empty((nodes.shape[0], element.dim))
     corners = elements.ravel()
-    for i in range(3):
+    for i in range(element.dim):
         force[:, i] = np.bincount(corners, element_force[:, :, i].ravel(), minlength=len(nodes))
     return force, volume

@@ -27,6 +27,12 @@ Hex8 models (3D, ``model.element`` HEX8) take the F-bar Hex8 with 2x2x2 Gauss po
 (internal force only) and the Hex8 stable step and bulk viscosity of
 :mod:`mpfem.compaction.dynamics`; there is no one-point hexahedron, so ``element =
 "onepoint"`` is refused in 3D.
+
+Quad9 models (2D, ``[mesh] order = 2``) take the F-bar Q9 of the implicit solver (3 x 3 Gauss
+points, the dilatation projected on {1, xi, eta}; internal force only), its lumped row-sum
+masses, the element-eigenvalue stable step and the Gauss-integrated bulk viscosity of
+:mod:`mpfem.compaction.dynamics`; there is no one-point Q9, so ``element = "onepoint"`` is
+refused for them too.
 """
 
 from __future__ import annotations
@@ -51,6 +57,7 @@ from mpfem.compaction.state import SolverState
 from mpfem.contact import ArctanCoulomb, tributary_measures
 from mpfem.element import (
     HEX8,
+    QUAD4,
     ElementInversionError,
     HexState,
     OnePointState,
@@ -92,7 +99,7 @@ class ExplicitSetup:
             )
         if not model.has_density:
             raise CompactionError("the explicit solver needs density (g/cm^3) for every material")
-        _check_element(model, options)
+        self.element = explicit_element(model, options)
         mesh = model.mesh
         self.density = scaled_density(
             model,
@@ -105,7 +112,7 @@ class ExplicitSetup:
         self.added_mass_fraction = float(self.mass.sum() / model.node_mass.sum() - 1.0)
         # initial element areas (mm^2) or volumes (mm^3)
         self.area0 = element_measures(model.element, mesh.nodes, mesh.elements)
-        self.corners = None if model.element is HEX8 else QuadCorners(mesh.elements)
+        self.corners = QuadCorners(mesh.elements) if model.element is QUAD4 else None
         self.modulus = p_wave_modulus(model.params)
         # velocity components held at zero: x of the cut faces of half discs (mirror planes),
         # the point constraints of a 3D body
@@ -160,20 +167,31 @@ def arctan_chatter_pressure(model: CompactionModel, mass: np.ndarray, dt: float)
     )
 
 
-def _check_element(model: CompactionModel, options: ExplicitOptions) -> None:
-    """Refuse an explicit element the model's element type does not have."""
-    if model.element is HEX8 and options.element != "fbar":
+def explicit_element(model: CompactionModel, options: ExplicitOptions) -> str:
+    """The explicit element the model runs, "fbar" or "onepoint": ``options.element``, with
+    "auto" resolved by the mesh (onepoint on Quad4, fbar on Quad9 and Hex8); an element the
+    mesh has no form of is refused with a CompactionError."""
+    choice = options.element
+    if choice == "auto":
+        return "onepoint" if model.element is QUAD4 else "fbar"
+    if model.element is HEX8 and choice != "fbar":
         raise CompactionError(
-            f'[solver] element = "{options.element}" has no 3D counterpart (there is no '
-            'one-point hexahedron): a Hex8 model takes element = "fbar"'
+            f'[solver] element = "{choice}" has no 3D counterpart (there is no one-point '
+            'hexahedron): a Hex8 model takes element = "fbar" (or "auto")'
         )
+    if model.element is not QUAD4 and choice != "fbar":
+        raise CompactionError(
+            f'[solver] element = "{choice}" is a bilinear quad: a {model.element.name} model '
+            '([mesh] order = 2) takes element = "fbar" (or "auto")'
+        )
+    return choice
 
 
 def initial_explicit_state(model: CompactionModel, options: ExplicitOptions) -> SolverState:
     """Virgin state at rest at t = 0 (material state per Gauss point for ``element = "fbar"``,
     per element for "onepoint"; Hex8 models: per Gauss point of the F-bar Hex8)."""
     m = model.mesh.n_elements
-    _check_element(model, options)
+    element = explicit_element(model, options)
     if model.element is HEX8:
         hexes = HexState.initial(m)
         return SolverState.at_rest(
@@ -185,10 +203,11 @@ def initial_explicit_state(model: CompactionModel, options: ExplicitOptions) -> 
             n_planes=len(model.plane_names),
         )
     onepoint = OnePointState.initial(m)
-    if options.element == "fbar":
-        quad = QuadState.initial(m)
+    if element == "fbar":
+        points = model.element.n_gauss
+        quad = QuadState.initial(m, points)
         material = quad.elastic_left_cauchy_green, quad.equivalent_plastic_strain
-        stress = np.zeros((m, 4, 4))
+        stress = np.zeros((m, points, 4))
     else:
         material = onepoint.elastic_left_cauchy_green, onepoint.equivalent_plastic_strain
         stress = np.zeros((m, 4))
@@ -197,8 +216,9 @@ def initial_explicit_state(model: CompactionModel, options: ExplicitOptions) -> 
     )
 
 
-def _internal_force(model, options, state: SolverState, nodes: np.ndarray, dt: float):
-    """Nodal internal force (n, d) at ``nodes``; stores the new material state in ``state``."""
+def _internal_force(model, options, element: str, state: SolverState, nodes: np.ndarray, dt):
+    """Nodal internal force (n, d) at ``nodes`` of the explicit ``element`` ("fbar" or
+    "onepoint"); stores the new material state in ``state``."""
     elements = model.mesh.elements
     if model.element is HEX8:
         hex_n = HexState(state.elastic_left_cauchy_green, state.plastic_strain)
@@ -208,15 +228,17 @@ def _internal_force(model, options, state: SolverState, nodes: np.ndarray, dt: f
         state.stress = hexes.stress
         f_int = assemble_vector(elements, hexes.internal_force, len(nodes), HEX8)
         return f_int.reshape(nodes.shape)
-    if options.element == "fbar":
+    if element == "fbar":
         quad_n = QuadState(state.elastic_left_cauchy_green, state.plastic_strain)
         quad = fbar_quad_forces(
-            nodes, state.nodes, elements, model.params, quad_n, dt, tangent=False
-        )
+            nodes, state.nodes, elements, model.params, quad_n, dt, tangent=False,
+            element=model.element,
+        )  # fmt: skip
         state.elastic_left_cauchy_green = quad.state.elastic_left_cauchy_green
         state.plastic_strain = quad.state.equivalent_plastic_strain
         state.stress = quad.stress
-        return assemble_vector(elements, quad.internal_force, len(nodes)).reshape(nodes.shape)
+        f_int = assemble_vector(elements, quad.internal_force, len(nodes), model.element)
+        return f_int.reshape(nodes.shape)
     onepoint_n = OnePointState(
         state.elastic_left_cauchy_green,
         state.plastic_strain,
@@ -246,12 +268,12 @@ def _step(model, setup, options, stage: Stage, state: SolverState, dt: float):
     def force(nodes, nodes_n, solver_state):
         """Net nodal force f_c - f_int - f_bv at ``nodes``; the material state goes into
         ``solver_state``."""
-        f_int = _internal_force(model, options, solver_state, nodes, dt)
-        if model.element is HEX8:
+        f_int = _internal_force(model, options, setup.element, solver_state, nodes, dt)
+        if model.element is not QUAD4:
             f_bv, volumes = bulk_viscosity_force_solid(
                 nodes, nodes_n, model.mesh.elements, setup.density, setup.area0, setup.modulus,
                 dt, options.bulk_viscosity_linear, options.bulk_viscosity_quadratic,
-                setup.areas_at(nodes_n),
+                setup.areas_at(nodes_n), model.element,
             )  # fmt: skip
             setup.remember_areas(nodes, volumes)
             contacts = evaluate_contacts(

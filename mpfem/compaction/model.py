@@ -301,11 +301,6 @@ def build_model(scene: Scene, packing) -> CompactionModel:
             "particles need sphere meshes and 3D body-body contact, neither implemented; a "
             "single 3D body is modelled by solid_model"
         )
-    if scene.mesh.order == 2 and scene.solver.kind == "explicit":
-        raise SceneError(
-            "[mesh] order = 2 (Quad9) runs with the implicit solver only: the explicit "
-            'elements are bilinear; use order = 1 or [solver] kind = "implicit"'
-        )
     mesh = mesh_packing(
         packing,
         fineness=scene.mesh.fineness,

@@ -1,4 +1,4 @@
-"""Lumped (row-sum) nodal masses of isoparametric elements (Quad4 plane strain, Hex8).
+"""Lumped (row-sum) nodal masses of isoparametric elements (Quad4 and Quad9 plane strain, Hex8).
 
 m_a = sum_e int_e rho N_a dV, by the full Gauss rule of the element descriptor (exact for the
 row sums of the multilinear consistent mass matrix). Quad4 masses are per unit thickness. For a
@@ -17,6 +17,37 @@ from mpfem.element.types import QUAD4, ElementType
 
 # 1 g/cm^3 in tonne/mm^3
 GRAM_PER_CUBIC_CENTIMETRE = 1e-9
+
+
+def element_lumped_masses(
+    nodes: np.ndarray,
+    elements: np.ndarray,
+    density: float | np.ndarray,
+    element: ElementType = QUAD4,
+) -> np.ndarray:
+    """Row-sum lumped masses of every element at its own nodes, (m, nodes_per_element), tonne
+    (per mm thickness in 2D): m_a^e = int_e rho N_a dV. Their sum over the elements of a node is
+    :func:`lumped_mass`; the element eigenvalue bound of the stable step
+    (:func:`mpfem.solver.explicit.element_frequencies`) takes them element by element.
+
+    nodes (n, dim) mm, elements (m, nodes_per_element), density float or (m,) tonne/mm^3 > 0.
+    """
+    nodes, elements = check_mesh_arrays(nodes, elements, element)
+    m = elements.shape[0]
+    rho = np.broadcast_to(np.asarray(density, dtype=np.float64), (m,))
+    if not np.all(np.isfinite(rho)) or np.any(rho <= 0.0):
+        raise ValueError("density must be finite and > 0 (tonne/mm^3) for every element")
+    masses = np.zeros((m, element.nodes_per_element))
+    points = element.gauss_points
+    shapes = element.shape_functions(points)
+    dets = jacobian_determinants(element, nodes, elements, points)  # (m, p)
+    for g in range(points.shape[0]):
+        det = dets[:, g]
+        if np.any(det <= 0.0):
+            raise ValueError(f"element {int(np.argmin(det))} has a non-positive Jacobian")
+        weight = element.gauss_weights[g]
+        masses += (rho * det * weight)[:, None] * shapes[g][None, :]
+    return masses
 
 
 def lumped_mass(
@@ -40,18 +71,5 @@ def lumped_mass(
     (n,) nodal masses, tonne (per mm thickness in 2D).
     """
     nodes, elements = check_mesh_arrays(nodes, elements, element)
-    m = elements.shape[0]
-    rho = np.broadcast_to(np.asarray(density, dtype=np.float64), (m,))
-    if not np.all(np.isfinite(rho)) or np.any(rho <= 0.0):
-        raise ValueError("density must be finite and > 0 (tonne/mm^3) for every element")
-    masses = np.zeros((m, element.nodes_per_element))
-    points = element.gauss_points
-    shapes = element.shape_functions(points)
-    dets = jacobian_determinants(element, nodes, elements, points)  # (m, p)
-    for g in range(points.shape[0]):
-        det = dets[:, g]
-        if np.any(det <= 0.0):
-            raise ValueError(f"element {int(np.argmin(det))} has a non-positive Jacobian")
-        weight = element.gauss_weights[g]
-        masses += (rho * det * weight)[:, None] * shapes[g][None, :]
+    masses = element_lumped_masses(nodes, elements, density, element)
     return np.bincount(elements.ravel(), weights=masses.ravel(), minlength=nodes.shape[0])

@@ -260,7 +260,7 @@ QUAD9 = ElementType(
 """Biquadratic (Lagrange) quadrilateral, VTK_BIQUADRATIC_QUAD node order; facets are its four
 edges as (start corner, end corner, mid-edge node). Its kernel is
 :func:`mpfem.element.fbar_quad_forces` with ``element=QUAD9``; particle meshes of it come from
-``[mesh] order = 2`` (implicit solver only)."""
+``[mesh] order = 2`` (implicit and explicit solvers)."""
 
 ELEMENT_TYPES = (QUAD4, QUAD9, HEX8)
 

@@ -35,8 +35,9 @@ Explicit (``kind = "explicit"``)::
     target_time_step = 0.0       # or scale element masses so that each allows this dt, s
     bulk_viscosity_linear = 0.06        # b1 (Abaqus default)
     bulk_viscosity_quadratic = 1.2      # b2 (Abaqus default)
-    element = "onepoint"         # one-point Q4 with hourglass control, or "fbar": the
-                                 # implicit solver's F-bar Q4, 2x2 Gauss (see ExplicitOptions)
+    element = "auto"             # "onepoint" (one-point Q4 with hourglass control) or "fbar"
+                                 # (the implicit solver's F-bar, 2x2 Gauss; Q9 3x3); "auto":
+                                 # onepoint on Quad4 meshes, fbar on Quad9 and Hex8
     hourglass_coefficient = 0.01 # Flanagan–Belytschko stiffness, "onepoint" only
     stable_step_every = 100      # steps between stable-step updates
     kinetic_ratio_limit = 0.05   # warn when kinetic / internal energy exceeds this
@@ -108,12 +109,14 @@ class ExplicitOptions:
     fraction of the internal energy to check it.
 
     ``element = "fbar"`` runs the implicit solver's F-bar Q4 (2x2 Gauss, no hourglass modes),
-    so that an implicit / explicit comparison tests the time integration alone. The default
-    stays "onepoint": on the tetragonal Cu benchmarks the F-bar element agreed no better with
-    the implicit pressures (4x4, fineness 8, 2 m/s: -7.6%, -12.6%, +20.3% at rho = 0.85, 0.90,
-    0.95 against -9.0%, -10.6%, +17.8%; 2x2: -0.5%, -5.9%, +2.9% against -2.5%, -4.3%,
-    +4.5%) at 1.1 to 1.8 times the wall time. The differences sit where P(rho) steps up as
-    pores close (a shift of the step by 0.003 in rho moves P there by 5-10%), not in the element.
+    so that an implicit / explicit comparison tests the time integration alone. The default,
+    "auto", is "onepoint" on Quad4 meshes and "fbar" on the Quad9 (``[mesh] order = 2``) and
+    Hex8 ones, which have no one-point form. "onepoint" stays the Quad4 default: on the
+    tetragonal Cu benchmarks the F-bar element agreed no better with the implicit pressures
+    (4x4, fineness 8, 2 m/s: -7.6%, -12.6%, +20.3% at rho = 0.85, 0.90, 0.95 against -9.0%,
+    -10.6%, +17.8%; 2x2: -0.5%, -5.9%, +2.9% against -2.5%, -4.3%, +4.5%) at 1.1 to 1.8 times
+    the wall time. The differences sit where P(rho) steps up as pores close (a shift of the
+    step by 0.003 in rho moves P there by 5-10%), not in the element.
     """
 
     safety_factor: float = 0.8
@@ -123,7 +126,7 @@ class ExplicitOptions:
     target_time_step: float = 0.0
     bulk_viscosity_linear: float = 0.06
     bulk_viscosity_quadratic: float = 1.2
-    element: str = "onepoint"
+    element: str = "auto"
     hourglass_coefficient: float = 0.01
     stable_step_every: int = 100
     kinetic_ratio_limit: float = 0.05
@@ -162,7 +165,7 @@ _SMALLEST_COUNT: dict[str, int] = {
 # keys whose value is one of a few words
 _CHOICES: dict[str, tuple[str, ...]] = {
     "linear_solver": ("direct", "krylov"),
-    "element": ("fbar", "onepoint"),
+    "element": ("auto", "fbar", "onepoint"),
 }
 
 

@@ -224,8 +224,9 @@ class MeshSpec:
     spacing moves the contacts between nodes.
 
     ``order``: 1 (default) bilinear Quad4 elements, 2 biquadratic Quad9 elements of the same
-    element size (structured only, implicit solver only; :func:`mpfem.mesh.mesh_packing`): twice
-    the boundary nodes, and every boundary edge a parabola through three points of the circle.
+    element size (structured only; both solvers, the explicit one with its F-bar element;
+    :func:`mpfem.mesh.mesh_packing`): twice the boundary nodes, and every boundary edge a
+    parabola through three points of the circle.
 
     ``accuracy`` (relative, instead of ``fineness``): the fineness is the cheapest one charted
     within it at this rotation, or at any charted rotation when none is given

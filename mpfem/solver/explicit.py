@@ -17,6 +17,17 @@ nu = 0.3 and tends to (2 c sqrt 3 / h)^2 as nu -> 1/2 (all modes of the cube the
 c_d along its space diagonal), so the sqrt 3 makes the bound hold for every nu (tested on
 cubes, flat and distorted hexahedra in tests/test_brick3d.py).
 
+Quad9 (lumped masses 1/36 : 4/36 : 16/36 of a parallelogram's at corner, edge and centre
+nodes): no length formula, the element's own largest eigenvalue instead,
+omega_e^2 = lambda_max(M_e^-1 K_e) (:func:`element_frequencies`), with K_e the small-strain
+plane-strain elastic stiffness of the element (3 x 3 Gauss) at the current nodes and M_e its
+row-sum masses. By the element eigenvalue inequality (Irons & Treharne 1971; Belytschko, Liu
+& Moran, "Nonlinear Finite Elements", sec. 6.3.3) the assembled mesh's largest frequency is
+at most max_e omega_e. The F-bar Q9 is softer than the plain one in the small-strain elastic
+range (its volumetric energy is that of a projection of the dilatation), so the plain
+element's bound holds for it (tested on distorted and stretched Q9 in
+tests/test_explicit_quad9.py).
+
 One step is :func:`central_difference_step` (the explicit compaction solver takes its steps
 there); :func:`central_difference` repeats it at a fixed dt.
 """
@@ -29,9 +40,10 @@ from typing import Any
 
 import numpy as np
 
+from mpfem.element.mass import element_lumped_masses
 from mpfem.element.measures import element_measures
 from mpfem.element.shape import check_mesh_arrays
-from mpfem.element.types import HEX8, QUAD4, ElementType
+from mpfem.element.types import HEX8, QUAD4, QUAD9, ElementType
 from mpfem.material.flow_stress import p_wave_modulus
 
 # force(x_{n+1}, x_n, state_n) -> (net nodal force (n, dim) N, state_{n+1}, record)
@@ -76,6 +88,60 @@ def hex_characteristic_lengths(nodes: np.ndarray, elements: np.ndarray) -> np.nd
     return volume / (np.sqrt(3.0) * largest)
 
 
+def element_frequencies(
+    nodes: np.ndarray,
+    elements: np.ndarray,
+    params: np.ndarray,
+    element_masses: np.ndarray,
+    element: ElementType = QUAD9,
+) -> np.ndarray:
+    """Largest squared angular frequency omega_e^2 = lambda_max(M_e^-1 K_e) (m,), 1/s^2, of
+    every plane-strain element (module docstring).
+
+    nodes : (n, 2) coordinates, mm (the configuration the stiffness is taken in).
+    elements : (m, k) node numbers in the descriptor's order.
+    params : (m, 9) packed material laws (E at index 1 in MPa, nu at 2).
+    element_masses : (m, k) the row-sum masses of every element's nodes, tonne per mm
+        (:func:`mpfem.element.mass.element_lumped_masses`).
+    element : a plane element descriptor (default QUAD9).
+    """
+    nodes, elements = check_mesh_arrays(nodes, elements, element)
+    params = np.asarray(params, dtype=float)
+    k = element.nodes_per_element
+    young, poisson = params[:, 1], params[:, 2]
+    shear = young / (2.0 * (1.0 + poisson))
+    lame = young * poisson / ((1.0 + poisson) * (1.0 - 2.0 * poisson))
+    p_modulus = (lame + 2.0 * shear)[:, None, None]
+    lame, shear = lame[:, None, None], shear[:, None, None]
+    xe = nodes[elements]  # (m, k, 2)
+    dn = element.natural_derivatives(element.gauss_points)  # (g, 2, k)
+    stiffness = np.zeros((len(elements), 2 * k, 2 * k))
+    for g in range(dn.shape[0]):
+        jacobian = np.einsum("ra,mai->mri", dn[g], xe)  # dx_i / dxi_r
+        det = jacobian[:, 0, 0] * jacobian[:, 1, 1] - jacobian[:, 0, 1] * jacobian[:, 1, 0]
+        if np.any(det <= 0.0):
+            raise TimeStepError(f"element {int(np.argmin(det))} has a non-positive Jacobian")
+        # dN/dx_i = sum_r (J^-1)_ir dN/dxi_r with J_ri = dx_i / dxi_r
+        bx = (jacobian[:, 1, 1, None] * dn[g][0] - jacobian[:, 0, 1, None] * dn[g][1]) / det[
+            :, None
+        ]
+        by = (jacobian[:, 0, 0, None] * dn[g][1] - jacobian[:, 1, 0, None] * dn[g][0]) / det[
+            :, None
+        ]
+        scale = (element.gauss_weights[g] * det)[:, None, None]
+        xx = bx[:, :, None] * bx[:, None, :]
+        yy = by[:, :, None] * by[:, None, :]
+        xy = bx[:, :, None] * by[:, None, :]
+        stiffness[:, 0::2, 0::2] += scale * (p_modulus * xx + shear * yy)
+        stiffness[:, 1::2, 1::2] += scale * (p_modulus * yy + shear * xx)
+        coupling = scale * (lame * xy + shear * np.swapaxes(xy, 1, 2))
+        stiffness[:, 0::2, 1::2] += coupling
+        stiffness[:, 1::2, 0::2] += np.swapaxes(coupling, 1, 2)
+    root = 1.0 / np.sqrt(np.repeat(np.asarray(element_masses, dtype=float), 2, axis=1))
+    scaled = stiffness * root[:, :, None] * root[:, None, :]
+    return np.linalg.eigvalsh(scaled)[:, -1]
+
+
 def stable_time_step(
     nodes: np.ndarray,
     elements: np.ndarray,
@@ -84,6 +150,7 @@ def stable_time_step(
     node_mass: np.ndarray | None = None,
     spring_stiffness: np.ndarray | None = None,
     element: ElementType = QUAD4,
+    element_masses: np.ndarray | None = None,
 ) -> float:
     """Critical central-difference time step, s (see the module docstring).
 
@@ -95,7 +162,10 @@ def stable_time_step(
     density : float or (m,), tonne/mm^3.
     node_mass, spring_stiffness : optional (n,) nodal masses (tonne/mm) and the stiffness of
         penalty springs acting on them (N/mm per mm; 3D N/mm), e.g. eps_N L at contact nodes.
-    element : the element descriptor (QUAD4 default, or HEX8).
+    element : the element descriptor (QUAD4 default, QUAD9 or HEX8).
+    element_masses : (m, 9) row-sum element masses (tonne per mm) for QUAD9, where the bound is
+        the elements' own frequency (:func:`element_frequencies`); default: those of
+        ``density`` at ``nodes``.
     """
     nodes, elements = check_mesh_arrays(nodes, elements, element)
     params = np.asarray(params, dtype=float)
@@ -104,6 +174,11 @@ def stable_time_step(
     if element is HEX8:
         length = hex_characteristic_lengths(nodes, elements)
         dt_element = float(np.min(length / np.sqrt(p_modulus / rho)))
+    elif element is QUAD9:
+        if element_masses is None:
+            element_masses = element_lumped_masses(nodes, elements, rho, element)
+        omega2_element = element_frequencies(nodes, elements, params, element_masses, element)
+        dt_element = float(2.0 / np.sqrt(np.max(omega2_element)))
     else:
         xe = nodes[elements]
         d1, d2 = xe[:, 2] - xe[:, 0], xe[:, 3] - xe[:, 1]
