@@ -9,9 +9,9 @@ two, held by nothing but the stabilisation).
 
 Issue 16's acceptance: the elastic force within 5% of the 2D Hertz solution at an approach of
 0.5% of the diameter at fineness 24, and the elastoplastic disc at half height within 2% of a
-converged reference at fineness 12. The Hertz point holds for the Quad9 at fineness 24 with the
-penalty's compliance removed (augmented Lagrangian), and for the Quad4 at 48; the Quad4 at 24
-with the penalty and the plastic disc at 12 fail (measured numbers in the xfail tests below).
+converged reference at fineness 12. The Hertz point holds for the Quad9 at fineness 24 (its
+contact on the elements' parabolic edges) and for the Quad4 at 48; the Quad4 at 24 with the
+penalty fails (measured numbers in the xfail tests below).
 """
 
 import math
@@ -94,15 +94,18 @@ def test_elastic_disc_augmented_fineness_48_within_5_percent_of_hertz(rotation):
     assert abs(force / hertz_force(APPROACH) - 1) < 0.05
 
 
+@pytest.mark.parametrize("augmented", [False, True], ids=["penalty", "augmented"])
 @pytest.mark.parametrize("rotation", [0.0, 0.5])
-def test_elastic_quad9_augmented_fineness_24_within_5_percent_of_hertz(rotation):
+def test_elastic_quad9_fineness_24_within_5_percent_of_hertz(rotation, augmented):
     """Issue 16's Hertz point with curved elements: the F-bar Quad9 at fineness 24 (``[mesh]
-    order = 2``, 96 boundary nodes, the parabolic edges meeting the plate) with the penalty's
-    compliance removed (augmented Lagrangian) is within the issue's 5% of the analytic 2D
-    Hertz force at both orientations. Measured -4.85% (rotation 0) and -4.38% (0.5): a thin
-    margin, what is left being the discs' discretisation where the contact patch (2 a = 100
-    um) spans one element (131 um); the Quad4 of the same size gives -4.93% and +5.20%."""
-    force = elastic_force(24, rotation, augmented=True, order=2)
+    order = 2``, 96 boundary nodes; the contact on the elements' parabolic edges) is within
+    the issue's 5% of the analytic 2D Hertz force at both orientations, with the penalty
+    (factor 10) and with its compliance removed (augmented Lagrangian). Measured: penalty
+    -4.20% (rotation 0) and -4.24% (0.5), augmented -3.69% and -3.36%; what is left is the
+    discretisation where the contact patch (2 a = 100 um) spans one element (131 um). With the
+    Catmull-Rom curve through the same nodes instead of the edges the Quad9 gave -6.05% (both
+    rotations) and -4.85% / -4.38%; the Quad4 of the same size, augmented, -4.93% / +5.20%."""
+    force = elastic_force(24, rotation, augmented=augmented, order=2)
     assert abs(force / hertz_force(APPROACH) - 1) < 0.05
 
 
@@ -130,7 +133,8 @@ def test_elastic_disc_fineness_24_within_5_percent_of_hertz(rotation):
     fineness 12 / 14 / 16 / 18 / 20 (rotation 0) -24.8 / +8.1 / -27.1 / +2.8 / -14.7%: its
     projected dilatation softens it while the patch lies inside one element
     (benchmarks/bench_disc_element.py), and at rotation 0.5 Newton stalls at fineness 14 and
-    16 (relative residual ~3e-3; not examined)."""
+    16 (relative residual ~3e-3; not examined; those Quad9 figures are from the Catmull-Rom
+    curve through its nodes, before the contact took the element edges)."""
     force = elastic_force(24, rotation, augmented=False)
     assert abs(force / hertz_force(APPROACH) - 1) < 0.05
 
@@ -182,7 +186,13 @@ def test_plastic_disc_fineness_12_within_2_percent_of_reference():
     / +1.6 / -0.3%, work -1.0%; the Q9 at 24: +3.8 / +0.4 / -1.0 / -0.4 / -2.0%, work +0.04%;
     at 48: +4.0 / -0.2 / 0.0 / +0.1 / -0.1%, work +0.99%. Against the Q9 at 48 the Q9 at 12 is
     +3.3 / -6.2 / +0.9 / +1.5 / -0.3%, work -2.0%, and the Q9 at 24 within 2% everywhere, so
-    the Q4 reference at 0.9 D (4% below both Q9 runs) carries a step of its own."""
+    the Q4 reference at 0.9 D (4% below both Q9 runs) carries a step of its own. Those Q9 runs
+    had the Catmull-Rom curve through their nodes; with the contact on the elements' parabolic
+    edges (now the Quad9 contact) the forces are 393.2 / 589.6 / 876.5 / 1234.3 / 1796.8 N/mm
+    at fineness 12, 404.9 / 587.4 / 857.0 / 1227.3 / 1747.2 at 24 and 406.1 / 590.3 / 852.1 /
+    1231.6 / 1791.3 at 48 (works -1.14 / -0.01 / +0.98% off the reference): against the Q9 at
+    48 the Q9 at 12 is -3.2 / -0.1 / +2.9 / +0.2 / +0.3%, work -2.1%, so the point fails at
+    0.9 and 0.7 D there too (and the Q9 at 24 is -2.5% at 0.5 D, a step near half height)."""
     forces, work = plastic_run(12)
     worst = max(abs(f / r - 1) for f, r in zip(forces, REFERENCE_FORCES, strict=True))
     assert worst < 0.02

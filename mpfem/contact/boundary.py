@@ -19,6 +19,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from mpfem.contact.geometry import (
+    EDGE_FIRST_HALF,
+    EDGE_SECOND_HALF,
     FACET_TYPES,
     LINEAR_END,
     MIRROR_X_END,
@@ -27,6 +29,7 @@ from mpfem.contact.geometry import (
     spline_area_kernel,
 )
 from mpfem.contact.settings import ContactParameterError
+from mpfem.element.types import QUAD9
 
 # a boundary node where the boundary turns by more than this (degrees) in the initial mesh is a
 # corner: the smooth contact curve keeps it sharp. A disc meshed with at least 6 boundary nodes
@@ -72,7 +75,9 @@ class ContactSurface:
         (:data:`mpfem.contact.geometry.SMOOTH_END` etc.): smooth through the neighbour node,
         or, at a corner, through a phantom point; default LINEAR_END at every corner (the
         chord's extension), SMOOTH_END elsewhere. :func:`contact_boundary` gives the arc
-        segment at the corner of a half disc on a mirror plane the mirror phantom.
+        segment at the corner of a half disc on a mirror plane the mirror phantom, and the
+        segments of a Quad9 mesh the edge codes (EDGE_FIRST_HALF, EDGE_SECOND_HALF): their
+        curve is the element's parabolic edge.
     """
 
     n_nodes: int
@@ -193,6 +198,11 @@ def contact_boundary(mesh: MultiBodyMesh, laws: Mapping[str, object] | Sequence)
     laws : mapping from material label to law, or sequence in ``mesh.materials`` order
         Material laws (any object with ``youngs_modulus`` and ``poisson_ratio`` in MPa, as the
         laws of :mod:`mpfem.material`).
+
+    On a Quad9 mesh the smooth contact follows the elements' own parabolic edges
+    (:func:`quad9_edge_phantoms`) instead of a Catmull-Rom curve through the boundary nodes:
+    the contact then sees the body the elements discretise, and the area inside the curves is
+    the elements' area.
     """
     if mesh.dim != 2:
         raise ContactParameterError(
@@ -227,10 +237,28 @@ def contact_boundary(mesh: MultiBodyMesh, laws: Mapping[str, object] | Sequence)
     nodes = np.asarray(mesh.nodes, dtype=float)
     corner = boundary_corners(nodes, segments, previous)
     phantom = mirror_phantoms(nodes, segments, previous, corner, mesh.cut_face_nodes())
+    if np.asarray(mesh.elements).shape[1] == QUAD9.nodes_per_element:
+        # curved elements: the contact curve is the elements' own boundary
+        phantom = quad9_edge_phantoms(segments, np.asarray(mesh.elements))
     return segment_surface(
         mesh.n_nodes, segments, previous, following, body, starts,
         moduli[np.asarray(mesh.body_material)], corner=corner, phantom=phantom,
     )  # fmt: skip
+
+
+def quad9_edge_phantoms(segments: np.ndarray, elements: np.ndarray) -> np.ndarray:
+    """End codes (n_segments, 2) that put every boundary segment of a Quad9 mesh on its
+    element's parabolic edge (:data:`mpfem.contact.geometry.EDGE_FIRST_HALF` for a segment from
+    a corner to a mid-edge node, EDGE_SECOND_HALF from a mid-edge node to a corner)."""
+    middle = np.zeros(int(max(elements.max(), segments.max())) + 1, dtype=bool)
+    middle[elements[:, 4:8].ravel()] = True
+    first = middle[segments[:, 1]]
+    if not np.array_equal(first, ~middle[segments[:, 0]]):
+        raise ContactParameterError(
+            "Quad9 boundary segments must alternate corner and mid-edge nodes"
+        )
+    codes = np.where(first, EDGE_FIRST_HALF, EDGE_SECOND_HALF).astype(np.int64)
+    return np.stack([codes, codes], axis=1)
 
 
 def mirror_phantoms(

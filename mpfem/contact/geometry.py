@@ -109,6 +109,13 @@ PROJECTION_RANGE = 1.0
 # line x = x_corner (MIRROR_X) or y = y_corner (MIRROR_Y) through the corner: the arc of a half
 # disc on a mirror plane then follows the whole disc's curve exactly
 SMOOTH_END, LINEAR_END, MIRROR_X_END, MIRROR_Y_END = range(4)
+# the segment is half of a biquadratic (Quad9) element's edge, corner -> mid-edge node
+# (EDGE_FIRST_HALF: nodes [p, a, b, q] = [-, corner, mid, far corner]) or mid-edge node ->
+# corner (EDGE_SECOND_HALF: [near corner, mid, corner, -]): the curve is the element's own
+# parabola through its three edge nodes, x(s) = N_1(s) x_1 + N_2(s) x_m + N_3(s) x_3 on
+# s in [-1, 0] (first half, s = xi - 1) or [0, 1] (second half, s = xi), N_1 = s (s - 1) / 2,
+# N_2 = 1 - s^2, N_3 = s (s + 1) / 2; both ends of the segment carry the code
+EDGE_FIRST_HALF, EDGE_SECOND_HALF = 4, 5
 
 
 @njit(cache=True)
@@ -140,7 +147,13 @@ def spline_weights(xi, end_a, end_b, w, dw, ddw):
     MIRROR_Y_END; True reads as LINEAR_END): at a corner the phantom replaces x_p (2 x_a - x_b
     on the chord's extension, or x_b mirrored across the line through a), likewise x_q, and
     its weight goes to a and b, so the curve depends on the segment's nodes only there.
+    EDGE_FIRST_HALF / EDGE_SECOND_HALF (end_a): the segment is half of a Quad9 edge and the
+    weights are those of the element's parabola instead (see the codes' comment).
     """
+    code_a = int(end_a)
+    if code_a == EDGE_FIRST_HALF or code_a == EDGE_SECOND_HALF:
+        _edge_weights(xi, code_a == EDGE_FIRST_HALF, w, dw, ddw)
+        return
     x2 = xi * xi
     x3 = x2 * xi
     for c in range(2):
@@ -156,11 +169,35 @@ def spline_weights(xi, end_a, end_b, w, dw, ddw):
         ddw[1, c] = -5.0 + 9.0 * xi
         ddw[2, c] = 4.0 - 9.0 * xi
         ddw[3, c] = -1.0 + 3.0 * xi
-    code_a = int(end_a)
     code_b = int(end_b)
     for v in (w, dw, ddw):
         _fold_phantom(code_a, v, 0, 1, 2)
         _fold_phantom(code_b, v, 3, 2, 1)
+
+
+@njit(cache=True)
+def _edge_weights(xi, first, w, dw, ddw):
+    """Weights (4, 2) of [p, a, b, q] on the parabola of a Quad9 edge half (spline_weights'
+    EDGE_* codes), with their first and second derivatives in xi."""
+    s = xi - 1.0 if first else xi
+    n1, n2, n3 = 0.5 * s * (s - 1.0), 1.0 - s * s, 0.5 * s * (s + 1.0)
+    d1, d2, d3 = s - 0.5, -2.0 * s, s + 0.5
+    # rows of the three edge nodes: [a, b, q] for the first half, [p, a, b] for the second
+    low = 1 if first else 0
+    for c in range(2):
+        for r in range(4):
+            w[r, c] = 0.0 * xi
+            dw[r, c] = 0.0 * xi
+            ddw[r, c] = 0.0 * xi
+        w[low, c] = n1
+        w[low + 1, c] = n2
+        w[low + 2, c] = n3
+        dw[low, c] = d1
+        dw[low + 1, c] = d2
+        dw[low + 2, c] = d3
+        ddw[low, c] = 1.0 + 0.0 * xi
+        ddw[low + 1, c] = -2.0 + 0.0 * xi
+        ddw[low + 2, c] = 1.0 + 0.0 * xi
 
 
 @njit(cache=True)

@@ -1,7 +1,11 @@
 """Smooth body-body contact (2D): Gauss points on the slave curve against the master curve.
 
 Both sides of a particle-particle contact are the C1 Catmull-Rom curves through the boundary
-nodes (:func:`mpfem.contact.geometry.spline_weights`). Each slave segment i (nodes a_s -> b_s,
+nodes (:func:`mpfem.contact.geometry.spline_weights`) on Quad4 meshes, and the elements' own
+parabolic edges on Quad9 meshes (the EDGE_* end codes: each segment is half an edge, its
+weights the edge's quadratic shape functions; C1 through the mid-edge nodes, C0 at the element
+corners, where two parabolas through points of the circle meet at an angle of O(h^2)). Each
+slave segment i (nodes a_s -> b_s,
 neighbours p_s, q_s) carries POINTS Gauss points eta_g on [0, 1] with weights omega_g; point g
 sits at y_g = sum_k W_k(eta_g) y_k on the slave curve and represents the boundary length
 J_g = |c_s'(eta_g)| omega_g (at t_n, constant within the increment). It is projected on the
@@ -30,10 +34,19 @@ Tangent: the residual of one Gauss point depends on 8 nodes [p_s, a_s, b_s, q_s,
 its exact derivative is taken by complex steps, like the node-to-segment contact
 (:mod:`mpfem.contact.assemble`).
 
+Why the element edges on Quad9: the Catmull-Rom curve through a Quad9 boundary is not the
+body's boundary; near the edge of a flattened contact it dips below the parabolic edge the
+elements have, so Gauss points engage in groups as the contact spreads. On the elastoplastic
+disc flattened between plates (tests/test_disc_plates.py) the Quad9 at fineness 12 was +7.4 /
+-6.4% off the reference at 0.9 / 0.8 of the diameter with the Catmull-Rom curve and +0.3 /
+-0.1% on the element edges.
+
 3D: the same construction carries over with quadrilateral facets: a C1 surface through the
 facet nodes (bicubic Catmull-Rom patches over the structured sphere meshes, the 16 nodes of a
 facet and its neighbours), Gauss points on the slave facets (2 x 2 or 3 x 3), Newton
-projection on the master patch in two local coordinates, and the same work-conjugate slip.
+projection on the master patch in two local coordinates, and the same work-conjugate slip;
+on second-order hexahedra (Hex27) the facets are the elements' biquadratic faces, as the Quad9
+edges here.
 """
 
 from __future__ import annotations
