@@ -24,36 +24,30 @@ from mpfem.results import MemoryRecorder
 PACKING = packings.tetragonal(n=4, diameter=2.0, material="Cu")
 
 
-@pytest.fixture(scope="module")
-def quad9_run():
+def _run(loading, solver, fields_every):
+    """The 2 x 2 Quad9 compact (fineness 6, unturned, smooth contact) run with ``loading`` and
+    ``solver`` (dicts of their scene keys): (recorder, summary)."""
     scene = cu_scene(
         "unused.json",
         contact={"friction": 0.2, "wall_friction": 0.0, "surface": "smooth"},
         mesh={"fineness": 6, "order": 2, "rotation": 0.0},
-        loading={"target_density": 0.95, "punch_speed": 1.0},
-        solver={"kind": "implicit", "max_increment": 0.02},
-        output={"record_every": 1, "fields_every": 10},
+        loading={"target_density": 0.95, **loading},
+        solver=solver,
+        output={"record_every": 1, "fields_every": fields_every},
     )
-    packing = packings.tetragonal(n=4, diameter=2.0, material="Cu")
     recorder = MemoryRecorder()
-    summary = run_compaction(scene, packing, recorder, progress=None)
+    summary = run_compaction(scene, PACKING, recorder, progress=None)
     return recorder, summary
+
+
+@pytest.fixture(scope="module")
+def quad9_run():
+    return _run({"punch_speed": 1.0}, {"kind": "implicit", "max_increment": 0.02}, 10)
 
 
 @pytest.fixture(scope="module")
 def quad9_explicit_run():
-    scene = cu_scene(
-        "unused.json",
-        contact={"friction": 0.2, "wall_friction": 0.0, "surface": "smooth"},
-        mesh={"fineness": 6, "order": 2, "rotation": 0.0},
-        loading={"target_density": 0.95, "punch_speed": 2000.0, "unload": False},
-        solver={"kind": "explicit"},
-        output={"record_every": 1, "fields_every": 100000},
-    )
-    packing = packings.tetragonal(n=4, diameter=2.0, material="Cu")
-    recorder = MemoryRecorder()
-    summary = run_compaction(scene, packing, recorder, progress=None)
-    return recorder, summary
+    return _run({"punch_speed": 2000.0, "unload": False}, {"kind": "explicit"}, 100000)
 
 
 def _load_pressure(recorder, density):

@@ -70,6 +70,6 @@ def lumped_mass(
     -------
     (n,) nodal masses, tonne (per mm thickness in 2D).
     """
-    nodes, elements = check_mesh_arrays(nodes, elements, element)
     masses = element_lumped_masses(nodes, elements, density, element)
-    return np.bincount(elements.ravel(), weights=masses.ravel(), minlength=nodes.shape[0])
+    corners = np.asarray(elements, dtype=np.int64).ravel()
+    return np.bincount(corners, weights=masses.ravel(), minlength=np.shape(nodes)[0])
