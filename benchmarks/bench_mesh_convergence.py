@@ -55,6 +55,23 @@ Measured 2026-12-17 (2 shared cores; implicit unless said; P in MPa at rho 0.80 
   17.5 / 10.6 / 6.6 / 4.4% below. The explicit runs' arctan friction chatters
   (bench_friction_chatter.py); whether that or the punch speed lowers P is not separated here.
 
+Measured 2026-12-24 (2 shared cores, two runs at once), Quad9 with the smooth contact on the
+elements' own parabolic edges (the Quad9 contact since then):
+
+- implicit, rotation 0.25: fineness 8 121.9 / 244.7 / 357.4 / 509.1 (22.5 s); 12 121.4 /
+  246.1 / 371.5 / 515.7 (136.8 s); 16 117.8 / 249.2 / 364.7 / 520.5 (390.9 s); 24 117.3 /
+  247.5 / 369.3 / 525.5 (960.5 s). Fineness 12 against 24: +3.5 / -0.5 / +0.6 / -1.9%, within
+  2% at rho 0.85 / 0.90 / 0.95; 16 against 24: +0.4 / +0.7 / -1.2 / -0.9%; 8 against 24: +3.9
+  / -1.1 / -3.2 / -3.1%. P and P_disc now agree (the solid area is the elements' area).
+- explicit (F-bar Q9, stick / slip friction, 2000 mm/s), rotation 0.25: fineness 8 122.4 /
+  248.3 / 357.3 / 509.1 (849.7 s), +0.4 / +1.5 / -0.0 / 0.0% off the implicit fineness 8.
+- implicit, rotation 0: fineness 8 127.0 / 271.6 / 332.4 / 518.5 (13.0 s); 12 118.1 / 240.0 /
+  384.8 / 498.6 (92.7 s); 24 117.1 / 241.0 / 360.8 / 530.2 (476.9 s). Fineness 12 against 24:
+  +0.9 / -0.4 / +6.6 / -6.0%: unturned meshes still step where vertex contacts engage, so the
+  turn stays needed with curved elements.
+
+Before (2026-12-17), with the Catmull-Rom curve through the Quad9 boundary nodes:
+
 - Quad9 (``--order 2``: biquadratic elements of the same element size, 8 m boundary nodes,
   curved edges), smooth, rotation 0.25: fineness 8 (48 elements per disc) 99.9 / 230.2 / 348.1
   / 517.9 (73.5 s); 10 (85) 109.3 / 251.5 / 356.0 / 503.6 (145.7 s); 12 (108) 125.4 / 246.0 /
