@@ -64,7 +64,10 @@ elements' own parabolic edges (the Quad9 contact since then):
   2% at rho 0.85 / 0.90 / 0.95; 16 against 24: +0.4 / +0.7 / -1.2 / -0.9%; 8 against 24: +3.9
   / -1.1 / -3.2 / -3.1%. P and P_disc now agree (the solid area is the elements' area).
 - explicit (F-bar Q9, stick / slip friction, 2000 mm/s), rotation 0.25: fineness 8 122.4 /
-  248.3 / 357.3 / 509.1 (849.7 s), +0.4 / +1.5 / -0.0 / 0.0% off the implicit fineness 8.
+  248.3 / 357.3 / 509.1 (849.7 s), +0.4 / +1.5 / -0.0 / 0.0% off the implicit fineness 8;
+  fineness 12 120.0 / 245.5 / 371.4 / 516.7 (2535.9 s), -1.2 / -0.2 / -0.0 / +0.2% off the
+  implicit fineness 12 (and +2.3 / -0.8 / +0.6 / -1.7% off the implicit 24; the explicit 24,
+  about 8 times the 12's cost, was not run).
 - implicit, rotation 0: fineness 8 127.0 / 271.6 / 332.4 / 518.5 (13.0 s); 12 118.1 / 240.0 /
   384.8 / 498.6 (92.7 s); 24 117.1 / 241.0 / 360.8 / 530.2 (476.9 s). Fineness 12 against 24:
   +0.9 / -0.4 / +6.6 / -6.0%: unturned meshes still step where vertex contacts engage, so the
