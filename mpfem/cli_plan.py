@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import textwrap
 from typing import TYPE_CHECKING
 
 import packings
@@ -142,15 +143,19 @@ def order_note(order: int) -> str | None:
     memory come from tables measured with Quad4 elements, scaled by the element count."""
     if order == 1:
         return None
-    return (
+    text = (
         "note: [mesh] order = 2: the wall time and memory above are Quad4 figures scaled by the "
-        "element count; a Quad9 (9 Gauss points, 18 DOFs) took 5.7 times the wall time per "
-        "element of a Quad4 on the 16-disc compact (benchmarks/bench_mesh_convergence.py: Quad9 "
-        "at fineness 12, 228.5 s, against Quad4 at 24, 161.1 s for 4 times the elements); an "
+        "element count, and they underestimate Quad9 runs by far: the main job "
+        "(examples/cu_tetragonal16.toml, 1360 Quad9 with the smooth contact) plans about 2 s "
+        "and took 109 s for 50 increments and 471 Newton iterations; a Quad9 (9 Gauss points, "
+        "18 DOFs) took 5.7 times the wall time per element of a Quad4 on the 16-disc compact "
+        "(benchmarks/bench_mesh_convergence.py: Quad9 at fineness 12, 228.5 s, against Quad4 at "
+        "24, 161.1 s for 4 times the elements); an "
         "explicit Quad9 step (F-bar, 9 Gauss points) took 4.9 times a one-point Quad4 step of "
         "as many elements (2 x 2 compact at fineness 6: 1.23 against 0.25 ms; the step count "
         "above is the Quad9's own stable step)"
     )
+    return textwrap.fill(text, width=100, subsequent_indent="  ")
 
 
 def chirality_note(
