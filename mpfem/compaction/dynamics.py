@@ -299,7 +299,7 @@ def bulk_viscosity_force_solid(
     length = np.cbrt(volume) if element.dim == 3 else np.sqrt(volume)
     q = -linear * rho * np.sqrt(modulus / rho) * length * rate
     q += np.where(rate < 0.0, rho * (quadratic * length * rate) ** 2, 0.0)
-    element_force = -q[:, None, None] * gradient  # (m, 8, 3)
+    element_force = -q[:, None, None] * gradient  # (m, k, d)
     force = np.empty((nodes.shape[0], element.dim))
     corners = elements.ravel()
     for i in range(element.dim):
