@@ -152,8 +152,13 @@ def stable_step(
     density: np.ndarray,
     mass: np.ndarray,
     bulk_linear: float,
+    element_masses: np.ndarray | None = None,
 ) -> float:
-    """Critical step (s) in the current configuration (see the module docstring)."""
+    """Critical step (s) in the current configuration (see the module docstring).
+
+    element_masses : Quad9 only, the row-sum element masses (m, 9) of ``density`` in the initial
+        mesh (tonne per mm), when the caller keeps them (they do not change during a run);
+        default: computed here."""
     mesh = model.mesh
     if model.element is HEX8:
         current = density * element_measures(HEX8, mesh.nodes, mesh.elements)
@@ -162,7 +167,9 @@ def stable_step(
         dt = stable_time_step(nodes, mesh.elements, model.params, current, mass, springs, HEX8)
         return dt * (np.sqrt(1.0 + bulk_linear**2) - bulk_linear)
     if model.element is QUAD9:
-        masses = element_lumped_masses(mesh.nodes, mesh.elements, density, QUAD9)
+        masses = element_masses
+        if masses is None:
+            masses = element_lumped_masses(mesh.nodes, mesh.elements, density, QUAD9)
         dt = stable_time_step(
             nodes, mesh.elements, model.params, density, mass, contact_springs(model), QUAD9,
             element_masses=masses,

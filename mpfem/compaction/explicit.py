@@ -67,7 +67,8 @@ from mpfem.element import (
     fbar_quad_forces,
     onepoint_quad_forces,
 )
-from mpfem.element.mass import lumped_mass
+from mpfem.element.mass import element_lumped_masses, lumped_mass
+from mpfem.element.types import QUAD9
 from mpfem.material.flow_stress import p_wave_modulus
 from mpfem.scene.solver import ExplicitOptions
 from mpfem.solver.explicit import TimeStepError, central_difference_step, kinetic_energy
@@ -109,6 +110,12 @@ class ExplicitSetup:
             options.bulk_viscosity_linear,
         )
         self.mass = lumped_mass(mesh.nodes, mesh.elements, self.density, model.element)
+        # Quad9: the element masses of the stable step's element bound, fixed for the run
+        self.element_masses = (
+            element_lumped_masses(mesh.nodes, mesh.elements, self.density, model.element)
+            if model.element is QUAD9
+            else None
+        )
         self.added_mass_fraction = float(self.mass.sum() / model.node_mass.sum() - 1.0)
         # initial element areas (mm^2) or volumes (mm^3)
         self.area0 = element_measures(model.element, mesh.nodes, mesh.elements)
@@ -133,7 +140,10 @@ class ExplicitSetup:
 
     def time_step(self, model: CompactionModel, nodes: np.ndarray, options: ExplicitOptions):
         """The step to use (s) and the stable step (s) in the configuration ``nodes``."""
-        stable = stable_step(model, nodes, self.density, self.mass, options.bulk_viscosity_linear)
+        stable = stable_step(
+            model, nodes, self.density, self.mass, options.bulk_viscosity_linear,
+            self.element_masses,
+        )  # fmt: skip
         if options.time_step > 0.0:
             if options.time_step > stable and not options.force_time_step:
                 raise TimeStepError(
