@@ -74,6 +74,16 @@ def _pressure_at(recorder, density):
     )
 
 
+# backward-Euler implicit dynamics: the compact's mass x 1e6 (its kinetic energy at the punch
+# speed is then about 1e-4 of the work of compaction, mpfem.compaction.quasi_static)
+DYNAMIC_OPTIONS = {**IMPLICIT_OPTIONS, "dynamics": "backward_euler", "mass_scaling": 1e6}
+
+
+@pytest.fixture(scope="module")
+def dynamic_run():
+    return _run("implicit", {"target_density": 0.97, "punch_speed": 1.0}, DYNAMIC_OPTIONS)
+
+
 @pytest.mark.parametrize("kind", ["implicit", "explicit"])
 def test_pressed_to_density_and_released(kind, implicit_run, explicit_run):
     """Loading stops at rho = 0.97 (a box-measure target is met exactly: 1e-12); release ends
@@ -130,6 +140,24 @@ def test_solvers_agree_on_pressure(implicit_run, explicit_run, density):
     assert explicit == pytest.approx(implicit, rel=0.05)
 
 
+@pytest.mark.parametrize("density", [0.85, 0.90, 0.95])
+def test_backward_euler_inertia_leaves_a_steady_press_alone(implicit_run, dynamic_run, density):
+    """The inertia force M a acts on changes of velocity only: on a lattice pressed at a steady
+    speed (which the quasi-static path carries through) backward Euler gives the quasi-static
+    punch pressure. Measured: within 5e-5 at rho 0.85 / 0.90 / 0.95, the inertia taking 1.3e-4
+    of the internal energy (numerical dissipation 2.2e-4 against the stabilisation's 8.4e-5 of
+    the quasi-static run). P may depart locally by more than that share (mass x 1e8: 1.2% of
+    the internal energy, P +1.1% at 0.90), so the bound is about ten times the share, 0.2%;
+    kinetic energy below 1e-3 of the internal energy throughout (measured 5.8e-4)."""
+    quasi_static = _pressure_at(implicit_run[0], density)
+    assert _pressure_at(dynamic_run[0], density) == pytest.approx(quasi_static, rel=2e-3)
+    _, summary = dynamic_run
+    assert summary["statistics"]["max_kinetic_to_internal"] < 1e-3
+    energies = summary["energies"]
+    assert abs(energies["balance_error"]) < 1e-3 * energies["external_work"]
+    assert 0.0 < energies["numerical_to_internal"] < 1e-3
+
+
 def _particle_means(recorder):
     """Area-weighted particle means of pressure, von Mises and plastic strain at the end of
     loading (the peak-load snapshot)."""
@@ -174,6 +202,12 @@ EXPLICIT_SHORT = {"punch_displacement": 0.03, "punch_speed": 2000.0, "unload": F
     "kind,loading,options,stop",
     [
         ("implicit", {"target_density": 0.9, "punch_speed": 1.0}, {}, {"max_steps": 6}),
+        (
+            "implicit",
+            {"target_density": 0.9, "punch_speed": 1.0},
+            {"dynamics": "backward_euler", "mass_scaling": 1e6},
+            {"max_steps": 6},
+        ),
         ("explicit", EXPLICIT_SHORT, {"element": "fbar"}, {"max_steps": 700}),
         ("explicit", EXPLICIT_SHORT, {"element": "onepoint"}, {"max_steps": 700}),
     ],
@@ -181,7 +215,8 @@ EXPLICIT_SHORT = {"punch_displacement": 0.03, "punch_speed": 2000.0, "unload": F
 def test_resume_gives_the_same_history(kind, loading, options, stop):
     """A run stopped after k steps and resumed from its last checkpoint records exactly (bit
     for bit, wall time aside) the rows and summary figures of the run left alone (both
-    explicit elements: per Gauss point and per element material state)."""
+    explicit elements: per Gauss point and per element material state; the backward-Euler
+    implicit run carries its velocities through the checkpoint)."""
     whole, whole_summary = _run(kind, loading, options, checkpoint_every=1e-9)
     first, summary = _run(kind, loading, {**options, **stop}, checkpoint_every=1e-9)
     assert summary["status"] == "max_steps"

@@ -36,13 +36,19 @@ SAFETY = 0.8  # the default safety factor of the explicit step
 SHORT_PRESS = {"punch_displacement": 0.02, "punch_speed": 2000.0, "unload": False}
 
 
-def _scene(kind, loading, options=None, penalty=10.0, fineness=4, mesh=None):
+def _scene(kind, loading, options=None, penalty=10.0, fineness=4, mesh=None, contact=None):
     """The 2 x 2 Cu scene: mu = 0.2 between particles and against the punches, a smooth die
-    wall, every step recorded; ``loading``, ``options`` (of the solver ``kind``) and ``mesh``
-    (keys besides the fineness) as dicts of their scene-file keys."""
+    wall, every step recorded; ``loading``, ``options`` (of the solver ``kind``), ``mesh``
+    (keys besides the fineness) and ``contact`` (further keys) as dicts of their scene-file
+    keys."""
     return cu_scene(
         "unused.json",
-        contact={"friction": 0.2, "wall_friction": 0.0, "penalty_factor": penalty},
+        contact={
+            "friction": 0.2,
+            "wall_friction": 0.0,
+            "penalty_factor": penalty,
+            **(contact or {}),
+        },
         mesh={"fineness": fineness, **(mesh or {})},
         loading=loading,
         solver={"kind": kind, **(options or {})},
@@ -341,6 +347,73 @@ def test_default_stabilisation_holds_the_loose_particle_and_reports_its_energy()
     assert energies["numerical_to_internal"] == pytest.approx(fraction, rel=1e-12)
     assert 0.0 < energies["numerical_to_internal"] < 0.01
     assert summary["warnings"] == []
+
+
+BACKWARD_EULER = {"dynamics": "backward_euler", "mass_scaling": 1e6}
+
+
+def test_backward_euler_holds_the_loose_particle_without_stabilisation():
+    """Inertia alone removes the singular tangent of the loose disc (the run above that stops
+    without stabilisation completes): its dofs have the stiffness M / dt^2, and as no force
+    acts on it its velocity stays zero, so it stays where it was to round-off (1e-12 mm) with
+    no kinetic energy, while the stabilisation-free run's numerical dissipation is backward
+    Euler's own (positive, below 1e-3 of the internal energy: the press is steady)."""
+    options = {"stabilisation": 0.0, **BACKWARD_EULER}
+    scene = _scene("implicit", LOOSE_LOADING, options, fineness=8)
+    recorder, summary, error = _run(scene, _pressed_packing(0.2))
+    assert error is None and summary["status"] == "completed"
+    final = recorder.snapshots[-1]
+    body = np.zeros(len(final.nodes), dtype=int)
+    body[final.elements.ravel()] = np.repeat(final.cell_data["body_id"], 4)
+    assert np.abs(final.point_data["displacement"][body == 4]).max() < 1e-12
+    assert np.abs(final.point_data["displacement"][body == 2]).max() > 0.1
+    assert 0.0 < summary["energies"]["numerical_to_internal"] < 1e-3
+
+
+def _deposited(seed):
+    """Six discs of 2 mm deposited by gravity (pymunk, the CLI's defaults)."""
+    from packings.deposit import deposit
+    from packings.sizes import monodisperse
+
+    return deposit(monodisperse(6, 2.0), materials=np.full(6, "Cu"), seed=seed)
+
+
+REARRANGING = {"target_density": 0.95, "punch_speed": 1.0}
+SMOOTH = {"surface": "smooth"}
+
+
+@pytest.mark.parametrize("seed", [2, 3])
+def test_quasi_static_path_stops_where_the_deposited_discs_rearrange(seed):
+    """What makes the next test one of rearrangement: six deposited discs (seeds 2 and 3,
+    smooth contact, fineness 5) slip off one another as the punch comes down, and the
+    quasi-static path (dynamics "none") stops with Newton's residual near 1 at 0.08 and 0.07
+    mm of travel (rho 0.70 and 0.64), a disc having no nearby equilibrium. (Seed 1 it carries
+    through, in 120 increments.)"""
+    scene = _scene("implicit", REARRANGING, fineness=5, contact=SMOOTH)
+    recorder, _, error = _run(scene, _deposited(seed))
+    assert error is not None and "no convergence" in str(error)
+    assert recorder.column("relative_density").max() < 0.75
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_backward_euler_carries_deposited_discs_through_rearrangement(seed):
+    """With backward-Euler inertia (mass x 1e6) the scenes of the test above reach rho 0.95 and
+    are released (57-68 increments, 7-8 cutbacks, about 6 s each): a disc that slips moves
+    against its inertia, which a cut-back increment makes stiffer (M / dt^2). Equilibrium
+    holds the ledger, W_c = W_int + the inertia's and stabilisation's work, to 1e-3 of the
+    external work (measured 1e-11: the Newton residual), and the kinetic energy stays below
+    1e-2 of the internal energy from a tenth of the travel on (measured 4.3e-4 to 6.2e-4): the
+    pressures recorded are those of a compaction, not of a dynamic event. (Faceted contact is
+    not enough: its normals jump at the polygon vertices, and with it the run of seed 1 stops
+    at rho 0.92, the residual cycling about 2e-2.)"""
+    scene = _scene("implicit", REARRANGING, BACKWARD_EULER, fineness=5, contact=SMOOTH)
+    recorder, summary, error = _run(scene, _deposited(seed))
+    assert error is None and summary["status"] == "completed"
+    assert recorder.rows[-1]["stage"] == "release"
+    assert summary["peak"]["relative_density"] == pytest.approx(0.95, rel=1e-9)
+    energies = summary["energies"]
+    assert abs(energies["balance_error"]) < 1e-3 * energies["external_work"]
+    assert summary["statistics"]["max_kinetic_to_internal"] < 1e-2
 
 
 def _count_cutbacks(recorder, options, initial_height):

@@ -273,9 +273,19 @@ def test_unknown_solver_key_is_refused_when_the_scene_is_read(tmp_path):
     path.write_text(bad)
     with pytest.raises(SceneError, match="max_incremnt"):
         load_scene(path)
-    explicit_key = BASE.replace('kind = "implicit"', 'kind = "implicit"\nmass_scaling = 2')
-    with pytest.raises(SceneError, match=r"'mass_scaling' in \[solver\] for kind 'implicit'"):
+    explicit_key = BASE.replace(
+        'kind = "implicit"', 'kind = "implicit"\nhourglass_coefficient = 0.1'
+    )
+    with pytest.raises(
+        SceneError, match=r"'hourglass_coefficient' in \[solver\] for kind 'implicit'"
+    ):
         parse_scene(explicit_key)
+    # the implicit mass scaling scales backward Euler's inertia, and only it
+    with pytest.raises(SceneError, match=r"mass_scaling = 2 scales the inertia of dynamics"):
+        parse_scene(BASE.replace('kind = "implicit"', 'kind = "implicit"\nmass_scaling = 2'))
+    with pytest.raises(SceneError, match=r"\[solver\] dynamics must be 'none' or 'backward_eu"):
+        ImplicitOptions(dynamics="newmark")
+    assert ImplicitOptions(dynamics="backward_euler", mass_scaling=1e6).mass_scaling == 1e6
     with pytest.raises(SceneError, match=r"\[solver\] growth must lie in \[1.0, 10.0\]"):
         parse_scene(BASE.replace('kind = "implicit"', 'kind = "implicit"\ngrowth = 0.5'))
     with pytest.raises(SceneError, match=r"\[solver\] growth must lie in"):

@@ -10,6 +10,13 @@ what to change; a singular tangent (a particle that nothing holds, without stabi
 it at once, as no increment size cures it. The predictor is the last increment's displacement
 scaled to the new size, reset at a stage change.
 
+``[solver] dynamics = "backward_euler"`` adds the nodes' inertia (implicit dynamics, as
+Abaqus/Standard's quasi-static dynamic application): each increment is then a backward-Euler
+time step, the nodes carry velocities u / dt from step to step, and the history and summary
+report the kinetic energy and the method's numerical dissipation. Where a particle rearranges,
+a cut-back increment is a shorter time step, in which inertia holds the particle more firmly
+(M / dt^2 grows), so cutbacks cure what they could not in the quasi-static form.
+
 :class:`ImplicitStepper` is the implicit stepper of the loading driver
 (:mod:`mpfem.compaction.driver`), which owns the stages, rows, snapshots and checkpoints.
 """
@@ -22,7 +29,9 @@ from mpfem.assembly import sparsity_pattern
 from mpfem.compaction.bookkeeping import RunLog
 from mpfem.compaction.die_contact import evaluate_contacts
 from mpfem.compaction.driver import Stage, Step, StepFailure
+from mpfem.compaction.explicit import KINETIC_RATIO_FROM_TRAVEL
 from mpfem.compaction.increment import (
+    Inertia,
     SingularTangentError,
     solve_increment,
     stabilisation_stiffness,
@@ -110,23 +119,32 @@ def _singular_message(model: CompactionModel, state: SolverState, height: float,
     )
 
 
-def _commit(state: SolverState, inc, dt: float, travel: float, height: float) -> None:
-    """Advance the state by a converged increment (energies included)."""
+def _commit(
+    state: SolverState, inc, dt: float, travel: float, height: float, mass: np.ndarray | None
+) -> None:
+    """Advance the state by a converged increment (energies included); ``mass`` (n,) the
+    lumped masses of a backward-Euler run (tonne per mm), None for a quasi-static one."""
     dx = inc.nodes - state.nodes
-    # the stabilisation force S u by the trapezoidal rule of the contact and internal work
-    # (state.viscous_force holds the last increment's S u in an implicit run)
-    stabilisation_work = 0.5 * float(np.sum((state.viscous_force + inc.stabilisation_force) * dx))
+    # the stabilisation and inertia forces S u + M a by the trapezoidal rule of the contact
+    # and internal work (state.viscous_force holds the last increment's); what of their work
+    # the kinetic energy does not hold is numerical dissipation
+    damping = inc.stabilisation_force + inc.inertia_force
+    work = 0.5 * float(np.sum((state.viscous_force + damping) * dx))
+    kinetic = 0.0
+    if mass is not None:
+        state.velocity = dx / dt
+        kinetic = 0.5 * float(np.sum(mass[:, None] * state.velocity**2))
     state.energy.advance(
         dx,
         (state.internal_force, inc.internal_force),
         (state.contact_force, inc.contacts.force),
         (state.top_force, inc.contacts.top_force),
         travel - state.travel,
-        stabilisation_work,
-        0.0,
+        work - (kinetic - state.energy.kinetic),
+        kinetic,
         inc.contacts.penalty_energy,
     )
-    state.viscous_force = inc.stabilisation_force
+    state.viscous_force = damping
     state.previous_increment = dx
     state.previous_time_step = dt
     state.nodes = inc.nodes
@@ -170,6 +188,11 @@ class ImplicitStepper:
         self.speed = program.speed
         self.release_dt = self.initial / 4.0 / self.speed
         self.hold_dt = program.hold_time / max(options.hold_increments, 1)
+        self.mass = None
+        travel = min(program.target_displacement, model.initial_height)
+        self.judge_from = KINETIC_RATIO_FROM_TRAVEL * travel
+        if options.dynamics == "backward_euler":
+            self.mass = model.node_mass * options.mass_scaling
 
     def advance(self, state: SolverState, stage: Stage, log: RunLog) -> Step:
         """One converged increment, cut back until one converges (StepFailure after
@@ -186,10 +209,13 @@ class ImplicitStepper:
             quad_state = material_state_class(model)(
                 state.elastic_left_cauchy_green, state.plastic_strain
             )
+            inertia = None
+            if self.mass is not None:
+                inertia = Inertia.backward_euler(self.mass, state.velocity, dt)
             try:
                 inc = solve_increment(
                     model, state.nodes, quad_state, state.contacts, height, dt, start,
-                    self.stabilisation, self.pattern, options, state.step + 1,
+                    self.stabilisation, self.pattern, options, state.step + 1, inertia,
                 )  # fmt: skip
                 break
             except SingularTangentError as error:
@@ -202,7 +228,7 @@ class ImplicitStepper:
                 if consecutive > options.max_cutbacks or state.time_step * speed < self.smallest:
                     message = _failure_message(error, model, state, dt, speed)
                     raise StepFailure(message, state) from error
-        _commit(state, inc, dt, travel, height)
+        _commit(state, inc, dt, travel, height, self.mass)
         if inc.iterations <= options.easy_iterations and not ends and state.stage != HOLD:
             state.time_step = min(state.time_step * options.growth, self.largest / speed)
         return Step(inc.contacts, ends, inc.iterations, dt)
@@ -227,19 +253,34 @@ class ImplicitStepper:
         state.time_step = self.hold_dt if state.stage == HOLD else self.initial / self.speed
 
     def monitor(self, state: SolverState, log: RunLog) -> None:
-        """Nothing beyond the driver's checks."""
+        """The largest kinetic / internal energy of a backward-Euler run (the statistics'
+        max_kinetic_to_internal), once the punch has done KINETIC_RATIO_FROM_TRAVEL of its
+        travel (before it the compact stores next to nothing)."""
+        if self.mass is None or state.travel < self.judge_from:
+            return
+        if state.energy.internal > 0.0:
+            ratio = state.energy.kinetic / state.energy.internal
+            log.stats.max_kinetic_ratio = max(log.stats.max_kinetic_ratio, ratio)
 
     def stage_done(self, state: SolverState, finished: str, log: RunLog) -> None:
         """Nothing beyond the driver's checks."""
 
     def summary(self, state: SolverState, log: RunLog) -> dict[str, dict]:
-        """No extra entries; warns when the stabilisation took more than
-        STABILISATION_WARNING of the internal energy."""
+        """No extra entries; warns when the stabilisation (and backward Euler's damping) took
+        more than STABILISATION_WARNING of the internal energy."""
         energy = state.energy
         stabilisation = energy.numerical / energy.internal if energy.internal > 0.0 else 0.0
         if stabilisation > STABILISATION_WARNING:
-            log.warn(
-                f"stabilisation energy is {stabilisation:.2%} of the internal energy (above "
-                f"{STABILISATION_WARNING:.0%}): lower [solver] stabilisation"
-            )
+            if self.mass is None:
+                log.warn(
+                    f"stabilisation energy is {stabilisation:.2%} of the internal energy "
+                    f"(above {STABILISATION_WARNING:.0%}): lower [solver] stabilisation"
+                )
+            else:
+                log.warn(
+                    f"numerical dissipation (backward Euler's damping and the stabilisation) "
+                    f"is {stabilisation:.2%} of the internal energy (above "
+                    f"{STABILISATION_WARNING:.0%}): lower [solver] mass_scaling or "
+                    "stabilisation"
+                )
         return {}

@@ -4,7 +4,7 @@ Unknown u = x - x_n (mm, all nodes free but the model's symmetry dofs, held at z
 displacement of the cut faces of half discs on mirror walls, the point constraints of a 3D
 body; the punches and walls act through penalty contact). Residual and tangent
 
-    r(u) = f_int(x) - f_c(x) + S u,   K = K_int + K_c + S,
+    r(u) = f_int(x) - f_c(x) + S u + M (u - dt v_n) / dt^2,   K = K_int + K_c + S + M / dt^2,
 
 with f_int the F-bar internal force of the model's element (Q4, or Hex8 in 3D), f_c the
 contact force (walls, punches, particles) and S the stabilisation: a diagonal,
@@ -14,6 +14,14 @@ rigid-body singularity of a particle that has lost all contacts. Its force S u e
 equilibrium f_c = f_int + S u, so its work is taken by the same trapezoidal rule as the
 contact and internal work, 1/2 (S u_n + S u) . u over an increment (u_n the previous
 increment's), and reported as numerical dissipation: the ledger's balance then closes.
+
+The last term is the inertia of ``[solver] dynamics = "backward_euler"`` (zero otherwise):
+backward Euler in time, v = u / dt, a = (v - v_n) / dt, with the lumped masses M (times
+``mass_scaling``). Unlike S u it acts on the change of velocity only, so a compact pressed at a
+steady speed feels none of it, while a particle that loses its hold (a rearrangement, a snap
+through) moves against its own inertia instead of leaving Newton without a tangent. Its work
+goes by the same trapezoidal rule; the part the kinetic energy 1/2 v M v does not hold is the
+method's numerical dissipation (backward Euler damps every motion it does not resolve).
 """
 
 from __future__ import annotations
@@ -47,12 +55,39 @@ class Increment:
     iterations: int
     stabilisation_force: np.ndarray
     contact_states: ContactState
+    inertia_force: np.ndarray
 
 
 def stabilisation_stiffness(model: CompactionModel, beta: float) -> np.ndarray:
     """Diagonal S (d n,) of the pseudo-viscous stabilisation, N/mm (see the module docstring)."""
     mass = model.node_mass
     return np.repeat(beta * model.largest_modulus * mass / mass.mean(), model.mesh.nodes.shape[1])
+
+
+@dataclass(frozen=True)
+class Inertia:
+    """The backward-Euler inertia of an increment: with v = u / dt and a = (v - v_n) / dt the
+    nodes' inertia force is M a = M (u - dt v_n) / dt^2.
+
+    Attributes
+    ----------
+    stiffness : (d n,) M / dt^2 per dof, N/mm per mm thickness (3D: N/mm); M the lumped nodal
+        masses (tonne / mm; 3D: tonne), dt the increment duration (s).
+    drift : (d n,) dt v_n, the increment the nodes would make at their last velocity, mm.
+    """
+
+    stiffness: np.ndarray
+    drift: np.ndarray
+
+    @classmethod
+    def backward_euler(cls, mass: np.ndarray, velocity: np.ndarray, dt: float) -> Inertia:
+        """From the lumped masses (n,) tonne (per mm), velocities v_n (n, d) mm/s and dt (s)."""
+        dim = velocity.shape[1]
+        return cls(np.repeat(mass / (dt * dt), dim), dt * velocity.ravel())
+
+    def force(self, u: np.ndarray) -> np.ndarray:
+        """M (u - dt v_n) / dt^2 (d n,), N per mm thickness (3D: N), of an increment u (mm)."""
+        return self.stiffness * (u - self.drift)
 
 
 class SingularTangentError(RuntimeError):
@@ -98,13 +133,16 @@ def solve_increment(
     pattern: SparsityPattern,
     options: ImplicitOptions,
     step: int,
+    inertia: Inertia | None = None,
 ) -> Increment:
     """Solve one increment with the top punch at ``height`` (mm) over dt (s).
 
     ``start`` (d n,) is the predictor u0 (mm). Augmented-Lagrangian contact repeats the solve
     with updated multipliers until the penetration tolerance is met
     (:func:`mpfem.solver.augmented_lagrangian`; after ``max_updates`` the last solution is
-    taken); internal force and tangent: :func:`mpfem.assembly.internal_force_and_tangent`. Raises
+    taken); internal force and tangent: :func:`mpfem.assembly.internal_force_and_tangent`.
+    ``inertia`` adds the backward-Euler inertia force M (u - dt v_n) / dt^2 and its tangent
+    M / dt^2 (:class:`Inertia`; None: quasi-static). Raises
     NewtonConvergenceError (its ``__cause__`` an ElementInversionError where one inverted), or
     SingularTangentError from the direct solver.
     """
@@ -120,6 +158,10 @@ def solve_increment(
     if dim == 3:
         reference_area = model.initial_height * model.initial_height
 
+    if inertia is None:
+        inertia = Inertia(np.zeros(dim * n), np.zeros(dim * n))
+    diagonal = sp.diags(stabilisation + inertia.stiffness)
+
     def solve(states: ContactState):
         def residual(u):
             x = nodes_n + u.reshape(n, dim)
@@ -128,11 +170,11 @@ def solve_increment(
                 model.element,
             )  # fmt: skip
             contacts = evaluate_contacts(model, x, nodes_n, height, states, dt, True)
-            r = f_int - contacts.force.ravel() + stabilisation * u
+            r = f_int - contacts.force.ravel() + stabilisation * u + inertia.force(u)
             k_contact = sp.csr_matrix(
                 (contacts.values, (contacts.rows, contacts.cols)), shape=(dim * n, dim * n)
             )
-            k = k_int + k_contact + sp.diags(stabilisation)
+            k = k_int + k_contact + diagonal
             return r, k, (quad, contacts, f_int)
 
         solution = newton_solve(
@@ -169,4 +211,5 @@ def solve_increment(
         iterations=solution.iterations,
         stabilisation_force=(stabilisation * u).reshape(n, dim),
         contact_states=contacts.next_states(augmented),
+        inertia_force=inertia.force(u).reshape(n, dim),
     )

@@ -19,6 +19,8 @@ Implicit (``kind = "implicit"``)::
     residual_tolerance = 1e-5    # |r| / max(|f_int|, |f_contact|)
     energy_tolerance = 1e-10     # |du . r| / |du_1 . r_0|
     stabilisation = 1e-6         # pseudo-viscous stabilisation: stiffness per node / E
+    dynamics = "none"            # or "backward_euler": the nodes' inertia M (v - v_n) / dt
+    mass_scaling = 1.0           # density factor >= 1 of the inertia (backward_euler only)
     linear_solver = "direct"     # or "krylov" (pyamg-preconditioned GMRES)
     krylov_tolerance = 1e-10
     hold_increments = 4          # increments over the hold time
@@ -75,6 +77,8 @@ class ImplicitOptions:
     residual_tolerance: float = 1e-5
     energy_tolerance: float = 1e-10
     stabilisation: float = 1e-6
+    dynamics: str = "none"
+    mass_scaling: float = 1.0
     linear_solver: str = "direct"
     krylov_tolerance: float = 1e-10
     hold_increments: int = 4
@@ -84,6 +88,12 @@ class ImplicitOptions:
 
     def __post_init__(self) -> None:
         _check_fields(self)
+        if self.dynamics == "none" and self.mass_scaling != 1.0:
+            raise SceneError(
+                f"[solver] mass_scaling = {self.mass_scaling:g} scales the inertia of "
+                "dynamics = 'backward_euler'; the quasi-static path (dynamics = 'none') has "
+                "none to scale"
+            )
 
     def increments(self, initial_height: float) -> tuple[float, float, float]:
         """(initial, largest, smallest) punch increments in mm for a cavity of height h0 mm."""
@@ -165,6 +175,7 @@ _SMALLEST_COUNT: dict[str, int] = {
 # keys whose value is one of a few words
 _CHOICES: dict[str, tuple[str, ...]] = {
     "linear_solver": ("direct", "krylov"),
+    "dynamics": ("none", "backward_euler"),
     "element": ("auto", "fbar", "onepoint"),
 }
 

@@ -86,7 +86,8 @@ def newton_solve(
     force_floor), the norm of the full residual vector, which on the prescribed dofs holds the
     reactions) and the energy norm |du . r| <= energy_tolerance |du_1 . r_0| (unless the start
     point already met the residual tolerance, when the residual alone decides). A simple
-    backtracking line search halves the step while the residual norm grows or an element inverts.
+    backtracking line search halves the step while the residual norm grows, an element inverts
+    or the residual or tangent is not finite.
 
     Parameters
     ----------
@@ -149,7 +150,9 @@ def newton_solve(
 
 
 def _line_search(residual_and_tangent, u, free, du, r_norm, enabled, max_backtracks, step, history):
-    """Try u + s du for s = 1, 1/2, ...; accept the first that lowers |r_free| (or the last)."""
+    """Try u + s du for s = 1, 1/2, ...; accept the first that lowers |r_free| (or the last);
+    a trial with an inverted element or a residual or tangent that is not finite is rejected
+    (at the last trial: NewtonConvergenceError)."""
     scale = 1.0
     attempt = 0
     while True:
@@ -162,7 +165,13 @@ def _line_search(residual_and_tangent, u, free, du, r_norm, enabled, max_backtra
             if last:
                 raise NewtonConvergenceError(str(error), step, history) from error
         else:
-            if last or np.linalg.norm(r[free]) < r_norm:
+            finite = np.all(np.isfinite(r)) and np.all(np.isfinite(k.data))
+            if finite and (last or np.linalg.norm(r[free]) < r_norm):
                 return trial, r, k, aux
+            if last:
+                # a trial so far off that the residual is not a number (contact geometry
+                # torn apart): the increment has failed, not the linear algebra
+                message = "residual or tangent not finite at every line-search trial"
+                raise NewtonConvergenceError(message, step, history)
         scale *= 0.5
         attempt += 1
