@@ -1,8 +1,9 @@
-"""The 65-disc random Cu packing of cu-packings-2d pressed to rho = 0.95 and released (implicit).
+"""The 65-disc random Cu packing of cu-packings-2d pressed to rho = 0.95 and released.
 
-Run: ``python benchmarks/bench_compaction_random65.py [fineness] [kind] [speed] [options]``
-(defaults 8, implicit, 1 mm/s, none; ``options`` is TOML for the [solver] table, e.g.
-``"stabilisation = 1e-4"``). The packing is
+Run: ``python benchmarks/bench_compaction_random65.py [fineness] [kind] [speed] [options]
+[contact] [target]`` (defaults 8, implicit, 1 mm/s, none, none, 0.95; ``options`` and
+``contact`` are TOML for the [solver] and [contact] tables, lines separated by ";", e.g.
+``'dynamics = "backward_euler";mass_scaling = 1e8' 'surface = "smooth"'``). The packing is
 what ``mpfem pack random --n 65 --diameter 2 --seed 1 --material Cu`` builds: gravity deposition
 of 65 discs of 2 mm (pymunk, CLI defaults: friction 0.5, smooth walls, restitution 0.3). Cu of
 cu-packings-2d (E = 120 GPa, nu = 0.3, C = 448 MPa, n = 0.126, mu = 0.2 between particles and
@@ -35,6 +36,8 @@ def main() -> None:
     kind = sys.argv[2] if len(sys.argv) > 2 else "implicit"
     speed = float(sys.argv[3]) if len(sys.argv) > 3 else 1.0
     options = tomllib.loads(sys.argv[4].replace(";", "\n")) if len(sys.argv) > 4 else {}
+    contact = tomllib.loads(sys.argv[5].replace(";", "\n")) if len(sys.argv) > 5 else {}
+    target = float(sys.argv[6]) if len(sys.argv) > 6 else 0.95
     start = time.perf_counter()
     packing = deposit(monodisperse(65, 2.0), materials=np.full(65, "Cu"), seed=1)
     packed = time.perf_counter() - start
@@ -45,9 +48,10 @@ def main() -> None:
     recorder = MemoryRecorder()
     scene = cu_scene(
         fineness,
-        {"target_density": 0.95, "punch_speed": speed},
+        {"target_density": target, "punch_speed": speed},
         {"kind": kind, **options},
         {"record_every": 1, "fields_every": 1000},
+        contact=contact,
     )
     start = time.perf_counter()
     summary = run_compaction(scene, packing, recorder, progress=None)
@@ -72,6 +76,11 @@ def main() -> None:
         f"{summary['energies']['numerical_to_internal']:.2e}, max KE / IE "
         f"{stats['max_kinetic_to_internal']:.2e}, springback {summary['springback']['relative']}"
     )
+    load = recorder.column("stage") == "load"
+    density = recorder.column("relative_density")[load]
+    pressure = recorder.column("punch_pressure_MPa")[load]
+    at = [f"{np.interp(rho, density, pressure):.2f}" for rho in (0.80, 0.85, 0.90, 0.95)]
+    print(f"P at rho 0.80 / 0.85 / 0.90 / 0.95: {' / '.join(at)} MPa")
     print("warnings:", summary["warnings"])
 
 

@@ -416,6 +416,56 @@ def test_backward_euler_carries_deposited_discs_through_rearrangement(seed):
     assert summary["statistics"]["max_kinetic_to_internal"] < 1e-2
 
 
+def test_automatic_mass_scaling_fixes_the_kinetic_estimate_at_any_punch_speed():
+    """mass_scaling = 0 scales the compact's mass so that, moving at the punch speed, it would
+    carry AUTOMATIC_KINETIC_ESTIMATE of the work of compaction: the scaled estimate equals it
+    (to round-off), the factor falls as 1 / v^2 with the punch speed v (so the inertia
+    stiffness M v^2 / d^2 at a travel increment d is the same at every speed), and it never
+    drops below the real mass (1) for a punch fast enough to need no scaling."""
+    from mpfem.compaction.implicit import (
+        AUTOMATIC_KINETIC_ESTIMATE,
+        _Masses,
+        automatic_mass_scaling,
+    )
+    from mpfem.compaction.quasi_static import kinetic_estimate
+    from mpfem.element.measures import element_measures
+
+    def scaling(speed):
+        scene = _scene("implicit", {**REARRANGING, "punch_speed": speed}, fineness=5)
+        model = build_model(scene, _deposited(1))
+        program = LoadingProgram.from_scene(
+            scene, model.initial_height, model.solid_area, model.width, speed
+        )
+        return model, program, automatic_mass_scaling(model, program)
+
+    model, program, slow = scaling(1.0)
+    area = element_measures(model.element, model.mesh.nodes, model.mesh.elements)
+    scaled = _Masses(model.node_mass * slow, area, slow - 1.0)
+    estimate = kinetic_estimate(model, scaled, 1.0, program.target_displacement)
+    assert estimate == pytest.approx(AUTOMATIC_KINETIC_ESTIMATE, rel=1e-12)
+    assert scaling(10.0)[2] == pytest.approx(slow / 100.0, rel=1e-12)
+    assert scaling(1e6)[2] == 1.0
+
+
+def test_automatic_mass_scaling_is_reported():
+    """A backward-Euler run with the default mass_scaling (0: automatic) names the factor it
+    used in the summary's statistics (that of automatic_mass_scaling, about 1.5e7 for these
+    six discs at 1 mm/s)."""
+    from mpfem.compaction.implicit import automatic_mass_scaling
+
+    options = {"dynamics": "backward_euler", "max_steps": 3}
+    scene = _scene("implicit", REARRANGING, options, fineness=5, contact=SMOOTH)
+    _, summary, error = _run(scene, _deposited(1))
+    assert error is None and summary["status"] == "max_steps"
+    model = build_model(scene, _deposited(1))
+    program = LoadingProgram.from_scene(
+        scene, model.initial_height, model.solid_area, model.width, 1.0
+    )
+    expected = automatic_mass_scaling(model, program)
+    assert summary["statistics"]["mass_scaling"] == expected
+    assert 1e6 < expected < 1e8
+
+
 def _count_cutbacks(recorder, options, initial_height):
     """Cutbacks implied by the history: a twin of the increment control of
     mpfem.compaction.implicit. Increment k is planned at the last size (times ``growth``, up to

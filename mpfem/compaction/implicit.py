@@ -23,6 +23,8 @@ a cut-back increment is a shorter time step, in which inertia holds the particle
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from mpfem.assembly import sparsity_pattern
@@ -38,9 +40,11 @@ from mpfem.compaction.increment import (
 )
 from mpfem.compaction.loading import HOLD, LOAD, RELEASE, LoadingProgram
 from mpfem.compaction.model import CompactionModel
+from mpfem.compaction.quasi_static import kinetic_estimate
 from mpfem.compaction.state import SolverState
 from mpfem.contact import ContactParameterError
 from mpfem.element import HEX8, ElementInversionError, HexState, QuadState
+from mpfem.element.measures import element_measures
 from mpfem.scene.solver import ImplicitOptions
 from mpfem.solver.static import NewtonConvergenceError
 
@@ -48,6 +52,13 @@ from mpfem.solver.static import NewtonConvergenceError
 MERGE_FRACTION = 0.01
 # stabilisation energy above this fraction of the internal energy is warned about
 STABILISATION_WARNING = 0.01
+# backward Euler's automatic mass scaling: the compact's scaled mass at the punch speed carries
+# this fraction of the work of compaction (kinetic_estimate). On the 65-disc random Cu packing
+# (seed 1, fineness 8, smooth contact, to rho 0.95 and released) the estimate of mass x1e6 /
+# 1e7 / 1e8 is 8.3e-5 / 8.3e-4 / 8.3e-3: all three complete, in 446 / 261 / 192 increments,
+# P at rho 0.80-0.95 within -1.7 to +4.4% of a quasi-static explicit run, backward Euler's
+# dissipation 0.2% (x1e6) to 2.9% (x1e8) of the internal energy
+AUTOMATIC_KINETIC_ESTIMATE = 1e-3
 
 
 def material_state_class(model: CompactionModel) -> type[QuadState] | type[HexState]:
@@ -161,6 +172,31 @@ def _commit(
     state.step += 1
 
 
+def automatic_mass_scaling(model: CompactionModel, program: LoadingProgram) -> float:
+    """The mass scaling of ``[solver] mass_scaling = 0`` (backward Euler): the factor (>= 1) at
+    which the compact's mass moving at the punch speed would carry AUTOMATIC_KINETIC_ESTIMATE
+    of the work of compaction (:func:`mpfem.compaction.quasi_static.kinetic_estimate`).
+
+    With a travel increment d = v dt the inertia stiffness M / dt^2 = M v^2 / d^2 is
+    2 x estimate x work / d^2, so fixing the estimate fixes how firmly inertia holds a
+    rearranging particle at a given increment, whatever the punch speed."""
+    area = element_measures(model.element, model.mesh.nodes, model.mesh.elements)
+    masses = _Masses(model.node_mass, area, 0.0)
+    real = kinetic_estimate(model, masses, program.speed, program.target_displacement)
+    if not np.isfinite(real) or real <= 0.0:
+        return 1.0
+    return max(1.0, AUTOMATIC_KINETIC_ESTIMATE / real)
+
+
+@dataclass(frozen=True)
+class _Masses:
+    """The masses kinetic_estimate reads (mpfem.compaction.quasi_static.ExplicitMasses)."""
+
+    mass: np.ndarray
+    area0: np.ndarray
+    added_mass_fraction: float
+
+
 class ImplicitStepper:
     """Newton increments of the punch travel, with growth and cutbacks (the module docstring),
     behind the driver's :class:`~mpfem.compaction.driver.Stepper` protocol."""
@@ -189,10 +225,12 @@ class ImplicitStepper:
         self.release_dt = self.initial / 4.0 / self.speed
         self.hold_dt = program.hold_time / max(options.hold_increments, 1)
         self.mass = None
+        self.mass_scaling = 0.0
         travel = min(program.target_displacement, model.initial_height)
         self.judge_from = KINETIC_RATIO_FROM_TRAVEL * travel
         if options.dynamics == "backward_euler":
-            self.mass = model.node_mass * options.mass_scaling
+            self.mass_scaling = options.mass_scaling or automatic_mass_scaling(model, program)
+            self.mass = model.node_mass * self.mass_scaling
 
     def advance(self, state: SolverState, stage: Stage, log: RunLog) -> Step:
         """One converged increment, cut back until one converges (StepFailure after
@@ -266,8 +304,9 @@ class ImplicitStepper:
         """Nothing beyond the driver's checks."""
 
     def summary(self, state: SolverState, log: RunLog) -> dict[str, dict]:
-        """No extra entries; warns when the stabilisation (and backward Euler's damping) took
-        more than STABILISATION_WARNING of the internal energy."""
+        """The mass scaling of a backward-Euler run (statistics); warns when the stabilisation
+        (and backward Euler's damping) took more than STABILISATION_WARNING of the internal
+        energy."""
         energy = state.energy
         stabilisation = energy.numerical / energy.internal if energy.internal > 0.0 else 0.0
         if stabilisation > STABILISATION_WARNING:
@@ -283,4 +322,6 @@ class ImplicitStepper:
                     f"{STABILISATION_WARNING:.0%}): lower [solver] mass_scaling or "
                     "stabilisation"
                 )
-        return {}
+        if self.mass is None:
+            return {}
+        return {"statistics": {"mass_scaling": self.mass_scaling}}

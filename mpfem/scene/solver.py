@@ -20,7 +20,9 @@ Implicit (``kind = "implicit"``)::
     energy_tolerance = 1e-10     # |du . r| / |du_1 . r_0|
     stabilisation = 1e-6         # pseudo-viscous stabilisation: stiffness per node / E
     dynamics = "none"            # or "backward_euler": the nodes' inertia M (v - v_n) / dt
-    mass_scaling = 1.0           # density factor >= 1 of the inertia (backward_euler only)
+    mass_scaling = 0.0           # density factor >= 1 of the inertia (backward_euler only);
+                                 # 0: automatic (mpfem.compaction.implicit, kinetic estimate
+                                 # 1e-3 of the work of compaction)
     linear_solver = "direct"     # or "krylov" (pyamg-preconditioned GMRES)
     krylov_tolerance = 1e-10
     hold_increments = 4          # increments over the hold time
@@ -78,7 +80,7 @@ class ImplicitOptions:
     energy_tolerance: float = 1e-10
     stabilisation: float = 1e-6
     dynamics: str = "none"
-    mass_scaling: float = 1.0
+    mass_scaling: float = 0.0
     linear_solver: str = "direct"
     krylov_tolerance: float = 1e-10
     hold_increments: int = 4
@@ -88,7 +90,11 @@ class ImplicitOptions:
 
     def __post_init__(self) -> None:
         _check_fields(self)
-        if self.dynamics == "none" and self.mass_scaling != 1.0:
+        if self.mass_scaling != 0.0 and self.mass_scaling < 1.0:
+            raise SceneError(
+                f"[solver] mass_scaling must be 0 (automatic) or >= 1, got {self.mass_scaling:g}"
+            )
+        if self.dynamics == "none" and self.mass_scaling != 0.0:
             raise SceneError(
                 f"[solver] mass_scaling = {self.mass_scaling:g} scales the inertia of "
                 "dynamics = 'backward_euler'; the quasi-static path (dynamics = 'none') has "
@@ -162,6 +168,9 @@ _RANGES: dict[str, tuple[float, float, bool]] = {
     "kinetic_ratio_stop": (0.0, math.inf, True),
     "stabilisation": (0.0, 1.0, False),
 }
+# the implicit solver's own ranges: its mass_scaling 0 means automatic (checked further in
+# ImplicitOptions: 0 or >= 1)
+_IMPLICIT_RANGES: dict[str, tuple[float, float, bool]] = {"mass_scaling": (0.0, math.inf, False)}
 # integer keys with a lower bound above 0: a count of 0 has no meaning there (every step would
 # divide by it, no Newton iteration would run, no increment would count as easy, the hold would
 # take no increment); the other integer keys accept 0 (max_steps 0: no limit; max_cutbacks 0:
@@ -200,11 +209,12 @@ def _check_fields(options: ImplicitOptions | ExplicitOptions) -> None:
     """Check every field of ``options`` against its default's type and its range; integers of
     float fields become floats (the scene file's ``max_increment = 1`` is 1.0)."""
     for f in fields(options):
-        value = _typed(f.name, getattr(options, f.name), f.default)
+        ranges = _IMPLICIT_RANGES if isinstance(options, ImplicitOptions) else {}
+        value = _typed(f.name, getattr(options, f.name), f.default, ranges)
         object.__setattr__(options, f.name, value)
 
 
-def _typed(key: str, value: Any, default: Any) -> Any:
+def _typed(key: str, value: Any, default: Any, ranges: dict) -> Any:
     where = f"[solver] {key}"
     if isinstance(default, bool):
         if not isinstance(value, bool):
@@ -224,7 +234,7 @@ def _typed(key: str, value: Any, default: Any) -> Any:
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
         raise SceneError(f"{where} must be a finite number, got {value!r}")
     value = float(value)
-    low, high, low_open = _RANGES.get(key, (0.0, math.inf, False))
+    low, high, low_open = ranges.get(key, _RANGES.get(key, (0.0, math.inf, False)))
     if value < low or value > high or (low_open and value == low):
         bracket = "(" if low_open else "["
         raise SceneError(f"{where} must lie in {bracket}{low}, {high}], got {value}")
