@@ -9,7 +9,19 @@ of 65 discs of 2 mm (pymunk, CLI defaults: friction 0.5, smooth walls, restituti
 cu-packings-2d (E = 120 GPa, nu = 0.3, C = 448 MPa, n = 0.126, mu = 0.2 between particles and
 against the punches, smooth die wall). Prints wall time (numba compilation included on a cold
 cache), steps, iterations, cutbacks, final and peak density and pressure, the stabilisation
-energy fraction and the warnings.
+energy fraction, P at rho 0.80 / 0.85 / 0.90 / 0.95 and the warnings.
+
+Measured (2 runs sharing the 2 cores; P in MPa at rho 0.80 / 0.85 / 0.90 / 0.95, smooth contact
+``'surface = "smooth"'``, Quad4, rotation 0):
+
+- fineness 8, to 0.95: the quasi-static path (default [solver]) stops at 0.110 mm of travel
+  (rho 0.735; with faceted contact at 0.373 mm). Backward Euler, mass x1e6 / 1e7 / 1e8: 483.8 /
+  314.1 / 189.9 s, 446 / 261 / 192 rows, P 81.64/182.65/271.10/419.36, 82.77/181.87/276.93/
+  428.99, 82.44/178.21/269.65/421.94. Explicit at 2000 mm/s (stick / slip friction), 683.2 s:
+  80.84/175.02/275.90/419.59.
+- fineness 12, to 0.97 and released, backward Euler x1e8: 648.8 s, 235 increments, 2065
+  iterations, 34 cutbacks, P 68.94/180.10/290.10/423.55, numerical dissipation 2.25% of the
+  internal energy (warned).
 """
 
 from __future__ import annotations

@@ -67,3 +67,44 @@ def test_dirichlet_input_checked():
         newton_solve(residual, np.zeros(n_dofs), fixed, values[:-1])
     with pytest.raises(ValueError, match="repeated"):
         newton_solve(residual, np.zeros(n_dofs), np.r_[fixed, fixed[:1]], np.r_[values, 0.0])
+
+
+def _guarded(residual, free, limit, calls):
+    """The punch problem's residual, not a number wherever a free dof moves by more than
+    ``limit`` mm (as contact geometry torn apart by a wild trial returns NaN); ``calls``
+    counts the evaluations it spoiled."""
+
+    def wrapped(u):
+        r, k, aux = residual(u)
+        if np.abs(u[free]).max() > limit:
+            calls.append(1)
+            r = np.full_like(r, np.nan)
+        return r, k, aux
+
+    return wrapped
+
+
+def test_line_search_rejects_a_trial_that_is_not_finite():
+    """A trial whose residual is NaN is rejected like an inverted element: the line search
+    halves the step, and Newton reaches the solution of the unguarded problem (to 1e-9 mm)
+    when the guard (free dofs beyond 1.01 times their converged largest displacement) spoils
+    some trials on the way; a guard that every trial trips (beyond a tenth of it) ends in
+    NewtonConvergenceError saying so, not in a solve of a NaN system, as does a start point
+    the guard spoils."""
+    residual, n_dofs, fixed, values = punch_problem(0.01)
+    free = np.setdiff1d(np.arange(n_dofs), fixed)
+    plain = newton_solve(residual, np.zeros(n_dofs), fixed, values, residual_tolerance=1e-10)
+    largest = np.abs(plain.displacement[free]).max()
+    spoiled = []
+    guarded = newton_solve(
+        _guarded(residual, free, 1.01 * largest, spoiled), np.zeros(n_dofs), fixed, values,
+        residual_tolerance=1e-10,
+    )  # fmt: skip
+    assert spoiled
+    assert np.abs(guarded.displacement - plain.displacement).max() < 1e-9
+    with pytest.raises(NewtonConvergenceError, match="not finite at every line-search trial"):
+        newton_solve(_guarded(residual, free, 0.1 * largest, []), np.zeros(n_dofs), fixed, values)
+    start = np.zeros(n_dofs)
+    start[free] = largest  # a predictor beyond the guard
+    with pytest.raises(NewtonConvergenceError, match="not finite at the start point"):
+        newton_solve(_guarded(residual, free, 0.1 * largest, []), start, fixed, values)

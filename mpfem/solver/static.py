@@ -119,6 +119,8 @@ def newton_solve(
         r, k, aux = residual_and_tangent(u)
     except ElementInversionError as error:
         raise NewtonConvergenceError(f"start point invalid ({error})", step, []) from error
+    if not (np.all(np.isfinite(r)) and np.all(np.isfinite(k.data))):
+        raise NewtonConvergenceError("residual or tangent not finite at the start point", step, [])
     residuals: list[float] = []
     energies: list[float] = []
     energy_first = None
