@@ -327,6 +327,15 @@ def test_loose_particle_without_stabilisation_is_a_clear_error():
     assert summary["status"] == "failed" and summary["error"] == str(error)
 
 
+def _largest_displacements(recorder, bodies):
+    """Largest nodal displacement (mm) of each of these bodies in the last snapshot."""
+    final = recorder.snapshots[-1]
+    body = np.zeros(len(final.nodes), dtype=int)
+    body[final.elements.ravel()] = np.repeat(final.cell_data["body_id"], 4)
+    displacement = np.abs(final.point_data["displacement"])
+    return [float(displacement[body == b].max()) for b in bodies]
+
+
 def test_default_stabilisation_holds_the_loose_particle_and_reports_its_energy():
     """With the default stabilisation (1e-6) the same run completes: the loose disc, on which
     no force acts, stays where it was to round-off, 1e-12 mm (its dofs decouple: the uniform
@@ -337,11 +346,9 @@ def test_default_stabilisation_holds_the_loose_particle_and_reports_its_energy()
     scene = _scene("implicit", LOOSE_LOADING, fineness=8)
     recorder, summary, error = _run(scene, _pressed_packing(0.2))
     assert error is None and summary["status"] == "completed"
-    final = recorder.snapshots[-1]
-    body = np.zeros(len(final.nodes), dtype=int)
-    body[final.elements.ravel()] = np.repeat(final.cell_data["body_id"], 4)
-    assert np.abs(final.point_data["displacement"][body == 4]).max() < 1e-12
-    assert np.abs(final.point_data["displacement"][body == 2]).max() > 0.1
+    loose, pressed = _largest_displacements(recorder, (4, 2))
+    assert loose < 1e-12
+    assert pressed > 0.1
     energies = summary["energies"]
     fraction = energies["numerical_dissipation"] / energies["internal"]
     assert energies["numerical_to_internal"] == pytest.approx(fraction, rel=1e-12)
@@ -356,18 +363,18 @@ def test_backward_euler_holds_the_loose_particle_without_stabilisation():
     """Inertia alone removes the singular tangent of the loose disc (the run above that stops
     without stabilisation completes): its dofs have the stiffness M / dt^2, and as no force
     acts on it its velocity stays zero, so it stays where it was to round-off (1e-12 mm) with
-    no kinetic energy, while the stabilisation-free run's numerical dissipation is backward
-    Euler's own (positive, below 1e-3 of the internal energy: the press is steady)."""
+    the kinetic energy of the steady press alone (below 1e-3 of the internal energy), while the
+    stabilisation-free run's numerical dissipation is backward Euler's own (positive, below
+    1e-3 of the internal energy: the press is steady)."""
     options = {"stabilisation": 0.0, **BACKWARD_EULER}
     scene = _scene("implicit", LOOSE_LOADING, options, fineness=8)
     recorder, summary, error = _run(scene, _pressed_packing(0.2))
     assert error is None and summary["status"] == "completed"
-    final = recorder.snapshots[-1]
-    body = np.zeros(len(final.nodes), dtype=int)
-    body[final.elements.ravel()] = np.repeat(final.cell_data["body_id"], 4)
-    assert np.abs(final.point_data["displacement"][body == 4]).max() < 1e-12
-    assert np.abs(final.point_data["displacement"][body == 2]).max() > 0.1
+    loose, pressed = _largest_displacements(recorder, (4, 2))
+    assert loose < 1e-12
+    assert pressed > 0.1
     assert 0.0 < summary["energies"]["numerical_to_internal"] < 1e-3
+    assert summary["statistics"]["max_kinetic_to_internal"] < 1e-3
 
 
 def _deposited(seed):
