@@ -256,7 +256,8 @@ def test_implicit_gives_up_with_advice_and_a_checkpoint():
     options = {"max_iterations": 1, "max_cutbacks": 2, "residual_tolerance": 1e-14}
     scene = _scene("implicit", {"target_density": 0.9, "punch_speed": 1.0}, options)
     packing = packings.tetragonal(n=4, diameter=2.0, material="Cu")
-    with pytest.raises(CompactionError, match="implicit increment 1 .*Try a smaller"):
+    advice = r"implicit increment 1 .*Try a smaller.*rearrange, \[solver\] dynamics = \"backward_eu"
+    with pytest.raises(CompactionError, match=advice):
         run_compaction(scene, packing, recorder, progress=None)
     assert len(recorder.checkpoints) == 1
     assert recorder.summary["status"] == "failed"

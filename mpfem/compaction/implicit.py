@@ -96,19 +96,27 @@ def _affine_predictor(model: CompactionModel, nodes: np.ndarray, travel: float) 
     return u.ravel()
 
 
-def _failure_message(error: Exception, model: CompactionModel, state: SolverState, dt, speed):
+def _failure_message(
+    error: Exception, model: CompactionModel, state: SolverState, dt, speed, dynamics: str
+):
     cause = error.__cause__ if isinstance(error.__cause__, ElementInversionError) else error
     where = ""
     if isinstance(cause, ElementInversionError):
         body = int(model.mesh.element_body[cause.element])
         where = f" (element {cause.element} of particle {body} inverted)"
+    rearrangement = ""
+    if dynamics == "none":
+        rearrangement = (
+            '; where particles rearrange, [solver] dynamics = "backward_euler" with [contact] '
+            'surface = "smooth"'
+        )
     return (
         f"implicit increment {state.step + 1} in stage {state.stage!r} at punch travel "
         f"{state.travel:.6g} mm failed{where}: {error}. Increment {dt * speed:.3e} mm after "
         f"the allowed cutbacks. Try a smaller initial_increment / max_increment, more "
         f"max_iterations, a lower [contact] penalty_factor, a finer mesh, [mesh] rotation = 0 "
         f"on a turned mesh coarser than fineness 12, or a larger stabilisation (it biases the "
-        f"pressure: 1e-4 raised it by 3-20% on a 16-disc Cu compact)"
+        f"pressure: 1e-4 raised it by 3-20% on a 16-disc Cu compact){rearrangement}"
     )
 
 
@@ -264,7 +272,7 @@ class ImplicitStepper:
                 consecutive += 1
                 state.time_step = dt * options.cutback
                 if consecutive > options.max_cutbacks or state.time_step * speed < self.smallest:
-                    message = _failure_message(error, model, state, dt, speed)
+                    message = _failure_message(error, model, state, dt, speed, options.dynamics)
                     raise StepFailure(message, state) from error
         _commit(state, inc, dt, travel, height, self.mass)
         if inc.iterations <= options.easy_iterations and not ends and state.stage != HOLD:
