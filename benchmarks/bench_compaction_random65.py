@@ -21,12 +21,12 @@ Measured (2 runs sharing the 2 cores; P in MPa at rho 0.80 / 0.85 / 0.90 / 0.95,
   80.84/175.02/275.90/419.59.
 - fineness 12, to 0.97 and released, backward Euler x1e8: 648.8 s, 235 increments, 2065
   iterations, 34 cutbacks, P 68.94/180.10/290.10/423.55, numerical dissipation 2.25% of the
-  internal energy (warned). Automatic scaling (the default, mass_scaling = 0): 771.1 s (491.9 s alone), 298
-  increments, 2837 iterations, 39 cutbacks, P 80.15/184.90/295.88/429.45, numerical dissipation
-  0.75%. Explicit at 2000 mm/s: 2103.6 s, P 73.91/172.21/278.03/412.68. Seeds 2 and 3 (same
-  scene, automatic scaling) gave 100.27/182.94/273.34/415.63 and 138.54/212.32/300.51/448.32:
-  the seeds' spread at 0.85 / 0.90 / 0.95 (29.4 / 27.2 / 32.7 MPa) is larger than the
-  explicit-implicit gap of seed 1 (12.7 / 17.9 / 16.8 MPa).
+  internal energy (warned). Automatic scaling (the default, mass_scaling = 0): 771.1 s
+  (491.9 s alone), 298 increments, 2837 iterations, 39 cutbacks, P 80.15/184.90/295.88/429.45,
+  numerical dissipation 0.75%. Explicit at 2000 mm/s: 2103.6 s, P 73.91/172.21/278.03/412.68.
+  Seeds 2 and 3 (same scene, automatic scaling) gave 100.27/182.94/273.34/415.63 and
+  138.54/212.32/300.51/448.32: the seeds' spread at 0.85 / 0.90 / 0.95 (29.4 / 27.2 / 32.7
+  MPa) is larger than the explicit-implicit gap of seed 1 (12.7 / 17.9 / 16.8 MPa).
 """
 
 from __future__ import annotations
