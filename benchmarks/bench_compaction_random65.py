@@ -1,7 +1,9 @@
 """The 65-disc random Cu packing of cu-packings-2d pressed to rho = 0.95 and released.
 
 Run: ``python benchmarks/bench_compaction_random65.py [fineness] [kind] [speed] [options]
-[contact] [target]`` (defaults 8, implicit, 1 mm/s, none, none, 0.95; ``options`` and
+[contact] [target] [seed] [friction]`` (defaults 8, implicit, 1 mm/s, none, none, 0.95, 1, 0.2:
+the deposition seed and the Coulomb coefficient between particles and on the punches;
+``options`` and
 ``contact`` are TOML for the [solver] and [contact] tables, lines separated by ";", e.g.
 ``'dynamics = "backward_euler";mass_scaling = 1e8' 'surface = "smooth"'``). The packing is
 what ``mpfem pack random --n 65 --diameter 2 --seed 1 --material Cu`` builds: gravity deposition
@@ -55,8 +57,10 @@ def main() -> None:
     options = tomllib.loads(sys.argv[4].replace(";", "\n")) if len(sys.argv) > 4 else {}
     contact = tomllib.loads(sys.argv[5].replace(";", "\n")) if len(sys.argv) > 5 else {}
     target = float(sys.argv[6]) if len(sys.argv) > 6 else 0.95
+    seed = int(sys.argv[7]) if len(sys.argv) > 7 else 1
+    friction = float(sys.argv[8]) if len(sys.argv) > 8 else 0.2
     start = time.perf_counter()
-    packing = deposit(monodisperse(65, 2.0), materials=np.full(65, "Cu"), seed=1)
+    packing = deposit(monodisperse(65, 2.0), materials=np.full(65, "Cu"), seed=seed)
     packed = time.perf_counter() - start
     print(
         f"packing: {packing.n_particles} discs, rho0 {packing.relative_density():.4f}, die "
@@ -69,6 +73,7 @@ def main() -> None:
         {"kind": kind, **options},
         {"record_every": 1, "fields_every": 1000},
         contact=contact,
+        friction=friction,
     )
     start = time.perf_counter()
     summary = run_compaction(scene, packing, recorder, progress=None)
@@ -96,8 +101,17 @@ def main() -> None:
     load = recorder.column("stage") == "load"
     density = recorder.column("relative_density")[load]
     pressure = recorder.column("punch_pressure_MPa")[load]
-    at = [f"{np.interp(rho, density, pressure):.2f}" for rho in (0.80, 0.85, 0.90, 0.95)]
+    at = [
+        f"{np.interp(rho, density, pressure):.2f}" if rho <= density.max() else "not reached"
+        for rho in (0.80, 0.85, 0.90, 0.95)
+    ]
     print(f"P at rho 0.80 / 0.85 / 0.90 / 0.95: {' / '.join(at)} MPa")
+    energies = summary["energies"]
+    work = energies["external_work"]
+    print(
+        f"friction dissipation / punch work {energies['friction_dissipation'] / work:.4f}, "
+        f"balance error / punch work {energies['balance_error'] / work:.2e}"
+    )
     print("warnings:", summary["warnings"])
 
 
