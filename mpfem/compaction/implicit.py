@@ -46,6 +46,7 @@ from mpfem.contact import ContactParameterError
 from mpfem.element import HEX8, ElementInversionError, HexState, QuadState
 from mpfem.element.measures import element_measures
 from mpfem.scene.solver import ImplicitOptions
+from mpfem.solver.explicit import kinetic_energy
 from mpfem.solver.static import NewtonConvergenceError
 
 # a stage remainder below this fraction of an increment is merged into it
@@ -152,7 +153,7 @@ def _commit(
     kinetic = 0.0
     if mass is not None:
         state.velocity = dx / dt
-        kinetic = 0.5 * float(np.sum(mass[:, None] * state.velocity**2))
+        kinetic = kinetic_energy(mass, state.velocity)
     state.energy.advance(
         dx,
         (state.internal_force, inc.internal_force),

@@ -208,8 +208,8 @@ def parse_options(kind: str, options: dict[str, Any]) -> ImplicitOptions | Expli
 def _check_fields(options: ImplicitOptions | ExplicitOptions) -> None:
     """Check every field of ``options`` against its default's type and its range; integers of
     float fields become floats (the scene file's ``max_increment = 1`` is 1.0)."""
+    ranges = _IMPLICIT_RANGES if isinstance(options, ImplicitOptions) else {}
     for f in fields(options):
-        ranges = _IMPLICIT_RANGES if isinstance(options, ImplicitOptions) else {}
         value = _typed(f.name, getattr(options, f.name), f.default, ranges)
         object.__setattr__(options, f.name, value)
 

@@ -119,7 +119,7 @@ def newton_solve(
         r, k, aux = residual_and_tangent(u)
     except ElementInversionError as error:
         raise NewtonConvergenceError(f"start point invalid ({error})", step, []) from error
-    if not (np.all(np.isfinite(r)) and np.all(np.isfinite(k.data))):
+    if not _finite(r, k):
         raise NewtonConvergenceError("residual or tangent not finite at the start point", step, [])
     residuals: list[float] = []
     energies: list[float] = []
@@ -151,6 +151,11 @@ def newton_solve(
     raise NewtonConvergenceError(f"no convergence in {max_iterations} iterations", step, residuals)
 
 
+def _finite(r: np.ndarray, k: sp.spmatrix) -> bool:
+    """Whether every entry of the residual and the tangent is a finite number."""
+    return bool(np.all(np.isfinite(r)) and np.all(np.isfinite(k.data)))
+
+
 def _line_search(residual_and_tangent, u, free, du, r_norm, enabled, max_backtracks, step, history):
     """Try u + s du for s = 1, 1/2, ...; accept the first that lowers |r_free| (or the last);
     a trial with an inverted element or a residual or tangent that is not finite is rejected
@@ -167,8 +172,7 @@ def _line_search(residual_and_tangent, u, free, du, r_norm, enabled, max_backtra
             if last:
                 raise NewtonConvergenceError(str(error), step, history) from error
         else:
-            finite = np.all(np.isfinite(r)) and np.all(np.isfinite(k.data))
-            if finite and (last or np.linalg.norm(r[free]) < r_norm):
+            if _finite(r, k) and (last or np.linalg.norm(r[free]) < r_norm):
                 return trial, r, k, aux
             if last:
                 # a trial so far off that the residual is not a number (contact geometry
