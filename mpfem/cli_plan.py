@@ -74,6 +74,8 @@ def run_plan(args: argparse.Namespace) -> None:
         ),
         cell_note(info, packing),
         order_note(scene.mesh.order),
+        dynamics_note(scene),
+        surface_note(scene),
     )
     for note in notes:
         if note:
@@ -136,6 +138,37 @@ def cell_note(info: packings.LatticeInfo | None, packing: packings.Packing) -> s
         f"{cell['rotation']:g}, wall_friction = {cell['wall_friction']:g} "
         "(benchmarks/bench_unit_cell.py)"
     )
+
+
+def dynamics_note(scene) -> str | None:
+    """The caveat of an implicit plan with backward Euler (the default; None otherwise): the
+    increment and wall-time tables were measured on the quasi-static path, on lattices, and
+    a packing that rearranges takes many more increments."""
+    if scene.solver.kind != "implicit" or scene.solver.options.dynamics != "backward_euler":
+        return None
+    text = (
+        'note: [solver] dynamics = "backward_euler": the increments and wall time above come '
+        "from quasi-static runs of lattices; where particles rearrange, backward Euler cuts "
+        "its increments back to follow them: the 65-disc random Cu packing (seed 1, fineness "
+        "12, 7020 Quad4, smooth contact, to rho 0.97 and released) plans 15 increments and "
+        "about 10 s (up to 185 s) and took 298 increments, 2837 Newton iterations and 491.9 s "
+        "(benchmarks/bench_compaction_random65.py)"
+    )
+    return textwrap.fill(text, width=100, subsequent_indent="  ")
+
+
+def surface_note(scene) -> str | None:
+    """The caveat of a plan with the smooth contact on Quad4 meshes (None otherwise; a Quad9
+    plan has its own note): the accuracy and cost tables were measured with faceted contact."""
+    if scene.contact.surface != "smooth" or scene.mesh.order != 1:
+        return None
+    text = (
+        'note: [contact] surface = "smooth": the expected accuracy and the cost tables above '
+        "were measured with the faceted contact; the smooth one costs 1.6 times per contact "
+        "evaluation, 1.16 times per whole explicit step, and an implicit increment took 0.55 "
+        "times as long (fineness 12, benchmarks/bench_contact_cost.py)"
+    )
+    return textwrap.fill(text, width=100, subsequent_indent="  ")
 
 
 def order_note(order: int) -> str | None:

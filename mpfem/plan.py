@@ -33,6 +33,7 @@ import numpy as np
 import packings
 from mpfem.compaction.loading import LoadingProgram
 from mpfem.compaction.model import build_model, nominal_speed
+from mpfem.contact.boundary import body_areas, contact_boundary
 from mpfem.element.measures import element_measures
 from mpfem.element.types import element_type_of
 from mpfem.mesh import accuracy
@@ -54,7 +55,7 @@ from mpfem.mesh.disc import (
     structured_unit_disc,
     structured_unit_disc_quad9,
 )
-from mpfem.mesh.multibody import half_disc
+from mpfem.mesh.multibody import half_disc, single_body_mesh
 from mpfem.scene import Scene, SceneError
 from mpfem.scene.solver import ExplicitOptions, ImplicitOptions
 
@@ -266,12 +267,10 @@ def mesh_sizes(scene: Scene, packing: packings.Packing) -> MeshSizes:
                 len(u.elements),
                 len(u.nodes),
                 len(u.boundary),
-                element_measures(
-                    element_type_of(2, u.elements.shape[1]), u.nodes, u.elements
-                ).sum(),
+                _unit_solid_area(scene, u, int(side)),
                 _element_lengths(u.nodes[u.elements[:, :4]]).min(),
             )
-            for u in units
+            for u, side in zip(units, sides, strict=True)
         ]
     )[which.ravel()]
     return MeshSizes(
@@ -281,6 +280,18 @@ def mesh_sizes(scene: Scene, packing: packings.Packing) -> MeshSizes:
         solid_area=float(np.sum(radii**2 * per_unit[:, 3])),
         smallest_element_size=float(np.min(per_unit[:, 4] * radii)),
     )
+
+
+def _unit_solid_area(scene: Scene, unit: DiscMesh, side: int) -> float:
+    """The solid area of a unit particle as the model measures it (mpfem.compaction.model):
+    inside the Catmull-Rom curves of the smooth contact on Quad4 meshes, else the elements'
+    area (a Quad9's smooth contact follows its own edges)."""
+    if scene.contact.surface == "smooth" and unit.elements.shape[1] == 4:
+        mesh = single_body_mesh(unit, side)
+        law = next(iter(scene.materials.values())).law
+        return float(body_areas(contact_boundary(mesh, [law]), mesh.nodes)[0])
+    element = element_type_of(2, unit.elements.shape[1])
+    return float(element_measures(element, unit.nodes, unit.elements).sum())
 
 
 def _unit_mesh(scene: Scene, side: int) -> DiscMesh:

@@ -42,6 +42,9 @@ from packings.io import atomic_write_bytes
 
 COMPLETED = ("completed", "max_steps")
 PACKING_FILE = "packing.json"  # the packing of a run folder, beside its scene.toml
+# the particles' contact geometry of the studies: faceted, the one their READMEs' numbers and
+# the trend tests were measured with; the scene default (smooth) comes with the paper-size runs
+STUDY_SURFACE = "faceted"
 
 
 def study_scene(

@@ -100,7 +100,9 @@ def press(law, kind: str, folder=None):
     model = solid_model(mesh, law, density=DENSITY, speed=speed, settings=settings)
     if kind == "implicit":
         program = LoadingProgram(1.0, speed, np.array([]), np.array([]), TRAVEL, np.inf, 0.0, False)
-        options = ImplicitOptions(residual_tolerance=1e-8, stabilisation=0.0)
+        # the quasi-static path: the analytic curve has no inertia, which backward Euler's
+        # automatic mass scaling adds at ~1e-4 of the stress (measured 9e-5, 8e-4 at the end)
+        options = ImplicitOptions(residual_tolerance=1e-8, stabilisation=0.0, dynamics="none")
     else:
         ramp = 0.2 * TRAVEL / speed  # s
         total = TRAVEL / speed + 0.5 * ramp
@@ -341,18 +343,20 @@ def test_hex_bulk_viscosity_is_the_pressure_q_on_the_faces():
 
 def test_implicit_brick_hold_and_release_spring_back_elastically():
     """Pressed to 5% strain (perfect plasticity), held, released: the hold keeps the punch
-    force (a rate-independent law at a fixed punch; to the Newton residual tolerance 1e-5 of
-    the default options, measured 4e-9), and once the punch has let go the brick
-    has recovered exactly its elastic axial strain, h = h_peak exp(J sigma_y / E) (Hencky
-    unloading of the Kirchhoff stress J sigma_y, J = exp(-(1 - 2 nu) J sigma_y / E)), h_peak
-    the brick's height at the peak load (the punch's penalty penetration included). The
+    force (a rate-independent law at a fixed punch, on the quasi-static path; to the Newton
+    residual tolerance 1e-5 of the default options, measured 4e-9), and once the punch has let
+    go the brick has recovered exactly its elastic axial strain, h = h_peak exp(J sigma_y / E)
+    (Hencky unloading of the Kirchhoff stress J sigma_y, J = exp(-(1 - 2 nu) J sigma_y / E)),
+    h_peak the brick's height at the peak load (the punch's penalty penetration included). The
     default stabilisation (1e-6) holds the rigid-body motion along z once the punch is gone;
     its pseudo-viscous force biases the height by ~beta (measured 5e-7 relative): 5e-6."""
     law = FLOW_LAWS["perfect"]
     model = solid_model(brick_mesh((1.0, 1.0, 1.0), (2, 2, 2)), law, density=DENSITY)
     program = LoadingProgram(1.0, 10.0, np.array([]), np.array([]), 0.05, np.inf, 0.001, True)
     recorder = MemoryRecorder()
-    state, status, log = run_model(model, program, ImplicitOptions(), recorder)
+    # quasi-static: under backward Euler the brick's momentum at the punch stop moves the hold
+    options = ImplicitOptions(dynamics="none")
+    state, status, log = run_model(model, program, options, recorder)
     assert status == "completed" and state.stage == "done"
     hold = np.array([row["punch_pressure_MPa"] for row in recorder.rows if row["stage"] == "hold"])
     assert len(hold) >= 2

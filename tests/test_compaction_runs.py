@@ -19,7 +19,9 @@ from mpfem.results import MemoryRecorder
 # initial yield stress C eps0^n, eps0 = (C / E)^(1 / (1 - n)), MPa
 YIELD = 448.0 * (448.0 / 120000.0) ** (0.126 / (1.0 - 0.126))
 # implicit increments small enough to resolve P(rho) for the comparison (h0 / 400)
-IMPLICIT_OPTIONS = {"max_increment": 0.01}
+# on the quasi-static path (dynamics "none"), the reference the backward-Euler default is
+# compared with (test_backward_euler_inertia_leaves_a_steady_press_alone)
+IMPLICIT_OPTIONS = {"max_increment": 0.01, "dynamics": "none"}
 # explicit: 2 m/s punch, ~3.4e-4 s to rho = 0.97, about 100 periods 4 h0 / c (c = 4.6 km/s)
 EXPLICIT_LOADING = {"target_density": 0.97, "punch_speed": 2000.0}
 
@@ -253,7 +255,12 @@ def test_implicit_gives_up_with_advice_and_a_checkpoint():
     stops with a CompactionError naming the increment and what to change, and the last good
     state is checkpointed."""
     recorder = MemoryRecorder()
-    options = {"max_iterations": 1, "max_cutbacks": 2, "residual_tolerance": 1e-14}
+    options = {
+        "max_iterations": 1,
+        "max_cutbacks": 2,
+        "residual_tolerance": 1e-14,
+        "dynamics": "none",  # the quasi-static path's advice names backward Euler
+    }
     scene = _scene("implicit", {"target_density": 0.9, "punch_speed": 1.0}, options)
     packing = packings.tetragonal(n=4, diameter=2.0, material="Cu")
     advice = r"implicit increment 1 .*Try a smaller.*rearrange, \[solver\] dynamics = \"backward_eu"
@@ -306,9 +313,11 @@ def test_hold_keeps_the_punch_in_place():
     """A hold of 0.5 s in 2 increments keeps the punch at its final travel (the hold is at
     constant position) and ends exactly hold_time later; the material being rate-independent,
     the pressure can only relax (the arctan friction creeps below v_c and the pseudo-viscous
-    stabilisation lets go of its force): it does not rise during the hold."""
+    stabilisation lets go of its force): it does not rise during the hold. This holds on the
+    quasi-static path; under backward Euler the compact's momentum at the stop makes the
+    pressure swing back up by 1.1e-4 of it in the hold's second increment (measured)."""
     loading = {"punch_displacement": 0.1, "punch_speed": 1.0, "hold_time": 0.5, "unload": False}
-    recorder, summary = _run("implicit", loading, {"hold_increments": 2})
+    recorder, summary = _run("implicit", loading, {"hold_increments": 2, "dynamics": "none"})
     stages = recorder.column("stage")
     hold = stages == "hold"
     assert np.count_nonzero(hold) == 2

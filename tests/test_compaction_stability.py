@@ -40,18 +40,22 @@ def _scene(kind, loading, options=None, penalty=10.0, fineness=4, mesh=None, con
     """The 2 x 2 Cu scene: mu = 0.2 between particles and against the punches, a smooth die
     wall, every step recorded; ``loading``, ``options`` (of the solver ``kind``), ``mesh``
     (keys besides the fineness) and ``contact`` (further keys) as dicts of their scene-file
-    keys."""
+    keys. Unless given, the contact is faceted and the implicit solver quasi-static
+    (dynamics "none"): the paths these stability checks were written and measured on; the
+    checks of backward Euler and the smooth surface set them."""
+    path = {"dynamics": "none"} if kind == "implicit" else {}
     return cu_scene(
         "unused.json",
         contact={
             "friction": 0.2,
             "wall_friction": 0.0,
             "penalty_factor": penalty,
+            "surface": "faceted",
             **(contact or {}),
         },
         mesh={"fineness": fineness, **(mesh or {})},
         loading=loading,
-        solver={"kind": kind, **(options or {})},
+        solver={"kind": kind, **path, **(options or {})},
         output={"record_every": 1, "fields_every": 10, "checkpoint_every": 60.0},
     )
 

@@ -23,18 +23,18 @@ else:  # pragma: no cover - Python 3.10
 
 def scene(
     kind="implicit", fineness=8, target=None, hold=0.0, options=None, mesh="structured",
-    rotation=None, packing="p.json", law="auto",
+    rotation=None, packing="p.json", law="auto", surface="smooth",
 ):  # fmt: skip
-    """The Cu test scene: friction 0.2 (friction_law ``law``), ``target`` (a [loading] stop,
-    default target density 0.85) at 1000 mm/s, ``hold`` s, no unloading; ``options`` the
-    solver's keys."""
+    """The Cu test scene: friction 0.2 (friction_law ``law``, contact ``surface``), ``target``
+    (a [loading] stop, default target density 0.85) at 1000 mm/s, ``hold`` s, no unloading;
+    ``options`` the solver's keys."""
     mesh_table = {"fineness": fineness, "kind": mesh}
     if rotation is not None:
         mesh_table["rotation"] = rotation
     loading = {"punch_speed": 1000.0, "hold_time": hold, "unload": False}
     return cu_scene(
         packing,
-        contact={"friction": 0.2, "friction_law": law},
+        contact={"friction": 0.2, "friction_law": law, "surface": surface},
         mesh=mesh_table,
         loading={**(target or {"target_density": 0.85}), **loading},
         solver={"kind": kind, **(options or {})},
@@ -236,6 +236,21 @@ def test_command_prints_and_refuses_bad_scenes(tmp_path, capsys):
     assert main(["plan", str(turned)]) == 0
     out = capsys.readouterr().out
     assert "lattice and [mesh] rotation" not in out
+    # the default backward Euler is told that the implicit tables are quasi-static lattice runs
+    assert 'note: [solver] dynamics = "backward_euler": the increments' in out
+    assert "took 298 increments" in out
+    assert 'note: [contact] surface = "smooth": the expected accuracy' in out
+    quasi_static = tmp_path / "q.toml"
+    quasi_scene = scene(fineness=8, packing=tmp_path / "p.json", options={"dynamics": "none"})
+    quasi_static.write_text(quasi_scene.to_toml(base=tmp_path))
+    assert main(["plan", str(quasi_static)]) == 0
+    assert "backward_euler" not in capsys.readouterr().out
+    faceted = tmp_path / "f.toml"
+    faceted.write_text(
+        scene(fineness=8, packing=tmp_path / "p.json", surface="faceted").to_toml(base=tmp_path)
+    )
+    assert main(["plan", str(faceted)]) == 0
+    assert "surface = " not in capsys.readouterr().out
     # a lattice gets its symmetry cell offered, with the measured accuracy and cost
     assert "its column cell ('mpfem pack cell PACKING -o cell.json')" in out
     assert "within 2.3e-5 of the compact's pressure" in out
@@ -290,13 +305,15 @@ def test_plan_of_a_mirror_walled_packing(tmp_path, capsys):
 
 def test_target_just_above_the_start_of_the_scenes_mesh_is_planned(tmp_path, capsys):
     """A target density between the start of the scene's mesh and that of the suggested one
-    (4 tetragonal discs: fineness 8 starts at pi/4 x (1 - 2.55%) = 0.7654, the suggested
-    fineness 20 at 0.7822) is a scene ``mpfem run`` accepts; the plan measured the start on
-    its suggested mesh and refused it. Now it plans the scene (exit 0, its own travel to
-    0.77 exactly: h0 - A_s / (W 0.77), 1e-9 relative) and says why no suggestion is costed."""
+    (4 tetragonal discs, faceted contact, whose solid is the polygons: fineness 8 starts at
+    pi/4 x (1 - 2.55%) = 0.7654, the suggested fineness 20 at 0.7822) is a scene ``mpfem run``
+    accepts; the plan measured the start on its suggested mesh and refused it. Now it plans
+    the scene (exit 0, its own travel to 0.77 exactly: h0 - A_s / (W 0.77), 1e-9 relative)
+    and says why no suggestion is costed."""
     packing = packings.tetragonal(n=4, diameter=2.0, material="Cu")
     packings.save(packing, tmp_path / "p.json")
-    the_scene = scene(fineness=8, target={"target_density": 0.77}, packing=tmp_path / "p.json")
+    target = {"target_density": 0.77}
+    the_scene = scene(fineness=8, target=target, packing=tmp_path / "p.json", surface="faceted")
     model = build_model(the_scene, packing)
     start = model.solid_area / (model.width * model.initial_height)
     assert 0.765 < start < 0.77

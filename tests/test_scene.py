@@ -282,7 +282,12 @@ def test_unknown_solver_key_is_refused_when_the_scene_is_read(tmp_path):
         parse_scene(explicit_key)
     # the implicit mass scaling scales backward Euler's inertia, and only it
     with pytest.raises(SceneError, match=r"mass_scaling = 2 scales the inertia of dynamics"):
-        parse_scene(BASE.replace('kind = "implicit"', 'kind = "implicit"\nmass_scaling = 2'))
+        quasi_static = 'kind = "implicit"\ndynamics = "none"\nmass_scaling = 2'
+        parse_scene(BASE.replace('kind = "implicit"', quasi_static))
+    # backward Euler is the default, so a mass scaling alone is accepted
+    plain = parse_scene(BASE.replace('kind = "implicit"', 'kind = "implicit"\nmass_scaling = 2'))
+    assert plain.solver.options.dynamics == "backward_euler"
+    assert plain.solver.options.mass_scaling == 2.0
     with pytest.raises(SceneError, match=r"\[solver\] dynamics must be 'none' or 'backward_eu"):
         ImplicitOptions(dynamics="newmark")
     assert ImplicitOptions(dynamics="backward_euler", mass_scaling=1e6).mass_scaling == 1e6

@@ -17,7 +17,7 @@ import numpy as np
 from mpfem.compaction.bookkeeping import CompactionError
 from mpfem.compaction.model import CompactionModel
 from mpfem.compaction.state import SolverState
-from mpfem.material.flow_stress import flow_stress_kernel
+from mpfem.material.flow_stress import YOUNGS_MODULUS, flow_stress_kernel
 from mpfem.scene.solver import ExplicitOptions
 
 
@@ -65,13 +65,17 @@ def kinetic_estimate(
     area (mm^2), d the punch ``travel`` (mm, capped at full density in a die with side walls).
     3D: volumes (mm^3) for areas, energies in N mm. The numerator bounds the
     kinetic energy of the compact moving with the punch, the denominator is the plastic work of
-    a true strain of the cavity at the initial flow stress (per mm thickness both).
+    a true strain of the cavity at the initial flow stress (per mm thickness both), or at the
+    elastic stress E ln(h0 / (h0 - d)) where that is lower: a press that stays elastic (a disc
+    between plates at a small approach) does not do the work of the flow stress.
     """
     if model.side_walls:  # in a die: at most to full density
         travel = min(travel, model.initial_height - model.solid_area / model.punch_area)
     strain = np.log(model.initial_height / (model.initial_height - travel))
     laws, which = np.unique(model.params, axis=0, return_inverse=True)
-    flow = np.array([flow_stress_kernel(law, 0.0, 0.0)[0] for law in laws])[which.ravel()]
+    flow = np.array(
+        [min(flow_stress_kernel(law, 0.0, 0.0)[0], law[YOUNGS_MODULUS] * strain) for law in laws]
+    )[which.ravel()]
     area = setup.area0
     work = float(np.sum(flow * area) / np.sum(area)) * model.solid_area * float(strain)
     kinetic = 0.5 * float(setup.mass.sum()) * speed**2

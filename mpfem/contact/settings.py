@@ -220,8 +220,8 @@ class ContactSettings:
         the boundary polygon with an averaged normal field and node-to-plane contact
         (:func:`mpfem.contact.assemble.node_segment_residual`); "smooth", Gauss points of each
         slave segment's C1 Catmull-Rom curve against the master curves and the planes, with
-        work-conjugate friction (:mod:`mpfem.contact.smooth`). The smooth surface is opt-in
-        until the studies and the accuracy charts are re-measured with it.
+        work-conjugate friction (:mod:`mpfem.contact.smooth`). A scene's default is smooth
+        (:class:`mpfem.scene.ContactSpec`); settings built in Python keep faceted.
     """
 
     normal: PenaltyNormal = field(default_factory=PenaltyNormal)

@@ -337,6 +337,19 @@ def _setting_name(kind: str, key: tuple, fineness: float | None) -> str:
     return f"the structured mesh (m, k) = {tuple(key)}"
 
 
+def single_body_mesh(unit: DiscMesh, side: int = 0, label: str = "disc") -> MultiBodyMesh:
+    """The multi-body mesh of one particle meshed by ``unit`` as it lies (centre at the
+    origin, radius 1 for a unit mesh), cut ``side`` (0 whole, +-1 a half disc)."""
+    return _assemble(
+        np.zeros((1, 2)),
+        np.ones(1),
+        np.array([label]),
+        [unit],
+        np.zeros(1, dtype=np.int64),
+        np.array([side], dtype=np.int64),
+    )
+
+
 def half_disc(divisions: tuple[int, int], side: int) -> DiscMesh:
     """The unit half-disc mesh keeping x >= 0 (side +1) or x <= 0 (side -1, the first turned by 180
     degrees, which the O-grid maps onto its own left half)."""

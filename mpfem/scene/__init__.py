@@ -39,7 +39,8 @@ The scene file::
     slip_velocity = 0.0             # v_c of the arctan law, mm/s (0: 1% of the punch speed)
     penalty_factor = 10.0           # normal penalty = factor x E*/h
     augmented_lagrangian = false    # Uzawa iterations to bound penetration
-    surface = "faceted"             # particle contact: polygon, or "smooth" (C1 curves, opt-in)
+    surface = "smooth"              # particle contact: C1 curves (Quad9: the elements' edges),
+                                    # or "faceted" (the boundary polygon)
 
     [mesh]
     fineness = 20                   # diameter / element size (per particle)

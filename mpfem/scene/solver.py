@@ -19,7 +19,8 @@ Implicit (``kind = "implicit"``)::
     residual_tolerance = 1e-5    # |r| / max(|f_int|, |f_contact|)
     energy_tolerance = 1e-10     # |du . r| / |du_1 . r_0|
     stabilisation = 1e-6         # pseudo-viscous stabilisation: stiffness per node / E
-    dynamics = "none"            # or "backward_euler": the nodes' inertia M (v - v_n) / dt
+    dynamics = "backward_euler"  # the nodes' inertia M (v - v_n) / dt (implicit dynamics,
+                                 # carries rearranging packings), or "none" (quasi-static)
     mass_scaling = 0.0           # density factor >= 1 of the inertia (backward_euler only);
                                  # 0: automatic (mpfem.compaction.implicit, kinetic estimate
                                  # 1e-3 of the work of compaction)
@@ -79,7 +80,7 @@ class ImplicitOptions:
     residual_tolerance: float = 1e-5
     energy_tolerance: float = 1e-10
     stabilisation: float = 1e-6
-    dynamics: str = "none"
+    dynamics: str = "backward_euler"
     mass_scaling: float = 0.0
     linear_solver: str = "direct"
     krylov_tolerance: float = 1e-10

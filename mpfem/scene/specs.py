@@ -164,9 +164,10 @@ class ContactSpec:
     particles and the punch faces (None given: the particle friction, as cu-packings-2d
     prescribes; the constructor stores that value), ``wall_friction`` between particles and the
     die walls. ``slip_velocity`` 0: 1% of the punch speed; ``penalty_factor``: normal penalty
-    = factor x E*/h. ``surface``: the contact geometry of the particles, "faceted" (node-to-segment
-    on the boundary polygon, default) or "smooth" (Gauss points on the C1 curves through the
-    boundary nodes, opt-in); see :class:`mpfem.contact.ContactSettings`.
+    = factor x E*/h. ``surface``: the contact geometry of the particles, "smooth" (default:
+    Gauss points on the C1 curves through the boundary nodes, a Quad9's own edges; its friction
+    is work-conjugate, so it dissipates) or "faceted" (node-to-segment on the boundary
+    polygon); see :class:`mpfem.contact.ContactSettings`.
 
     ``friction_law``: "arctan" (arctan-regularised Coulomb, MSC Marc's law, the one of the
     papers' implicit runs), "stick_slip" (penalty stick and Coulomb slip, the "penalty
@@ -187,7 +188,7 @@ class ContactSpec:
     slip_velocity: float = 0.0
     penalty_factor: float = 10.0
     augmented_lagrangian: bool = False
-    surface: str = "faceted"
+    surface: str = "smooth"
 
     def __post_init__(self) -> None:
         where = "contact"

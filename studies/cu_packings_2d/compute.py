@@ -96,7 +96,7 @@ def scene_for(size: Size) -> Scene:
     """The scene shared by the four packings."""
     return common.study_scene(
         {"Cu": COPPER},
-        contact=ContactSpec(friction=0.2, wall_friction=0.0),
+        contact=ContactSpec(friction=0.2, wall_friction=0.0, surface=common.STUDY_SURFACE),
         mesh=MeshSpec(fineness=size.fineness, rotation=size.rotation),
         loading=LoadingSpec(
             target_density=size.target_density, punch_speed=size.punch_speed, unload=False

@@ -58,7 +58,7 @@ def scene_for(size: Size) -> Scene:
     """The scene of the run."""
     return common.study_scene(
         {"Cu": COPPER},
-        contact=ContactSpec(friction=0.2, wall_friction=0.0),
+        contact=ContactSpec(friction=0.2, wall_friction=0.0, surface=common.STUDY_SURFACE),
         mesh=MeshSpec(fineness=size.fineness),
         loading=LoadingSpec(
             target_pressure=PEAK_PRESSURE, punch_speed=size.punch_speed, unload=True

@@ -89,7 +89,7 @@ def scene_for(size: Size) -> Scene:
     """The scene shared by both packings."""
     return common.study_scene(
         {"soft": SOFT, "hard": HARD},
-        contact=ContactSpec(friction=0.2, wall_friction=0.0),
+        contact=ContactSpec(friction=0.2, wall_friction=0.0, surface=common.STUDY_SURFACE),
         mesh=MeshSpec(fineness=size.fineness),
         loading=LoadingSpec(
             target_pressure=PEAK_PRESSURE,

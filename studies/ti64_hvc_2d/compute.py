@@ -125,7 +125,7 @@ def scene_for(size: Size, friction: float, initial_height: float) -> Scene:
     travel, duration = punch_program(initial_height, size.true_strain)
     return common.study_scene(
         {"Ti64": TI64},
-        contact=ContactSpec(friction=friction, wall_friction=0.0),
+        contact=ContactSpec(friction=friction, wall_friction=0.0, surface=common.STUDY_SURFACE),
         mesh=MeshSpec(fineness=size.fineness),
         loading=LoadingSpec(
             punch_displacement=travel,
