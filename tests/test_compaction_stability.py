@@ -458,6 +458,40 @@ def test_automatic_mass_scaling_fixes_the_kinetic_estimate_at_any_punch_speed():
     assert scaling(1e6)[2] == 1.0
 
 
+def test_kinetic_estimate_of_an_elastic_press_takes_the_elastic_stress():
+    """A press that stays elastic does the work of the elastic stress, not of the flow stress:
+    for a material whose yield stress (1e6 MPa) is far above E ln(h0 / h), the estimate's
+    work is E ln(h0 / h) A_s ln(h0 / h), computed here independently from the model's mass,
+    solid area and heights (to round-off, 1e-12), so the automatic mass scaling of an elastic
+    disc between plates is not 1e3 times too large (tests/test_disc_plates.py: it pressed the
+    disc 10-23% above Hertz with the flow stress in the estimate). Cu pressed by the same
+    0.01 mm (E ln(h0 / h) = 300 MPa, above its initial flow stress of 200 MPa) keeps the
+    flow stress."""
+    from mpfem.compaction.implicit import _Masses
+    from mpfem.compaction.quasi_static import kinetic_estimate
+    from mpfem.element.measures import element_measures
+    from mpfem.scene import build_scene
+
+    travel = 0.01
+    loading = {"punch_displacement": travel, "punch_speed": 1.0, "unload": False}
+    elastic = {"law": "linear", "E": YOUNG, "nu": 0.3, "sigma_y": 1.0e6, "H": 0.0}
+    for material, flow in ((elastic, None), (None, 448.0 * (448.0 / YOUNG) ** (0.126 / 0.874))):
+        scene = _scene("implicit", loading)
+        if material is not None:
+            scene = build_scene(
+                "unused.json", {"Cu": {**material, "density": 8.96}}, loading=loading
+            )
+        model = build_model(scene, _tetragonal())
+        area = element_measures(model.element, model.mesh.nodes, model.mesh.elements)
+        estimate = kinetic_estimate(model, _Masses(model.node_mass, area, 0.0), 1.0, travel)
+        strain = math.log(model.initial_height / (model.initial_height - travel))
+        # which stress acts: the elastic one below the yield stress, else the flow stress
+        assert YOUNG * strain < 1e6 if flow is None else flow < YOUNG * strain
+        stress = YOUNG * strain if flow is None else flow
+        expected = 0.5 * model.node_mass.sum() / (stress * model.solid_area * strain)
+        assert estimate == pytest.approx(expected, rel=1e-12)
+
+
 def test_automatic_mass_scaling_is_reported():
     """A backward-Euler run with the default mass_scaling (0: automatic) names the factor it
     used in the summary's statistics (that of automatic_mass_scaling, about 1.5e7 for these
