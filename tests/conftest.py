@@ -14,6 +14,8 @@ addopts). Three rules keep that correct and fast:
   the workers share them; a file lock per run in the session's shared temporary folder makes
   sure each runs once, and the study tests (test_study_*.py, scheduled last) find every run
   done: their compute.main reuses the finished runs and only analyses them.
+- The workers fill the cores, so each runs numba's parallel loops on one thread
+  (``numba.set_num_threads(1)``; tests of the thread count set their own).
 - A module-scoped fixture (a compaction run shared by several tests) would be computed by every
   worker that runs one of its tests: all tests using such a fixture of this folder form one
   xdist group, so it is computed once.
@@ -30,6 +32,15 @@ _WORKER = os.environ.get("PYTEST_XDIST_WORKER")
 if _WORKER:
     _base = os.environ.get("NUMBA_CACHE_DIR") or Path(__file__).parents[1] / ".pytest_cache"
     os.environ["NUMBA_CACHE_DIR"] = str(Path(_base) / "numba" / _WORKER)
+
+
+def pytest_configure(config):
+    """One numba thread per xdist worker (module docstring)."""
+    if _WORKER:
+        import numba
+
+        numba.set_num_threads(1)
+
 
 _HERE = Path(__file__).resolve().parent
 CASES_MODULE = "test_study_cases.py"

@@ -68,6 +68,7 @@ from mpfem.element import (
     onepoint_quad_forces,
 )
 from mpfem.element.mass import element_lumped_masses, lumped_mass
+from mpfem.element.shape import element_chunks
 from mpfem.element.types import QUAD9
 from mpfem.material.flow_stress import p_wave_modulus
 from mpfem.scene.solver import ExplicitOptions
@@ -120,6 +121,8 @@ class ExplicitSetup:
         # initial element areas (mm^2) or volumes (mm^3)
         self.area0 = element_measures(model.element, mesh.nodes, mesh.elements)
         self.corners = QuadCorners(mesh.elements) if model.element is QUAD4 else None
+        # the one-point element loop's parallel chunks: whole bodies, which share no node
+        self.chunks = element_chunks(mesh.n_elements, mesh.body_element_start)
         self.modulus = p_wave_modulus(model.params)
         # velocity components held at zero: x of the cut faces of half discs (mirror planes),
         # the point constraints of a 3D body
@@ -226,9 +229,12 @@ def initial_explicit_state(model: CompactionModel, options: ExplicitOptions) -> 
     )
 
 
-def _internal_force(model, options, element: str, state: SolverState, nodes: np.ndarray, dt):
+def _internal_force(
+    model, options, element: str, state: SolverState, nodes: np.ndarray, dt, chunks=None
+):
     """Nodal internal force (n, d) at ``nodes`` of the explicit ``element`` ("fbar" or
-    "onepoint"); stores the new material state in ``state``."""
+    "onepoint"); stores the new material state in ``state``. ``chunks``: the one-point loop's
+    parallel chunks of whole bodies (ExplicitSetup.chunks; None: one thread)."""
     elements = model.mesh.elements
     if model.element is HEX8:
         hex_n = HexState(state.elastic_left_cauchy_green, state.plastic_strain)
@@ -256,8 +262,9 @@ def _internal_force(model, options, element: str, state: SolverState, nodes: np.
         state.hourglass_work,
     )
     f_int, stress, onepoint = onepoint_quad_forces(
-        nodes, state.nodes, elements, model.params, onepoint_n, dt, options.hourglass_coefficient
-    )
+        nodes, state.nodes, elements, model.params, onepoint_n, dt, options.hourglass_coefficient,
+        chunks,
+    )  # fmt: skip
     state.elastic_left_cauchy_green = onepoint.elastic_left_cauchy_green
     state.plastic_strain = onepoint.equivalent_plastic_strain
     state.hourglass_force = onepoint.hourglass_force
@@ -278,7 +285,9 @@ def _step(model, setup, options, stage: Stage, state: SolverState, dt: float):
     def force(nodes, nodes_n, solver_state):
         """Net nodal force f_c - f_int - f_bv at ``nodes``; the material state goes into
         ``solver_state``."""
-        f_int = _internal_force(model, options, setup.element, solver_state, nodes, dt)
+        f_int = _internal_force(
+            model, options, setup.element, solver_state, nodes, dt, setup.chunks
+        )
         if model.element is not QUAD4:
             f_bv, volumes = bulk_viscosity_force_solid(
                 nodes, nodes_n, model.mesh.elements, setup.density, setup.area0, setup.modulus,

@@ -36,7 +36,7 @@ with p the basis at the Gauss points and det (det_n) the Jacobians of the curren
 configuration, which reproduces any linear j exactly and gives the mean dilatation for p = {1}.
 Then d ln j_bar_g = G0_g . du with G0_g = (1 / j_bar_g) sum_q W_gq det_q G_q, and the tangent
 above holds point by point with that G0. Its node and point order is that of
-:data:`mpfem.element.types.QUAD9`. Quad9 is not yet a mesh type of the compaction driver.
+:data:`mpfem.element.types.QUAD9`.
 """
 
 from __future__ import annotations
@@ -44,7 +44,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 from mpfem.element.shape import (
     QUAD4_CENTRE_DERIVATIVES,
@@ -52,6 +52,7 @@ from mpfem.element.shape import (
     ElementInversionError,
     check_mesh_arrays,
     check_shape,
+    element_chunks,
     gather_element,
     spatial_gradients,
 )
@@ -131,7 +132,9 @@ class QuadResult:
 
 
 @njit(cache=True)
-def fbar_quad_kernel(
+def fbar_quad_range(
+    first,
+    last,
     nodes,
     nodes_n,
     elements,
@@ -151,11 +154,12 @@ def fbar_quad_kernel(
     be,
     ebar,
 ):
-    """Loop over F-bar plane quads; fill f_element (m, 2n), k_element (m, 2n, 2n), sigma, be,
-    ebar. ``dn`` (g, 2, n), ``dn0`` (2, n), ``weights`` (g,): the element type's natural
-    derivatives at its Gauss points and centre and its Gauss weights. ``basis`` (g, k): the
-    dilatation basis at the Gauss points (:func:`dilatation_basis`); k = 0 takes j0 and G0 at
-    the element centre, k > 0 projects j onto the basis (module docstring).
+    """Loop over the F-bar plane quads first..last-1; fill their rows of f_element (m, 2n),
+    k_element (m, 2n, 2n), sigma, be, ebar. ``dn`` (g, 2, n), ``dn0`` (2, n), ``weights``
+    (g,): the element type's natural derivatives at its Gauss points and centre and its Gauss
+    weights. ``basis`` (g, k): the dilatation basis at the Gauss points
+    (:func:`dilatation_basis`); k = 0 takes j0 and G0 at the element centre, k > 0 projects j
+    onto the basis (module docstring).
 
     Returns -1 on success, 2 e if element e is not positive at t_n and 2 e + 1 if it is not
     positive in the current configuration (the first such element stops the loop).
@@ -181,7 +185,7 @@ def fbar_quad_kernel(
     j0s = np.empty(points)
     grad0s = np.empty((points, 2, n))
     mass = np.empty((k_basis, k_basis))
-    for e in range(elements.shape[0]):
+    for e in range(first, last):
         gather_element(nodes, nodes_n, elements, e, xe, xne)
         if k_basis == 0:
             det_n0 = spatial_gradients(dn0, xne, grad_n)
@@ -290,6 +294,108 @@ def fbar_quad_kernel(
     return -1
 
 
+@njit(cache=True)
+def fbar_quad_kernel(
+    nodes,
+    nodes_n,
+    elements,
+    dn,
+    dn0,
+    weights,
+    basis,
+    params,
+    be_n,
+    ebar_n,
+    dt,
+    tangent,
+    fbar,
+    f_element,
+    k_element,
+    sigma,
+    be,
+    ebar,
+):
+    """:func:`fbar_quad_range` over all elements, on one thread (same arguments and codes)."""
+    return fbar_quad_range(
+        0,
+        elements.shape[0],
+        nodes,
+        nodes_n,
+        elements,
+        dn,
+        dn0,
+        weights,
+        basis,
+        params,
+        be_n,
+        ebar_n,
+        dt,
+        tangent,
+        fbar,
+        f_element,
+        k_element,
+        sigma,
+        be,
+        ebar,
+    )
+
+
+@njit(cache=True, parallel=True)
+def fbar_quad_chunks(
+    chunks,
+    nodes,
+    nodes_n,
+    elements,
+    dn,
+    dn0,
+    weights,
+    basis,
+    params,
+    be_n,
+    ebar_n,
+    dt,
+    tangent,
+    fbar,
+    f_element,
+    k_element,
+    sigma,
+    be,
+    ebar,
+):
+    """:func:`fbar_quad_range` over the element chunks chunks[c]..chunks[c + 1] - 1 in
+    parallel (numba threads). Each element's rows depend on that element alone, so the result
+    is the same for any chunks and thread count; the code returned is that of the first failing
+    element in element order, as on one thread."""
+    codes = np.full(chunks.size - 1, -1, dtype=np.int64)
+    for c in prange(chunks.size - 1):
+        codes[c] = fbar_quad_range(
+            chunks[c],
+            chunks[c + 1],
+            nodes,
+            nodes_n,
+            elements,
+            dn,
+            dn0,
+            weights,
+            basis,
+            params,
+            be_n,
+            ebar_n,
+            dt,
+            tangent,
+            fbar,
+            f_element,
+            k_element,
+            sigma,
+            be,
+            ebar,
+        )
+    for c in range(codes.size):
+        if codes[c] >= 0:
+            return codes[c]
+    return -1
+
+
 def fbar_quad_forces(
     nodes: np.ndarray,
     nodes_n: np.ndarray,
@@ -349,7 +455,8 @@ def fbar_quad_forces(
     sigma = np.empty((m, g, 4))
     be = np.empty((m, g, 4))
     ebar = np.empty((m, g))
-    code = fbar_quad_kernel(
+    code = fbar_quad_chunks(
+        element_chunks(m),
         nodes,
         nodes_n,
         elements,

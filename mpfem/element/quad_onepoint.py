@@ -24,7 +24,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 from mpfem.element.shape import (
     ElementInversionError,
@@ -64,7 +64,9 @@ class OnePointState:
 
 
 @njit(cache=True)
-def onepoint_quad_kernel(
+def onepoint_quad_range(
+    first,
+    last,
     nodes,
     nodes_n,
     elements,
@@ -82,7 +84,8 @@ def onepoint_quad_kernel(
     hourglass,
     work,
 ):
-    """Loop over one-point quads, adding internal + hourglass forces into f_global (n, 2).
+    """Loop over the one-point quads first..last-1, adding internal + hourglass forces into
+    f_global (n, 2).
 
     f_global is accumulated, not zeroed. Returns -1 on success, 2 e (2 e + 1) if element e has
     a non-positive area at t_n (in the current configuration).
@@ -93,7 +96,7 @@ def onepoint_quad_kernel(
     bn = np.empty((2, 4))
     f = np.empty((2, 2))
     unused_tangent = np.empty((4, 4))
-    for e in range(elements.shape[0]):
+    for e in range(first, last):
         gather_element(nodes, nodes_n, elements, e, xe, xne)
         area_n = mean_gradients(xne, bn)
         if area_n <= 0.0:
@@ -156,6 +159,101 @@ def onepoint_quad_kernel(
     return -1
 
 
+@njit(cache=True)
+def onepoint_quad_kernel(
+    nodes,
+    nodes_n,
+    elements,
+    params,
+    be_n,
+    ebar_n,
+    hourglass_n,
+    work_n,
+    dt,
+    alpha,
+    f_global,
+    sigma,
+    be,
+    ebar,
+    hourglass,
+    work,
+):
+    """:func:`onepoint_quad_range` over all elements, on one thread (same arguments, codes)."""
+    return onepoint_quad_range(
+        0,
+        elements.shape[0],
+        nodes,
+        nodes_n,
+        elements,
+        params,
+        be_n,
+        ebar_n,
+        hourglass_n,
+        work_n,
+        dt,
+        alpha,
+        f_global,
+        sigma,
+        be,
+        ebar,
+        hourglass,
+        work,
+    )
+
+
+@njit(cache=True, parallel=True)
+def onepoint_quad_chunks(
+    chunks,
+    nodes,
+    nodes_n,
+    elements,
+    params,
+    be_n,
+    ebar_n,
+    hourglass_n,
+    work_n,
+    dt,
+    alpha,
+    f_global,
+    sigma,
+    be,
+    ebar,
+    hourglass,
+    work,
+):
+    """:func:`onepoint_quad_range` over the element chunks chunks[c]..chunks[c + 1] - 1 in
+    parallel (numba threads). The chunks must share no node (whole bodies each: see
+    :func:`mpfem.element.shape.element_chunks`): each node's force is then summed by one
+    thread in element order, the same numbers for any thread count. The code returned is that
+    of the first failing element in element order."""
+    codes = np.full(chunks.size - 1, -1, dtype=np.int64)
+    for c in prange(chunks.size - 1):
+        codes[c] = onepoint_quad_range(
+            chunks[c],
+            chunks[c + 1],
+            nodes,
+            nodes_n,
+            elements,
+            params,
+            be_n,
+            ebar_n,
+            hourglass_n,
+            work_n,
+            dt,
+            alpha,
+            f_global,
+            sigma,
+            be,
+            ebar,
+            hourglass,
+            work,
+        )
+    for c in range(codes.size):
+        if codes[c] >= 0:
+            return codes[c]
+    return -1
+
+
 def onepoint_quad_forces(
     nodes: np.ndarray,
     nodes_n: np.ndarray,
@@ -164,6 +262,7 @@ def onepoint_quad_forces(
     state_n: OnePointState,
     dt: float,
     hourglass_coefficient: float = 0.05,
+    chunks: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray, OnePointState]:
     """Global internal force of one-point quads (stress update included) and the new state.
 
@@ -176,6 +275,9 @@ def onepoint_quad_forces(
     state_n : :class:`OnePointState` at t_n.
     dt : time increment, s, > 0.
     hourglass_coefficient : alpha >= 0, dimensionless hourglass stiffness (see module doc).
+    chunks : element boundaries (k + 1,) of chunks that share no node, run in parallel
+        (:func:`mpfem.element.shape.element_chunks` with the bodies' first elements); None: one
+        chunk, one thread.
 
     Returns
     -------
@@ -206,7 +308,11 @@ def onepoint_quad_forces(
     f_int = np.zeros(nodes.shape)
     sigma = np.empty((m, 4))
     new = OnePointState(np.empty((m, 4)), np.empty(m), np.empty((m, 2)), np.empty(m))
-    code = onepoint_quad_kernel(
+    chunks = np.array([0, m] if chunks is None else chunks, dtype=np.int64)
+    if chunks[0] != 0 or chunks[-1] != m or np.any(np.diff(chunks) < 0):
+        raise ValueError(f"chunks must ascend from 0 to the {m} elements, got {chunks}")
+    code = onepoint_quad_chunks(
+        chunks,
         nodes,
         nodes_n,
         elements,

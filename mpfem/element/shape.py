@@ -122,6 +122,29 @@ def check_mesh_arrays(
     return nodes, elements
 
 
+# elements per chunk of the parallel element loops at least (a chunk's fixed cost, the
+# kernel's scratch arrays, is then below a percent of its work)
+CHUNK_ELEMENTS = 64
+# chunks of a parallel element loop at most: a few per thread of a workstation, fixed so that
+# the chunks (and what depends on them) do not change with the thread count
+MAX_CHUNKS = 64
+
+
+def element_chunks(n_elements: int, bounds: np.ndarray | None = None) -> np.ndarray:
+    """Boundaries (k + 1,) int64 of the chunks of a parallel loop over ``n_elements``
+    elements: about equal runs of at least CHUNK_ELEMENTS, at most MAX_CHUNKS of them,
+    independent of the thread count. ``bounds`` (ascending, from 0 to n_elements) restricts
+    the boundaries to those values, e.g. the bodies' first elements, so that no chunk splits a
+    body (elements of two chunks then share no node)."""
+    count = max(1, min(MAX_CHUNKS, n_elements // CHUNK_ELEMENTS))
+    ideal = np.linspace(0.0, n_elements, count + 1)
+    if bounds is None:
+        return np.unique(np.round(ideal).astype(np.int64))
+    bounds = np.asarray(bounds, dtype=np.int64)
+    picked = bounds[np.searchsorted(bounds, ideal, side="left").clip(0, bounds.size - 1)]
+    return np.unique(np.concatenate([[0], picked, [n_elements]]).astype(np.int64))
+
+
 def check_shape(name: str, array: np.ndarray, shape: tuple[int, ...]) -> np.ndarray:
     """Return array as contiguous float64 after checking its shape; raise ValueError otherwise."""
     array = np.ascontiguousarray(array, dtype=np.float64)
