@@ -52,7 +52,7 @@ edges here.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 from mpfem.contact.coo import COMPLEX_STEP, emit_tangent
 from mpfem.contact.friction import stored_tangential_energy, tangential_traction
@@ -262,6 +262,127 @@ def gauss_segment_kernel(
 
 
 @njit(cache=True)
+def _narrow_phase_pass(
+    slave_body,
+    master_body,
+    nodes,
+    segments,
+    segment_previous,
+    segment_next,
+    body_segment_start,
+    phantom,
+    body_modulus,
+    boxes,
+    sizes,
+    multiplier,
+    normal,
+    depth_limit,
+    points,
+    master,
+    gap,
+    x,
+    w,
+    dw,
+    ddw,
+    candidates,
+):
+    """One pass of :func:`gauss_narrow_phase_kernel`: the Gauss points of ``slave_body``'s
+    segments against ``master_body``'s segments (x, w, dw, ddw, candidates: scratch)."""
+    n_points = points.size
+    x_lo = boxes[master_body, 0]
+    y_lo = boxes[master_body, 1]
+    x_hi = boxes[master_body, 2]
+    y_hi = boxes[master_body, 3]
+    for i in range(body_segment_start[slave_body], body_segment_start[slave_body + 1]):
+        a0 = segments[i, 0]
+        b0 = segments[i, 1]
+        # the segment's points lie within a tenth of its length of its chord
+        if (
+            max(nodes[a0, 0], nodes[b0, 0]) < x_lo
+            or min(nodes[a0, 0], nodes[b0, 0]) > x_hi
+            or max(nodes[a0, 1], nodes[b0, 1]) < y_lo
+            or min(nodes[a0, 1], nodes[b0, 1]) > y_hi
+        ):
+            continue
+        stiffness = penalty_stiffness(
+            normal, body_modulus[slave_body], body_modulus[master_body], sizes[i]
+        )
+        # the master segments near this slave segment, found once for its points: a
+        # point within reach of segment m (along its chord from -0.5 to 1.5 lengths,
+        # off it by at most depth_limit + 0.5 lengths) lies within 1.6 + depth_limit
+        # of m's lengths of m's midpoint, and the slave curve within half its own
+        # length (plus its bulge) of its chord's midpoint
+        sx = 0.5 * (nodes[a0, 0] + nodes[b0, 0])
+        sy = 0.5 * (nodes[a0, 1] + nodes[b0, 1])
+        own = 0.6 * sizes[i]
+        count = 0
+        for m in range(body_segment_start[master_body], body_segment_start[master_body + 1]):
+            a = segments[m, 0]
+            b = segments[m, 1]
+            dx = nodes[b, 0] - nodes[a, 0]
+            dy = nodes[b, 1] - nodes[a, 1]
+            reach = own + (1.6 + depth_limit) * np.sqrt(dx * dx + dy * dy)
+            mx = sx - 0.5 * (nodes[a, 0] + nodes[b, 0])
+            my = sy - 0.5 * (nodes[a, 1] + nodes[b, 1])
+            if mx * mx + my * my <= reach * reach:
+                candidates[count] = m
+                count += 1
+        if count == 0:
+            continue
+        for g in range(n_points):
+            xs, ys, _, _ = segment_curve_point_into(
+                nodes, segments, segment_previous, segment_next, phantom, i, points[g],
+                w, dw, ddw,
+            )  # fmt: skip
+            if xs < x_lo or xs > x_hi or ys < y_lo or ys > y_hi:
+                continue
+            for c in range(count):
+                m = candidates[c]
+                a = segments[m, 0]
+                b = segments[m, 1]
+                dx = nodes[b, 0] - nodes[a, 0]
+                dy = nodes[b, 1] - nodes[a, 1]
+                length2 = dx * dx + dy * dy
+                cx = xs - nodes[a, 0]
+                cy = ys - nodes[a, 1]
+                # a curve segment stays within BULGE of its length off its chord
+                # (its boundary turns by less than CORNER_ANGLE at each node), so a
+                # point projecting outside the chord widened by that, or standing off
+                # it by more (beyond the reach of the multiplier), is not in contact
+                along = (cx * dx + cy * dy) / length2
+                if along < -BULGE or along > 1.0 + BULGE:
+                    continue
+                length = np.sqrt(length2)
+                off = (cx * dy - cy * dx) / length
+                if off > BULGE * length + max(multiplier[i, g], 0.0) / stiffness:
+                    continue
+                if off < -(depth_limit + BULGE) * length:
+                    continue
+                x[0, 0] = xs
+                x[0, 1] = ys
+                x[1, 0] = nodes[segments[segment_previous[m], 0], 0]
+                x[1, 1] = nodes[segments[segment_previous[m], 0], 1]
+                x[2, 0] = nodes[a, 0]
+                x[2, 1] = nodes[a, 1]
+                x[3, 0] = nodes[b, 0]
+                x[3, 1] = nodes[b, 1]
+                x[4, 0] = nodes[segments[segment_next[m], 1], 0]
+                x[4, 1] = nodes[segments[segment_next[m], 1], 1]
+                xi, gp, _, _ = project_on_spline_into(
+                    x, phantom[m, 0], phantom[m, 1], w, dw, ddw, np.nan
+                )
+                # NaN (no projection) fails every comparison and is rejected
+                if not (0.0 <= xi <= 1.0) or not (gp >= -depth_limit * np.sqrt(length2)):
+                    continue
+                if gp >= gap[i, g]:
+                    continue
+                if multiplier[i, g] - stiffness * gp <= 0.0:
+                    continue
+                master[i, g] = m
+                gap[i, g] = gp
+
+
+@njit(cache=True, parallel=True)
 def gauss_narrow_phase_kernel(
     nodes,
     segments,
@@ -286,113 +407,43 @@ def gauss_narrow_phase_kernel(
     master (n_segments, POINTS) must hold -1 and gap +inf on entry; they are overwritten for
     every point that finds an active projection (0 <= xi <= 1, shallower than depth_limit
     master lengths, p > 0).
+
+    The slave bodies run in parallel (numba threads): a pass writes its slave body's points
+    alone, and each slave body takes its passes in the order of ``pairs``, so a point sees its
+    candidates in the same order on any thread count (ties kept by the first, as on one).
     """
-    n_points = points.size
-    x = np.empty((5, 2))
-    w = np.empty((4, 2))
-    dw = np.empty((4, 2))
-    ddw = np.empty((4, 2))
+    n_bodies = body_segment_start.size - 1
     longest = 0
-    for body in range(body_segment_start.size - 1):
+    for body in range(n_bodies):
         longest = max(longest, body_segment_start[body + 1] - body_segment_start[body])
-    candidates = np.empty(longest, dtype=np.int64)
+    # the passes of each slave body (CSR: first[b]..first[b + 1]), in pair order
+    first = np.zeros(n_bodies + 1, dtype=np.int64)
+    for k in range(pairs.shape[0]):
+        first[pairs[k, 0] + 1] += 1
+        first[pairs[k, 1] + 1] += 1
+    for body in range(n_bodies):
+        first[body + 1] += first[body]
+    fill = first[:-1].copy()
+    other = np.empty(2 * pairs.shape[0], dtype=np.int64)
     for k in range(pairs.shape[0]):
         for order in range(2):
             slave_body = pairs[k, order]
-            master_body = pairs[k, 1 - order]
-            x_lo = boxes[master_body, 0]
-            y_lo = boxes[master_body, 1]
-            x_hi = boxes[master_body, 2]
-            y_hi = boxes[master_body, 3]
-            for i in range(body_segment_start[slave_body], body_segment_start[slave_body + 1]):
-                a0 = segments[i, 0]
-                b0 = segments[i, 1]
-                # the segment's points lie within a tenth of its length of its chord
-                if (
-                    max(nodes[a0, 0], nodes[b0, 0]) < x_lo
-                    or min(nodes[a0, 0], nodes[b0, 0]) > x_hi
-                    or max(nodes[a0, 1], nodes[b0, 1]) < y_lo
-                    or min(nodes[a0, 1], nodes[b0, 1]) > y_hi
-                ):
-                    continue
-                stiffness = penalty_stiffness(
-                    normal, body_modulus[slave_body], body_modulus[master_body], sizes[i]
-                )
-                # the master segments near this slave segment, found once for its points: a
-                # point within reach of segment m (along its chord from -0.5 to 1.5 lengths,
-                # off it by at most depth_limit + 0.5 lengths) lies within 1.6 + depth_limit
-                # of m's lengths of m's midpoint, and the slave curve within half its own
-                # length (plus its bulge) of its chord's midpoint
-                sx = 0.5 * (nodes[a0, 0] + nodes[b0, 0])
-                sy = 0.5 * (nodes[a0, 1] + nodes[b0, 1])
-                own = 0.6 * sizes[i]
-                count = 0
-                for m in range(
-                    body_segment_start[master_body], body_segment_start[master_body + 1]
-                ):
-                    a = segments[m, 0]
-                    b = segments[m, 1]
-                    dx = nodes[b, 0] - nodes[a, 0]
-                    dy = nodes[b, 1] - nodes[a, 1]
-                    reach = own + (1.6 + depth_limit) * np.sqrt(dx * dx + dy * dy)
-                    mx = sx - 0.5 * (nodes[a, 0] + nodes[b, 0])
-                    my = sy - 0.5 * (nodes[a, 1] + nodes[b, 1])
-                    if mx * mx + my * my <= reach * reach:
-                        candidates[count] = m
-                        count += 1
-                if count == 0:
-                    continue
-                for g in range(n_points):
-                    xs, ys, _, _ = segment_curve_point_into(
-                        nodes, segments, segment_previous, segment_next, phantom, i, points[g],
-                        w, dw, ddw,
-                    )  # fmt: skip
-                    if xs < x_lo or xs > x_hi or ys < y_lo or ys > y_hi:
-                        continue
-                    for c in range(count):
-                        m = candidates[c]
-                        a = segments[m, 0]
-                        b = segments[m, 1]
-                        dx = nodes[b, 0] - nodes[a, 0]
-                        dy = nodes[b, 1] - nodes[a, 1]
-                        length2 = dx * dx + dy * dy
-                        cx = xs - nodes[a, 0]
-                        cy = ys - nodes[a, 1]
-                        # a curve segment stays within BULGE of its length off its chord
-                        # (its boundary turns by less than CORNER_ANGLE at each node), so a
-                        # point projecting outside the chord widened by that, or standing off
-                        # it by more (beyond the reach of the multiplier), is not in contact
-                        along = (cx * dx + cy * dy) / length2
-                        if along < -BULGE or along > 1.0 + BULGE:
-                            continue
-                        length = np.sqrt(length2)
-                        off = (cx * dy - cy * dx) / length
-                        if off > BULGE * length + max(multiplier[i, g], 0.0) / stiffness:
-                            continue
-                        if off < -(depth_limit + BULGE) * length:
-                            continue
-                        x[0, 0] = xs
-                        x[0, 1] = ys
-                        x[1, 0] = nodes[segments[segment_previous[m], 0], 0]
-                        x[1, 1] = nodes[segments[segment_previous[m], 0], 1]
-                        x[2, 0] = nodes[a, 0]
-                        x[2, 1] = nodes[a, 1]
-                        x[3, 0] = nodes[b, 0]
-                        x[3, 1] = nodes[b, 1]
-                        x[4, 0] = nodes[segments[segment_next[m], 1], 0]
-                        x[4, 1] = nodes[segments[segment_next[m], 1], 1]
-                        xi, gp, _, _ = project_on_spline_into(
-                            x, phantom[m, 0], phantom[m, 1], w, dw, ddw, np.nan
-                        )
-                        # NaN (no projection) fails every comparison and is rejected
-                        if not (0.0 <= xi <= 1.0) or not (gp >= -depth_limit * np.sqrt(length2)):
-                            continue
-                        if gp >= gap[i, g]:
-                            continue
-                        if multiplier[i, g] - stiffness * gp <= 0.0:
-                            continue
-                        master[i, g] = m
-                        gap[i, g] = gp
+            other[fill[slave_body]] = pairs[k, 1 - order]
+            fill[slave_body] += 1
+    for slave_body in prange(n_bodies):
+        if first[slave_body] == first[slave_body + 1]:
+            continue
+        x = np.empty((5, 2))
+        w = np.empty((4, 2))
+        dw = np.empty((4, 2))
+        ddw = np.empty((4, 2))
+        candidates = np.empty(longest, dtype=np.int64)
+        for j in range(first[slave_body], first[slave_body + 1]):
+            _narrow_phase_pass(
+                slave_body, other[j], nodes, segments, segment_previous, segment_next,
+                body_segment_start, phantom, body_modulus, boxes, sizes, multiplier, normal,
+                depth_limit, points, master, gap, x, w, dw, ddw, candidates,
+            )  # fmt: skip
 
 
 @njit(cache=True)
