@@ -5,11 +5,13 @@ Property, for arbitrary text, for valid documents with one value mutated (wrong 
 infinities, negative, huge, nested, missing or extra keys) and for every truncation of a valid
 file: the reader returns a valid object or raises its documented ValueError subclass
 (SceneError, PackingError, SweepError, HistoryError or FitError), never any other exception.
-Derandomized, so every run tries the same inputs.
+Each test also counts the outcomes and asserts that some inputs were refused, so a reader that
+read everything (garbage included) fails it. Derandomized, so every run tries the same inputs.
 """
 
 from __future__ import annotations
 
+import collections
 import copy
 import datetime
 import json
@@ -86,42 +88,52 @@ def folder(tmp_path_factory) -> Path:
 # ---- the readers and their property ----------------------------------------------------------
 
 
-def read_scene(text: str, folder: Path) -> None:
-    """The scene reader: a Scene or a SceneError."""
+def read_scene(text: str, folder: Path) -> str:
+    """The scene reader: a Scene ("read") or a SceneError ("refused")."""
     try:
         scene = parse_scene(text, folder)
     except SceneError:
-        return
+        return REFUSED
     assert isinstance(scene, Scene)
+    return READ
 
 
-def read_packing(text: str, folder: Path) -> None:
-    """The packing reader, from text and from a file: a valid Packing or a PackingError."""
+def read_packing(text: str, folder: Path) -> str:
+    """The packing reader, from text and from a file: a valid Packing or a PackingError, the
+    same outcome from both ("read" or "refused")."""
     path = folder / "fuzz.json"
     path.write_text(text, encoding="utf-8", errors="surrogatepass")
+    outcomes = set()
     for read in (lambda: packings.io.loads(text), lambda: packings.load(path)):
         try:
             packing = read()
         except packings.PackingError:
+            outcomes.add(REFUSED)
             continue
         assert isinstance(packing, packings.Packing)
         packing.validate()
+        outcomes.add(READ)
+    assert len(outcomes) == 1, outcomes
+    return outcomes.pop()
 
 
-def read_sweep(text: str, folder: Path) -> None:
-    """The sweep reader and its expansion into runs: a SweepSpec and its runs, or SweepError."""
+def read_sweep(text: str, folder: Path) -> str:
+    """The sweep reader and its expansion into runs: a SweepSpec and its runs ("read"), or
+    SweepError ("refused")."""
     try:
         spec = parse_sweep(text, folder)
         assert isinstance(spec, SweepSpec)
         runs = plan_runs(spec)
     except SweepError:
-        return
+        return REFUSED
     assert all(len(run.id) == 12 for run in runs)
+    return READ
 
 
-def read_history_file(text: str, folder: Path) -> None:
+def read_history_file(text: str, folder: Path) -> str:
     """history.csv through read_history (rows or HistoryError) and the fit's loader (a FitResult,
-    or HistoryError for the file, FitError for its data)."""
+    or HistoryError for the file, FitError for its data); "read" if the fit was made, else
+    "refused"."""
     path = folder / "history.csv"
     path.write_bytes(text.encode("utf-8", errors="surrogatepass"))
     try:
@@ -132,9 +144,11 @@ def read_history_file(text: str, folder: Path) -> None:
     try:
         assert isinstance(fit_history(path, HECKEL), FitResult)
     except (HistoryError, FitError):
-        pass
+        return REFUSED
+    return READ
 
 
+READ, REFUSED = "read", "refused"
 READERS = {
     "scene": (read_scene, SCENE_TEXT),
     "packing": (read_packing, PACKING_TEXT),
@@ -166,20 +180,25 @@ def test_arbitrary_text(kind, folder):
     read, valid = READERS[kind]
     alphabet = st.sampled_from([*sorted(set(valid)), "\x00", "\ufeff", "\\", '"'])
 
+    outcomes = collections.Counter()
+
     @FUZZ
     @given(st.one_of(st.text(max_size=200), st.text(alphabet, max_size=300)))
     def check(text):
-        read(text, folder)
+        outcomes[read(text, folder)] += 1
 
     check()
+    # the property holds on every input (no other exception); most are refused, by name
+    assert outcomes[REFUSED] > 0
 
 
 @pytest.mark.parametrize("kind", sorted(READERS))
 def test_every_truncation(kind, folder):
     """A valid file cut at every length (a crash while writing, a copy cut short)."""
     read, valid = READERS[kind]
-    for end in range(len(valid)):
-        read(valid[:end], folder)
+    outcomes = collections.Counter(read(valid[:end], folder) for end in range(len(valid)))
+    # the empty file and a cut inside the first table or line are refused
+    assert read("", folder) == REFUSED and outcomes[REFUSED] > 0
 
 
 # ---- valid documents with one value mutated ----------------------------------------------------
@@ -251,14 +270,18 @@ def test_mutated_toml_documents(kind, folder):
     huge number, a nested list or table, a date; one key deleted; or one unknown key added."""
     read, valid = READERS[kind]
 
+    outcomes = collections.Counter()
+
     @settings(FUZZ, report_multiple_bugs=False)
     @given(_mutations(tomllib.loads(valid)))
     def check(document):
         text = _toml_text(document)
         if text is not None:
-            read(text, folder)
+            outcomes[read(text, folder)] += 1
 
     check()
+    # a wrong type, NaN, a negative count or an unknown key is refused, not read
+    assert outcomes[REFUSED] > 0
 
 
 def test_mutated_packing_documents(folder):
@@ -277,9 +300,11 @@ def test_mutated_packing_documents(folder):
         )
     )
     def check(document):
-        read_packing(json.dumps(document), folder)
+        outcomes[read_packing(json.dumps(document), folder)] += 1
 
+    outcomes = collections.Counter()
     check()
+    assert outcomes[REFUSED] > 0
 
 
 def test_mutated_history_files(folder):
@@ -312,6 +337,9 @@ def test_mutated_history_files(folder):
             out.insert(line, out[line])
         if how != "duplicate":
             out[line] = ",".join(parts) + "\n"
-        read_history_file("".join(out), folder)
+        outcomes[read_history_file("".join(out), folder)] += 1
 
+    outcomes = collections.Counter()
     check()
+    # a duplicated line or an extra cell may still read; damaged numbers are refused
+    assert outcomes[REFUSED] > 0 and outcomes[READ] > 0
