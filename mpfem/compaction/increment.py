@@ -106,6 +106,26 @@ def direct_solve(matrix: sp.csc_matrix, rhs: np.ndarray) -> np.ndarray:
             raise SingularTangentError(str(error)) from None
 
 
+# SuperLU's settings for a tangent that inertia makes regular (M / dt^2 > 0 on every dof):
+# the minimum-degree ordering of K + K^T fills the factors of a 2D compact about 1.7 times less
+# than COLAMD's, and the threshold 0.1 keeps the diagonal pivots the FE tangent prefers. On the
+# 65-disc random Cu packing at fineness 12 (15730 dofs) one solve took 0.028 s against 0.075 s
+# (best of 7, residual 8e-13 against 1e-12). The quasi-static path keeps scipy's defaults:
+# there an exactly zero COLAMD pivot is what finds a free rigid-body motion (direct_solve),
+# and this ordering's pivots miss the exact zero (a loose disc ran on with an arbitrary motion)
+REGULAR_ORDERING = {"permc_spec": "MMD_AT_PLUS_A", "diag_pivot_thresh": 0.1}
+
+
+def regular_direct_solve(matrix: sp.csc_matrix, rhs: np.ndarray) -> np.ndarray:
+    """SuperLU solve of K x = b for a tangent with inertia (REGULAR_ORDERING): no rigid-body
+    motion is free, so none is tested for; a factorisation that fails gives NaN, which the
+    Newton solver reports as a singular tangent of the attempt."""
+    try:
+        return spla.splu(matrix, **REGULAR_ORDERING).solve(rhs)
+    except RuntimeError:  # "Factor is exactly singular"
+        return np.full_like(rhs, np.nan)
+
+
 def krylov_solver(tolerance: float):
     """A pyamg smoothed-aggregation preconditioned GMRES solve (K CSC, b) -> x."""
     import pyamg
@@ -148,7 +168,10 @@ def solve_increment(
     """
     elements = model.mesh.elements
     krylov = options.linear_solver == "krylov"
-    linear = krylov_solver(options.krylov_tolerance) if krylov else direct_solve
+    if krylov:
+        linear = krylov_solver(options.krylov_tolerance)
+    else:
+        linear = direct_solve if inertia is None else regular_direct_solve
     n, dim = model.mesh.nodes.shape
     normal = model.settings.normal
     augmented = model.settings.augmented
