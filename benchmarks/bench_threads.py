@@ -10,7 +10,15 @@ threads, and whether the two histories are equal number for number (they must be
 of the parallel loops do not depend on the thread count, tests/test_threads.py). Which loops
 run in parallel: the element loops (F-bar Q4 / Q9 of the implicit solver, one-point Q4 of the
 explicit one, in chunks of whole bodies); the contact kernels, the sparse assembly and
-SuperLU stay on one thread.
+SuperLU stay on one thread (and the BLAS under SuperLU is held to one thread during a run,
+mpfem.compaction.run._drive).
+
+Measured 2026-12-25 on this 2-core machine, alone (``python -u benchmarks/bench_threads.py 12
+3000 12``): explicit 3000 steps 11.04 s on 1 thread, 7.51 s on 2 (1.47x); implicit 12
+increments 15.27 s and 13.71 s (1.11x: the SuperLU factorisations, half of an implicit
+increment, run on one thread); the histories equal on both counts. Before the BLAS was held to
+one thread: explicit 12.10 / 8.45 s, implicit 18.22 / 19.36 s (its threads and numba's competed
+for the two cores).
 """
 
 from __future__ import annotations

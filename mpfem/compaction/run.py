@@ -16,6 +16,7 @@ from collections.abc import Callable
 from dataclasses import asdict
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 import packings
 from mpfem.compaction.bookkeeping import CompactionError, RunLog
@@ -110,7 +111,7 @@ def run_compaction(
     else:
         state = fresh_start(stepper, log)
     try:
-        state, status = drive(stepper, program, log, state)
+        state, status = _drive(stepper, program, log, state)
     except CompactionError as error:
         summary = _summary(scene, model, state, log, "failed", stepper)
         summary["error"] = str(error)
@@ -167,8 +168,19 @@ def run_model(
     )
     stepper = make_stepper(model, options)
     state = fresh_start(stepper, log)
-    state, status = drive(stepper, program, log, state)
+    state, status = _drive(stepper, program, log, state)
     return state, status, log
+
+
+def _drive(stepper, program: LoadingProgram, log: RunLog, state: SolverState):
+    """:func:`mpfem.compaction.driver.drive` with the BLAS on one thread. SciPy's SuperLU calls
+    small BLAS kernels, whose threads (OpenBLAS: one per core) only compete with numba's
+    parallel loops for the cores: on the 65-disc random Cu packing at fineness 12
+    (benchmarks/bench_threads.py, 2 cores) 12 implicit increments took 18.22 s on one numba
+    thread and 19.36 s on two with the BLAS threaded, 15.61 s and 14.28 s with one BLAS thread;
+    3000 explicit steps 12.10 / 8.45 s against 10.33 / 6.70 s."""
+    with threadpool_limits(limits=1, user_api="blas"):
+        return drive(stepper, program, log, state)
 
 
 def _number(value: float) -> float | None:
