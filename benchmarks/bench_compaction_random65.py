@@ -29,6 +29,14 @@ Measured (2 runs sharing the 2 cores; P in MPa at rho 0.80 / 0.85 / 0.90 / 0.95,
   Seeds 2 and 3 (same scene, automatic scaling) gave 100.27/182.94/273.34/415.63 and
   138.54/212.32/300.51/448.32: the seeds' spread at 0.85 / 0.90 / 0.95 (29.4 / 27.2 / 32.7
   MPa) is larger than the explicit-implicit gap of seed 1 (12.7 / 17.9 / 16.8 MPa).
+- Backward Euler with the smooth contact is the default since 2026-12-25, so ``'' ''`` runs it:
+  fineness 12, to 0.97 and released, seed 1, mu 0.2: 469.5 s alone (the parallel element loops
+  and SuperLU's ordering of regular tangents; the BLAS still threaded), the same 298 / 2837 /
+  39 and pressures. mu 0 (``12 implicit 1 '' '' 0.97 1 0``): 449 increments, 3892 iterations,
+  79 cutbacks, 1679.6 s beside other runs, P 60.58 / 136.91 / 230.90 / 386.08, numerical
+  dissipation 1.33% of the internal energy (warned); explicit at 2000 mm/s (``12 explicit 2000
+  '' 'surface = "smooth"' 0.97 1 0``): 1868.3 s, P 10.64 / 141.08 / 216.95 / 380.90, kinetic /
+  internal energy up to 19 (warned: the frictionless discs flow at 2000 mm/s).
 """
 
 from __future__ import annotations

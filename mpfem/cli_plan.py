@@ -151,7 +151,7 @@ def dynamics_note(scene) -> str | None:
         "from quasi-static runs of lattices; where particles rearrange, backward Euler cuts "
         "its increments back to follow them: the 65-disc random Cu packing (seed 1, fineness "
         "12, 7020 Quad4, smooth contact, to rho 0.97 and released) plans 15 increments and "
-        "about 10 s (up to 185 s) and took 298 increments, 2837 Newton iterations and 491.9 s "
+        "about 10 s (up to 185 s) and took 298 increments, 2837 Newton iterations and 469.5 s "
         "(benchmarks/bench_compaction_random65.py)"
     )
     return textwrap.fill(text, width=100, subsequent_indent="  ")
