@@ -53,6 +53,7 @@ from mpfem.element.shape import (
     check_mesh_arrays,
     check_shape,
     element_chunks,
+    first_failure,
     gather_element,
     spatial_gradients,
 )
@@ -390,10 +391,7 @@ def fbar_quad_chunks(
             be,
             ebar,
         )
-    for c in range(codes.size):
-        if codes[c] >= 0:
-            return codes[c]
-    return -1
+    return first_failure(codes)
 
 
 def fbar_quad_forces(

@@ -30,6 +30,7 @@ from mpfem.element.shape import (
     ElementInversionError,
     check_mesh_arrays,
     check_shape,
+    first_failure,
     gather_element,
     mean_gradients,
 )
@@ -248,10 +249,7 @@ def onepoint_quad_chunks(
             hourglass,
             work,
         )
-    for c in range(codes.size):
-        if codes[c] >= 0:
-            return codes[c]
-    return -1
+    return first_failure(codes)
 
 
 def onepoint_quad_forces(

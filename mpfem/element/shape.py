@@ -122,6 +122,16 @@ def check_mesh_arrays(
     return nodes, elements
 
 
+@njit(cache=True)
+def first_failure(codes: np.ndarray) -> int:
+    """The first code >= 0 of the chunks' codes (in chunk, hence element, order), else -1:
+    what a one-thread loop over all elements returns."""
+    for c in range(codes.size):
+        if codes[c] >= 0:
+            return codes[c]
+    return -1
+
+
 # elements per chunk of the parallel element loops at least (a chunk's fixed cost, the
 # kernel's scratch arrays, is then below a percent of its work)
 CHUNK_ELEMENTS = 64
