@@ -126,19 +126,79 @@ def regular_direct_solve(matrix: sp.csc_matrix, rhs: np.ndarray) -> np.ndarray:
         return np.full_like(rhs, np.nan)
 
 
-def krylov_solver(tolerance: float):
-    """A pyamg smoothed-aggregation preconditioned GMRES solve (K CSC, b) -> x."""
+def rigid_body_modes(nodes: np.ndarray) -> np.ndarray:
+    """The rigid-body motions of a point set as columns (d n, 3) in 2D, (d n, 6) in 3D: the
+    translations and the rotations about the centroid (infinitesimal, mm per radian), dof
+    order x0, y0, (z0,) x1, ...: the near-nullspace that smoothed aggregation interpolates
+    exactly on each aggregate (Vanek, Mandel & Brezina 1996)."""
+    n, dim = nodes.shape
+    centred = nodes - nodes.mean(axis=0)
+    modes = np.zeros((n, dim, 3 if dim == 2 else 6))
+    for axis in range(dim):
+        modes[:, axis, axis] = 1.0
+    if dim == 2:
+        modes[:, 0, 2], modes[:, 1, 2] = -centred[:, 1], centred[:, 0]
+    else:
+        for k, (a, b) in enumerate(((0, 1), (1, 2), (2, 0))):
+            modes[:, a, 3 + k], modes[:, b, 3 + k] = -centred[:, b], centred[:, a]
+    return modes.reshape(n * dim, -1)
+
+
+# pyamg smoothed aggregation for a compaction tangent: strength threshold 0.08 (measured on the
+# backward-Euler tangents of benchmarks/bench_linear_solvers.py: 36 against 44 GMRES iterations
+# at theta 0 on a 256-disc compact, and a third of the set-up time)
+KRYLOV_STRENGTH = ("symmetric", {"theta": 0.08})
+# Bodies above this many dofs are solved by AMG-GMRES under linear_solver = "auto". Charted by
+# benchmarks/bench_linear_solvers.py (2026-12-25, alone on this 2-core machine, first
+# backward-Euler tangent, krylov_tolerance 1e-10): one disc of 115,248 Q4 elements (231,282
+# dofs) took 2.47 s direct and 2.57 s AMG-GMRES (58,241: 1.15 and 1.30 s), direct ~ dofs^1.12,
+# Krylov ~ dofs^1.01 there, so they cross just above the charted size; a 1024-disc compact of
+# the same element count (247,808 dofs, bodies of 242) took 0.65 s direct and 2.13 s Krylov.
+# 2D only: a 3D body fills its factors far more, and its crossing is not charted yet
+KRYLOV_BODY_DOFS = 250_000
+
+
+def krylov_solver(tolerance: float, near_nullspace: np.ndarray | None = None):
+    """A pyamg smoothed-aggregation preconditioned GMRES solve (K CSC, b) -> x.
+
+    ``near_nullspace`` (free dofs, k): the rigid-body modes of the free dofs
+    (:func:`rigid_body_modes`), which cut the iterations about threefold against the
+    translations alone; None: pyamg's default (constant per dof). GMRES (restart 50, at most
+    1000 iterations) to the relative residual ``tolerance``; NaN where it does not get there,
+    which the Newton solver reports as a failed attempt.
+    """
     import pyamg
 
     def solve(matrix: sp.csc_matrix, rhs: np.ndarray) -> np.ndarray:
         csr = matrix.tocsr()
-        preconditioner = pyamg.smoothed_aggregation_solver(csr).aspreconditioner()
-        x, info = spla.gmres(csr, rhs, M=preconditioner, rtol=tolerance, restart=50, maxiter=20)
+        hierarchy = pyamg.smoothed_aggregation_solver(
+            csr, B=near_nullspace, strength=KRYLOV_STRENGTH
+        )
+        x, info = spla.gmres(
+            csr, rhs, M=hierarchy.aspreconditioner(), rtol=tolerance, restart=50, maxiter=20
+        )
         if info != 0:
             return np.full_like(rhs, np.nan)
         return x
 
     return solve
+
+
+def linear_solver_for(model: CompactionModel, options: ImplicitOptions) -> str:
+    """The linear solver of an implicit run: ``options.linear_solver``, or for "auto" the
+    direct solver unless one body holds more than :data:`KRYLOV_BODY_DOFS` dofs ("krylov").
+
+    A multi-particle tangent couples the bodies only through their contacts, so its sparse LU
+    fills in about as much as the largest body's alone (fill factor 2.9 on a 256-disc compact):
+    the direct solve grows nearly linearly with the particle count and stays ahead of AMG-GMRES
+    at every charted size; one large continuum body fills as n log n and factors as n^1.5,
+    where Krylov overtakes it (benchmarks/bench_linear_solvers.py).
+    """
+    if options.linear_solver != "auto":
+        return options.linear_solver
+    nodes = np.diff(model.mesh.body_node_start)
+    largest = int(nodes.max()) * model.mesh.nodes.shape[1] if nodes.size else 0
+    return "krylov" if largest > KRYLOV_BODY_DOFS else "direct"
 
 
 def solve_increment(
@@ -167,12 +227,12 @@ def solve_increment(
     SingularTangentError from the direct solver.
     """
     elements = model.mesh.elements
-    krylov = options.linear_solver == "krylov"
-    if krylov:
-        linear = krylov_solver(options.krylov_tolerance)
+    n, dim = model.mesh.nodes.shape
+    if linear_solver_for(model, options) == "krylov":
+        free = np.setdiff1d(np.arange(n * dim), model.symmetry_dofs)
+        linear = krylov_solver(options.krylov_tolerance, rigid_body_modes(nodes_n)[free])
     else:
         linear = direct_solve if inertia is None else regular_direct_solve
-    n, dim = model.mesh.nodes.shape
     normal = model.settings.normal
     augmented = model.settings.augmented
     predictor = [start]  # each multiplier update starts from the last solution

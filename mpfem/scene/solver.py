@@ -24,7 +24,9 @@ Implicit (``kind = "implicit"``)::
     mass_scaling = 0.0           # density factor >= 1 of the inertia (backward_euler only);
                                  # 0: automatic (mpfem.compaction.implicit, kinetic estimate
                                  # 1e-3 of the work of compaction)
-    linear_solver = "direct"     # or "krylov" (pyamg-preconditioned GMRES)
+    linear_solver = "auto"       # "direct" (SuperLU), "krylov" (pyamg smoothed-aggregation
+                                 # preconditioned GMRES) or "auto": direct unless one body
+                                 # holds more than mpfem.compaction.increment.KRYLOV_BODY_DOFS
     krylov_tolerance = 1e-10
     hold_increments = 4          # increments over the hold time
     max_steps = 0                # stop (resumable) after this many increments (0: no limit)
@@ -82,7 +84,7 @@ class ImplicitOptions:
     stabilisation: float = 1e-6
     dynamics: str = "backward_euler"
     mass_scaling: float = 0.0
-    linear_solver: str = "direct"
+    linear_solver: str = "auto"
     krylov_tolerance: float = 1e-10
     hold_increments: int = 4
     max_steps: int = 0
@@ -184,7 +186,7 @@ _SMALLEST_COUNT: dict[str, int] = {
 }
 # keys whose value is one of a few words
 _CHOICES: dict[str, tuple[str, ...]] = {
-    "linear_solver": ("direct", "krylov"),
+    "linear_solver": ("auto", "direct", "krylov"),
     "dynamics": ("none", "backward_euler"),
     "element": ("auto", "fbar", "onepoint"),
 }
