@@ -84,6 +84,14 @@ def add_random_parser(kinds: argparse._SubParsersAction) -> None:
         help=f"coefficient of restitution of every contact, 0..1 (default "
         f"{DEFAULTS.restitution:g})",
     )
+    die.add_argument(
+        "--rolling-friction",
+        type=non_negative_float,
+        default=DEFAULTS.rolling_friction,
+        help="rolling resistance of every contact (a torque of at most mu_r r N against the "
+        f"spin): looser packings as it grows (default {DEFAULTS.rolling_friction:g}, free "
+        "rolling)",
+    )
     vib = p.add_argument_group("vibration (with --vibrate)")
     vib.add_argument("--vibrate", action="store_true", help="shake the die sinusoidally")
     for option, unit in (("frequency", "Hz"), ("amplitude", "mm"), ("duration", "s")):

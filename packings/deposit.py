@@ -55,6 +55,13 @@ SETTLED_CRITERION = (
     f"{CALM_CHECKS} consecutive checks {CHECK_INTERVAL} steps apart"
 )
 _PARTICLE, _WALL, _PUNCH = 1, 2, 3
+_SPIN_FIELDS = pymunk.batch.BodyFields.BODY_ID | pymunk.batch.BodyFields.ANGULAR_VELOCITY
+_CONTACT_FIELDS = (
+    pymunk.batch.ArbiterFields.BODY_A_ID
+    | pymunk.batch.ArbiterFields.BODY_B_ID
+    | pymunk.batch.ArbiterFields.TOTAL_IMPULSE
+    | pymunk.batch.ArbiterFields.NORMAL
+)
 _FIELDS = (
     pymunk.batch.BodyFields.BODY_ID
     | pymunk.batch.BodyFields.VELOCITY
@@ -98,6 +105,7 @@ def deposit(
     wall_friction: float = 0.0,
     punch_friction: float | None = None,
     restitution: float = 0.3,
+    rolling_friction: float = 0.0,
     vibration: Vibration | None = None,
     iterations: int = 20,
     settle_damping: float = 0.01,
@@ -123,6 +131,13 @@ def deposit(
         (None: ``friction``).
     restitution : float
         Coefficient of restitution of every contact, in [0, 1].
+    rolling_friction : float
+        Coefficient of rolling resistance mu_r >= 0 (dimensionless) of every contact: a torque
+        of at most mu_r r N opposes a disc's spin (the constant directional torque model; Zhou
+        et al. 1999, Ai et al. 2011), standing in for the asperities and shape of real powder
+        particles, which roll less than smooth discs. It sets the looseness of the deposit:
+        rolling discs slide into the pockets below them, resisting ones stop in arches (see
+        :data:`ROLLING_FRICTION_DENSITY`); 0: free rolling.
     vibration : Vibration or None
         Shaking of the die (see :mod:`packings.vibrate`); None: plain deposition.
     iterations : int
@@ -163,6 +178,10 @@ def deposit(
             raise ValueError(f"{name} must be a non-negative finite number, got {value}")
     if not 0.0 <= restitution <= 1.0:
         raise ValueError(f"restitution must lie in [0, 1], got {restitution}")
+    if not (np.isfinite(rolling_friction) and rolling_friction >= 0.0):
+        raise ValueError(
+            f"rolling_friction must be a non-negative finite number, got {rolling_friction}"
+        )
     if int(iterations) != iterations or iterations < 1:
         raise ValueError(f"iterations must be an integer >= 1, got {iterations}")
     if not 0.0 < settle_damping <= 1.0:
@@ -184,6 +203,7 @@ def deposit(
     start, column = insert_column(radii, w, np.random.default_rng(seed))
     sim = _Simulation(radii, rho / rho.mean() * np.pi * radii**2, start, w, column, iterations)
     sim.set_contacts(friction, wall_friction, mu_punch, restitution)
+    sim.rolling_friction = float(rolling_friction)
 
     steps = {"fall": 0, "vibration": 0, "settle": 0}
     fall_time = float(np.sqrt(2.0 * column))
@@ -211,6 +231,7 @@ def deposit(
             "width_mm": width,
             **{k: float(v) for k, v in coefficients.items()},
             "restitution": float(restitution),
+            "rolling_friction": float(rolling_friction),
             "iterations": int(iterations),
             "settle_damping": float(settle_damping),
             "time_step_s": TIME_STEP * time_unit,
@@ -343,6 +364,8 @@ class _Simulation:
             self.bodies.append(body)
             self.circles.append(circle)
         self.space, self.radii, self.time_step = space, radii, TIME_STEP
+        self.rolling_friction = 0.0
+        self._native: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         self._buffer = pymunk.batch.Buffer()
         self._ids = np.array([b.id for b in self.bodies], dtype=np.uintp)
 
@@ -375,7 +398,55 @@ class _Simulation:
     def run(self, n_steps: int, dt: float) -> None:
         """Advance ``n_steps`` steps of size ``dt``."""
         for _ in range(n_steps):
-            self.space.step(dt)
+            self.step(dt)
+
+    def step(self, dt: float) -> None:
+        """One pymunk step, then the rolling resistance of the step's contacts."""
+        self.space.step(dt)
+        if self.rolling_friction > 0.0:
+            self._resist_rolling()
+
+    def _resist_rolling(self) -> None:
+        """Take from each disc's spin at most the angular impulse mu_r r sum(J_n) of its
+        contacts' normal impulses J_n of the last step, never reversing it: a rolling
+        resistance that dissipates only (the impulse form of a torque mu_r r N)."""
+        self._buffer.clear()
+        pymunk.batch.get_space_arbiters(self.space, _CONTACT_FIELDS, self._buffer)
+        # copies: the next read reuses the buffer's storage
+        pair = np.frombuffer(self._buffer.int_buf(), dtype=np.uintp).reshape(-1, 2).copy()
+        values = np.frombuffer(self._buffer.float_buf(), dtype=float).reshape(-1, 4).copy()
+        if not len(pair):
+            return
+        impulse = np.abs(values[:, 0] * values[:, 2] + values[:, 1] * values[:, 3])
+        self._buffer.clear()
+        pymunk.batch.get_space_bodies(self.space, _SPIN_FIELDS, self._buffer)
+        native = np.frombuffer(self._buffer.int_buf(), dtype=np.uintp)
+        spin = np.frombuffer(self._buffer.float_buf(), dtype=float).copy()
+        order = np.argsort(native)
+        normal = np.zeros(native.size)
+        for side in (0, 1):  # bodies not in native (the die's side of a contact) are skipped
+            slot = np.minimum(np.searchsorted(native, pair[:, side], sorter=order), native.size - 1)
+            known = native[order[slot]] == pair[:, side]
+            np.add.at(normal, order[slot[known]], impulse[known])
+        radius, moment = self._native_radii_moments(native)
+        brake = self.rolling_friction * radius * normal / moment
+        spin = np.sign(spin) * np.maximum(np.abs(spin) - brake, 0.0)
+        setter = pymunk.batch.Buffer()  # holds spin's storage: not the reading buffer's
+        setter.set_float_buf(spin)
+        pymunk.batch.set_space_bodies(self.space, pymunk.batch.BodyFields.ANGULAR_VELOCITY, setter)
+
+    def _native_radii_moments(self, native: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Radius and moment of inertia of the bodies in pymunk's native order (the die: 0 and
+        infinity, so that nothing brakes it)."""
+        if self._native is None or not np.array_equal(self._native[0], native):
+            index = {int(i): k for k, i in enumerate(self._ids)}
+            radius, moment = np.zeros(native.size), np.full(native.size, np.inf)
+            for slot, body_id in enumerate(native):
+                k = index.get(int(body_id))
+                if k is not None:
+                    radius[slot], moment[slot] = self.radii[k], self.bodies[k].moment
+            self._native = (native.copy(), radius, moment)
+        return self._native[1], self._native[2]
 
     def fall(self, min_time: float, max_time: float) -> int:
         """Step until ``min_time`` has passed and discs are slow, or ``max_time``; return steps."""
@@ -394,7 +465,7 @@ class _Simulation:
         velocity = np.diff(u, axis=0) / dt
         for vx, vy in velocity:
             self.die.velocity = (float(vx), float(vy))
-            self.space.step(dt)
+            self.step(dt)
         self.die.velocity = (0.0, 0.0)
         return n_steps
 

@@ -325,6 +325,9 @@ class RandomRecipe:
         Coulomb coefficients disc-disc and disc-side wall.
     restitution : float
         Coefficient of restitution of every contact, in [0, 1].
+    rolling_friction : float
+        Coefficient of rolling resistance of every contact, >= 0: the knob of the deposit's
+        looseness (:func:`packings.deposit.deposit`).
     vibrate : bool
         Shake the die sinusoidally (:class:`packings.vibrate.Vibration`) with
     frequency, amplitude, duration : float
@@ -357,6 +360,7 @@ class RandomRecipe:
     friction: float = 0.5
     wall_friction: float = 0.0
     restitution: float = 0.3
+    rolling_friction: float = 0.0
     vibrate: bool = False
     frequency: float = 60.0
     amplitude: float = 0.5
@@ -374,7 +378,7 @@ class RandomRecipe:
         for name in ("bimodal", "diameters"):
             _check(self, name, _numbers)
         _check(self, "seed", _seed)
-        for name in ("friction", "wall_friction", "restitution"):
+        for name in ("friction", "wall_friction", "restitution", "rolling_friction"):
             _check(self, name, non_negative)
         if self.restitution > 1.0:
             raise RecipeError(f"{{0}} must lie in [0, 1], got {self.restitution!r}", "restitution")
@@ -456,6 +460,7 @@ class RandomRecipe:
             friction=self.friction,
             wall_friction=self.wall_friction,
             restitution=self.restitution,
+            rolling_friction=self.rolling_friction,
             vibration=self.vibration(),
         )
         if assignment is not None:

@@ -3,6 +3,7 @@
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 import packings
@@ -237,6 +238,7 @@ def test_recipe_refuses_unknown_options_by_name():
         ("random", {"n": 4, "diameter": 1.0, "seed": 1.0}, "seed must be an integer >= 0"),
         ("random", {"n": 4, "diameter": 1.0, "friction": -0.1}, "friction must not be negative"),
         ("random", {"n": 4, "diameter": 1.0, "restitution": 1.5}, "restitution must lie in [0, 1]"),
+        ("random", {"n": 4, "diameter": 1.0, "rolling_friction": -1}, "rolling_friction must not"),
         ("random", {"n": 4, "diameter": 1.0, "vibrate": "yes"}, "vibrate must be true or false"),
         ("random", {"n": 4, "diameter": 1.0, "direction": "up"}, "direction must be one of vert"),
         ("random", {"n": 4, "diameter": 1.0, "mix": {"a": 1.0}}, "mix needs density"),
@@ -268,6 +270,21 @@ def test_recipe_values_give_the_command_bytes(tmp_path):
     text = out.read_text()
     assert packings.io.dumps(make_packing("tetragonal", n=16.0, diameter=2)) == text
     assert packings.io.dumps(packings.tetragonal(n=16, diameter=2.0)) == text
+
+
+def test_pack_random_passes_the_rolling_friction(tmp_path):
+    """--rolling-friction reaches the deposition: the packing equals the library's deposit with
+    that rolling resistance byte for byte, and its meta records it."""
+    from packings.deposit import deposit
+    from packings.sizes import monodisperse
+
+    out = tmp_path / "r.json"
+    command = ["pack", "random", "--n", "12", "--diameter", "1", "--seed", "2"]
+    assert main([*command, "--rolling-friction", "0.3", "-o", str(out)]) == 0
+    packing = packings.io.load(out)
+    assert packing.meta["settings"]["rolling_friction"] == 0.3
+    reference = deposit(monodisperse(12, 1.0), seed=2, rolling_friction=0.3)
+    np.testing.assert_array_equal(packing.centres, reference.centres)
 
 
 def test_library_never_imports_the_command_line():

@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from packings import deposit as deposition
 from packings import io
 from packings.deposit import SETTLED_SPEED, SettlingError, deposit
 from packings.deposit_geometry import TIDY_OVERLAP
@@ -94,6 +95,47 @@ def test_ti64_density_near_the_paper():
     assert abs(np.mean(rho) - 0.78) < 0.04, rho
 
 
+@pytest.mark.parametrize("rolling_friction", [0.0, 0.05, 0.2])
+def test_rolling_resistance_decelerates_a_rolling_disc_by_two_thirds_mu_r_g(rolling_friction):
+    """A disc rolling without slipping on the bottom punch under a resisting torque mu_r r N
+    (N = m g) decelerates at a = mu_r g / (1 + I / (m r^2)) = (2/3) mu_r g (energy balance of a
+    uniform disc, I = m r^2 / 2), in the deposition's units (g = 1, L = mean diameter). The
+    impulse solver resolves steady rolling exactly, so the fitted deceleration matches to
+    1e-9 g; free rolling (mu_r = 0) keeps its speed."""
+    radius = np.array([0.5])
+    sim = deposition._Simulation(radius, np.pi * radius**2, np.array([[2.0, 0.5]]), 20.0, 2.0, 20)
+    sim.set_contacts(0.5, 0.0, 0.5, 0.0)
+    sim.rolling_friction = rolling_friction
+    sim.run(200, deposition.TIME_STEP)  # at rest on the punch
+    disc = sim.bodies[0]
+    disc.velocity, disc.angular_velocity = (1.0, 0.0), -1.0 / radius[0]  # rolling at speed 1
+    speed = []
+    for _ in range(100):
+        sim.step(deposition.TIME_STEP)
+        speed.append(disc.velocity.x)
+    time = deposition.TIME_STEP * np.arange(1, 101)
+    deceleration = -np.polyfit(time[10:], speed[10:], 1)[0]
+    assert deceleration == pytest.approx(2.0 / 3.0 * rolling_friction, abs=1e-9)
+    assert disc.angular_velocity * radius[0] == pytest.approx(-disc.velocity.x, rel=1e-2)
+
+
+def test_rolling_resistance_loosens_the_deposit_over_seeds():
+    """65 discs of 2 mm (the cu-packings-2d random packing's recipe), seeds 1-8: rolling
+    resistance mu_r = 0.1 lowers the mean relative density below free rolling's by more than
+    three standard errors of the paired difference (a one-sided test far beyond 1% for 7
+    degrees of freedom): discs that cannot roll stop in arches instead of sliding into the
+    pockets below them."""
+    d = monodisperse(65, 2.0)
+    loss = np.array(
+        [
+            deposit(d, seed=s).relative_density()
+            - deposit(d, seed=s, rolling_friction=0.1).relative_density()
+            for s in range(1, 9)
+        ]
+    )
+    assert loss.mean() > 3.0 * loss.std(ddof=1) / np.sqrt(loss.size), loss
+
+
 def test_vibration_kinematics():
     """The die displacement starts and ends at rest position (ramp to 0), and its peak second
     finite difference (h = period / 2000, error O(h^2) ~ 1e-6 relative) equals the analytic
@@ -134,6 +176,8 @@ def test_unsettled_run_raises():
         ({"friction": -0.1}, "friction must be a non-negative"),
         ({"wall_friction": np.nan}, "wall_friction must be a non-negative"),
         ({"restitution": 1.5}, r"restitution must lie in \[0, 1\]"),
+        ({"rolling_friction": -0.1}, "rolling_friction must be a non-negative"),
+        ({"rolling_friction": np.inf}, "rolling_friction must be a non-negative"),
         ({"iterations": 0}, "iterations must be an integer"),
         ({"settle_damping": 0.0}, "settle_damping must lie"),
         ({"max_settle_steps": 10}, "max_settle_steps must be"),
