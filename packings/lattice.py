@@ -134,7 +134,7 @@ def hcp_mirror(
     of the lattice, so the compact is a slice of the infinite lattice, and
     :func:`packings.symmetry.column_cell` reduces it to one column of half discs d/2 wide. Every
     row holds ``columns`` disc areas: 4 rows of 5 give rho = 20 (pi/4) d^2 / (5 d (1 + 3 sqrt(3)/2)
-    d) = 0.8729, near the 0.876 cu-packings-2d reports for its 20-disc HCP packing (the
+    d) = 0.8731, near the 0.876 cu-packings-2d reports for its 20-disc HCP packing (the
     box-fitted :func:`hcp`: 0.7937).
 
     Parameters

@@ -151,6 +151,18 @@ def explicit_solver(target_time_step: float) -> SolverSpec:
     return SolverSpec(options=ExplicitOptions(element="fbar", target_time_step=target_time_step))
 
 
+def solver_and_surface(kind: str, target_time_step: float) -> tuple[SolverSpec, str]:
+    """A study size's solver and contact surface: ``kind`` "explicit", the studies' explicit
+    solver (:func:`explicit_solver`, mass scaling to ``target_time_step`` s) with
+    :data:`STUDY_SURFACE`; "default", the scene defaults for a quasi-static scene (implicit
+    backward-Euler dynamics with automatic mass scaling, the smooth contact surface)."""
+    if kind == "default":
+        return SolverSpec(), ContactSpec().surface
+    if kind == "explicit":
+        return explicit_solver(target_time_step), STUDY_SURFACE
+    raise ValueError(f"a study's solver is 'explicit' or 'default', got {kind!r}")
+
+
 def add_fineness_option(parser) -> None:
     """Add ``--fineness F`` to a compute script's parser: its value overrides the study size's
     mesh fineness through :func:`size_with_fineness` (None: the size as it is)."""

@@ -64,9 +64,12 @@ def study_cases(study: str) -> dict[str, Callable[[Path], dict]]:
     if study == "cu_packings_2d":
         from studies.cu_packings_2d import compute
 
-        scene = compute.scene_for(compute.QUICK)
         return {
-            kind: _runner(kind, scene, lambda kind=kind, n=n: compute.build_packing(kind, n))
+            kind: _runner(
+                kind,
+                compute.scene_for(compute.QUICK, kind),
+                lambda kind=kind, n=n: compute.build_packing(kind, n),
+            )
             for kind, n in compute.QUICK.discs.items()
         }
     if study == "cu_release_2d":

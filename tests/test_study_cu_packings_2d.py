@@ -109,3 +109,21 @@ def test_figures_are_written(study):
     assert len(written) >= 4 + 4 + 1
     for path in written:
         assert path.stat().st_size > 1000, path
+
+
+def test_full_size_packings_start_at_the_papers_densities():
+    """The paper's size starts from the paper's packings (no run here): the mirror-walled HCP
+    4 x 5 has the analytic box density 20 (pi/4) d^2 / (5 d (1 + 3 sqrt(3) / 2) d) = 0.8731
+    (paper 0.876; round-off 1e-12), and the random packing's recipe (friction 0.7, rolling
+    resistance 0.5, seed 8) deposits 65 discs at 0.6893, the value compute.FULL documents
+    (paper 0.691; pymunk is deterministic on one platform, 1e-3 allows another build's
+    deposit, a twentieth of the seed-to-seed scatter 0.022)."""
+    size = compute.FULL
+    hcp = compute.build_packing("hcp", size.discs["hcp"], size)
+    analytic = 20 * np.pi / 4 / (5 * (1 + 3 * np.sqrt(3) / 2))
+    assert hcp.die.mirror_walls
+    assert hcp.relative_density() == pytest.approx(analytic, abs=1e-12)
+    assert analytic == pytest.approx(0.8731, abs=5e-5)
+    random = compute.build_packing("random", size.discs["random"], size)
+    assert random.n_particles == 65
+    assert random.relative_density() == pytest.approx(0.6893, abs=1e-3)

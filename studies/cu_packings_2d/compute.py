@@ -14,7 +14,13 @@ stage densities. A finished run is reused when the script is run again with the 
 Material: ``paper_material("cu-packings-2d", "Cu")`` of mpfem/data/materials.toml (E = 120 GPa,
 nu = 0.30, C = 448 MPa, n = 0.126 as the paper gives them; 8.96 g/cm^3, a handbook value);
 friction as the paper's: mu = 0.2 between particles and against the punches, smooth die wall.
-The paper ran MSC Marc's explicit solver "under quasi-static conditions"; so do we.
+The paper ran MSC Marc's explicit solver "under quasi-static conditions". The quick size does
+the same (explicit, F-bar quads, faceted contact: what its README numbers and the trend tests
+were measured with); the paper's size runs on the library's default path for quasi-static
+scenes, implicit backward-Euler dynamics with automatic mass scaling and the smooth contact
+surface, and its HCP packing is the paper's mirror-walled one (:func:`packings.hcp_mirror`, 4
+rows of 5, rho0 0.8731 against the paper's 0.876) on unturned meshes (a half disc's cut must run
+along a line of nodes).
 """
 
 from __future__ import annotations
@@ -28,7 +34,14 @@ import numpy as np
 
 import packings
 from mpfem.analysis import contact_network
-from mpfem.scene import ContactSpec, LoadingSpec, MeshSpec, OutputSpec, Scene, paper_material
+from mpfem.scene import (
+    ContactSpec,
+    LoadingSpec,
+    MeshSpec,
+    OutputSpec,
+    Scene,
+    paper_material,
+)
 from packings.deposit import deposit
 from packings.sizes import monodisperse
 from studies import common
@@ -62,6 +75,16 @@ class Size:
     # fineness 12 on). Unturned lattice meshes start every contact vertex against vertex and
     # P(rho) rises in steps (README, "Mesh")
     rotation: float | None = None
+    # "explicit": the studies' explicit solver (mass scaling to target_time_step, faceted contact);
+    # "default": the scene defaults for a quasi-static scene (implicit backward Euler, smooth)
+    solver: str = "explicit"
+    # the HCP packing: "box" (packings.hcp, fitted to the die walls) or "mirror" (hcp_mirror)
+    hcp: str = "box"
+    # the random packing's deposition (packings.deposit): seed, disc-disc friction and rolling
+    # resistance during the filling, the knobs of its looseness (README, "Packings")
+    random_seed: int = 1
+    random_friction: float = 0.5
+    random_rolling_friction: float = 0.0
 
 
 QUICK = Size(
@@ -78,30 +101,54 @@ FULL = Size(
     discs={"tetragonal": 16, "hcp": 20, "honeycomb": 80, "random": 65},
     fineness=20.0,  # 300 elements, 321 nodes per disc: the paper's mesh
     target_density=0.99,
-    punch_speed=500.0,
+    punch_speed=1.0,  # the implicit path: the automatic mass scaling sets the inertia
     target_time_step=0.0,
-    record_every=2,
-    fields_every=10,
+    record_every=1,
+    fields_every=5,
+    solver="default",
+    hcp="mirror",
+    # mean rho0 of seeds 1-16 with these 0.6924 +- 0.0056 (the paper's 0.691; free rolling,
+    # friction 0.5: 0.7247 +- 0.0036); seed 8, 0.6893, is the one nearest the paper's
+    random_seed=8,
+    random_friction=0.7,
+    random_rolling_friction=0.5,
 )
+HCP_MIRROR = (4, 5)  # rows, whole discs of an even row: 20 disc areas
 
 
-def build_packing(kind: str, n: int) -> packings.Packing:
-    """The initial packing: a lattice, or gravity deposition (seed 1) for ``random``."""
+def build_packing(kind: str, n: int, size: Size = QUICK) -> packings.Packing:
+    """The initial packing of ``n`` discs: a lattice (HCP as ``size.hcp`` says: "box", the
+    die-fitted lattice, or "mirror", :data:`HCP_MIRROR`), or for ``random`` gravity deposition
+    with the size's seed, friction and rolling resistance."""
+    if kind == "hcp" and size.hcp == "mirror":
+        rows, columns = HCP_MIRROR
+        if rows * columns != n:
+            raise ValueError(f"the mirror-walled HCP packing holds {rows * columns} discs, not {n}")
+        return packings.hcp_mirror(rows, columns, diameter=DIAMETER, material="Cu")
     if kind == "random":
-        return deposit(monodisperse(n, DIAMETER), materials=np.full(n, "Cu"), seed=1)
+        return deposit(
+            monodisperse(n, DIAMETER),
+            materials=np.full(n, "Cu"),
+            seed=size.random_seed,
+            friction=size.random_friction,
+            rolling_friction=size.random_rolling_friction,
+        )
     return LATTICES[kind](n=n, diameter=DIAMETER, material="Cu")
 
 
-def scene_for(size: Size) -> Scene:
-    """The scene shared by the four packings."""
+def scene_for(size: Size, kind: str = "tetragonal") -> Scene:
+    """The scene of one packing ``kind``: the same for the four, except that half discs on
+    mirror walls (the mirror-walled HCP) need unturned meshes."""
+    rotation = 0.0 if kind == "hcp" and size.hcp == "mirror" else size.rotation
+    solver, surface = common.solver_and_surface(size.solver, size.target_time_step)
     return common.study_scene(
         {"Cu": COPPER},
-        contact=ContactSpec(friction=0.2, wall_friction=0.0, surface=common.STUDY_SURFACE),
-        mesh=MeshSpec(fineness=size.fineness, rotation=size.rotation),
+        contact=ContactSpec(friction=0.2, wall_friction=0.0, surface=surface),
+        mesh=MeshSpec(fineness=size.fineness, rotation=rotation),
         loading=LoadingSpec(
             target_density=size.target_density, punch_speed=size.punch_speed, unload=False
         ),
-        solver=common.explicit_solver(size.target_time_step),
+        solver=solver,
         output=OutputSpec(record_every=size.record_every, fields_every=size.fields_every),
     )
 
@@ -169,14 +216,13 @@ def main(argv: list[str] | None = None) -> dict:
     args = parser.parse_args(argv)
     size = common.size_with_fineness(QUICK if args.quick else FULL, args.fineness)
     out = Path(args.output)
-    scene = scene_for(size)
     results: dict = {"size": "quick" if args.quick else "full", "settings": asdict(size)}
     results["cases"] = {}
     for kind in args.only or list(STAGES):
         start = time.perf_counter()
-        packing = build_packing(kind, size.discs[kind])
+        packing = build_packing(kind, size.discs[kind], size)
         summary = common.run_case(
-            out / kind, scene, packing, progress=None if args.quiet else print
+            out / kind, scene_for(size, kind), packing, progress=None if args.quiet else print
         )
         results["cases"][kind] = analyse(out / kind, kind, summary)
         print(f"{kind}: {time.perf_counter() - start:.1f} s (run and analysis)")

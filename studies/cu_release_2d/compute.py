@@ -6,11 +6,13 @@ Run from the repository root::
     python -m studies.cu_release_2d.compute -o runs/cu_release_2d          # the full size
 
 One run (``OUT/compact/``, a normal run folder) of a gravity-deposited packing of equal discs
-(d = 1 mm, seed 1), explicit, to a punch pressure of 800 MPa, then released until the punch
-force vanishes. ``OUT/results.json`` holds the loading curve's stages, the double-log fit, the
-residual stress after release (particle surface layer against interior, per particle against
-height) and the springback. The paper does not state its number of particles; the full size
-uses 100.
+(d = 1 mm, seed 1) to a punch pressure of 800 MPa, then released until the punch force
+vanishes: explicit with faceted contact at the quick size (what its README numbers and the
+tests were measured with), on the default quasi-static path (implicit backward Euler, smooth
+contact) at the full size. ``OUT/results.json`` holds the loading curve's stages, the
+double-log fit, the residual stress after release (particle surface layer against interior,
+per particle against height) and the springback. The paper does not state its number of
+particles; the full size uses 100.
 
 Material: ``paper_material("cu-release-2d", "Cu")`` of mpfem/data/materials.toml, the paper's
 Table 1 (E = 128 GPa, nu = 0.33, C = 575.3 MPa, n = 0.237; 8.96 g/cm^3, a handbook value);
@@ -48,22 +50,26 @@ class Size:
     target_time_step: float  # s (0: no mass scaling)
     record_every: int
     fields_every: int
+    solver: str = "explicit"  # or "default" (common.solver_and_surface)
 
 
 QUICK = Size(20, 6.0, 1000.0, 3e-8, 1, 4)
-FULL = Size(100, 16.0, 250.0, 0.0, 2, 10)  # fineness 16: 192 elements per disc (paper 132)
+# fineness 16: 192 elements per disc (paper 132); the default (implicit) path, at 1 mm/s: the
+# automatic mass scaling sets the inertia
+FULL = Size(100, 16.0, 1.0, 0.0, 1, 5, solver="default")
 
 
 def scene_for(size: Size) -> Scene:
     """The scene of the run."""
+    solver, surface = common.solver_and_surface(size.solver, size.target_time_step)
     return common.study_scene(
         {"Cu": COPPER},
-        contact=ContactSpec(friction=0.2, wall_friction=0.0, surface=common.STUDY_SURFACE),
+        contact=ContactSpec(friction=0.2, wall_friction=0.0, surface=surface),
         mesh=MeshSpec(fineness=size.fineness),
         loading=LoadingSpec(
             target_pressure=PEAK_PRESSURE, punch_speed=size.punch_speed, unload=True
         ),
-        solver=common.explicit_solver(size.target_time_step),
+        solver=solver,
         output=OutputSpec(record_every=size.record_every, fields_every=size.fields_every),
     )
 
