@@ -10,8 +10,10 @@ from __future__ import annotations
 
 import json
 import math
+import multiprocessing
 import os
 from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import replace
 from pathlib import Path
 
@@ -122,6 +124,52 @@ def run_case(
         # an earlier run stays in folder until the first checkpoint: read the new packing
         scene = parse_scene(scene_text, base=opened.folder)
         return run_scene(scene, opened.recorder, resume=None, progress=prefixed)
+
+
+def run_cases(
+    cases: dict[str, tuple[Path, Scene, packings.Packing]],
+    jobs: int = 1,
+    progress: Callable[[str], None] | None = print,
+) -> dict[str, dict]:
+    """Run several independent cases (:func:`run_case` each: {name: (folder, scene, packing)});
+    returns {name: summary} in the order given.
+
+    ``jobs`` > 1 runs that many cases at once, each in its own process with one numba thread:
+    an implicit increment spends about half its time in SuperLU's serial factorisation, so two
+    cases side by side use two cores better than one case on both (its element loops gain
+    1.11x, benchmarks/bench_threads.py). Processes are spawned, not forked, so no worker
+    inherits the parent's numba thread pool.
+    """
+    if jobs < 1:
+        raise ValueError(f"jobs must be >= 1, got {jobs}")
+    if jobs == 1 or len(cases) == 1:
+        return {
+            name: run_case(folder, scene, packing, progress=progress)
+            for name, (folder, scene, packing) in cases.items()
+        }
+    context = multiprocessing.get_context("spawn")
+    with ProcessPoolExecutor(jobs, mp_context=context, initializer=_one_numba_thread) as pool:
+        futures = {
+            name: pool.submit(run_case, folder, scene, packing, progress)
+            for name, (folder, scene, packing) in cases.items()
+        }
+        return {name: future.result() for name, future in futures.items()}
+
+
+def _one_numba_thread() -> None:
+    import numba
+
+    numba.set_num_threads(1)
+
+
+def add_jobs_option(parser) -> None:
+    """Add ``--jobs N`` (cases run at once, :func:`run_cases`) to a compute script's parser."""
+    parser.add_argument(
+        "--jobs",
+        type=int,
+        default=1,
+        help="cases run at once, each in its own process on one core (default 1)",
+    )
 
 
 def _stored_scene(folder: Path) -> Scene | None:

@@ -40,3 +40,38 @@ def test_quick_study_run_completes(quick_studies, study, case):
     assert summary["status"] == "completed"
     final = summary["final"]
     assert math.isfinite(final["relative_density"]) and math.isfinite(final["punch_pressure_MPa"])
+
+
+def test_cases_run_side_by_side_give_the_runs_one_by_one(tmp_path):
+    """common.run_cases with jobs = 2 (two spawned processes, one numba thread each) writes
+    the same histories as jobs = 1: the runs are deterministic and independent, so every
+    recorded pressure agrees bitwise (the element chunks do not depend on the thread count,
+    tests/test_threads.py)."""
+    import packings
+    from mpfem.results.files import read_history
+    from mpfem.scene import ContactSpec, LoadingSpec, MeshSpec, OutputSpec, paper_material
+    from studies import common
+
+    scene = common.study_scene(
+        {"Cu": paper_material("cu-packings-2d", "Cu")},
+        contact=ContactSpec(friction=0.2, wall_friction=0.0),
+        mesh=MeshSpec(fineness=6),
+        loading=LoadingSpec(target_density=0.82, punch_speed=1.0, unload=False),
+        solver=common.solver_and_surface("default", 0.0)[0],
+        output=OutputSpec(record_every=1, fields_every=1000),
+    )
+    lattices = {"square": packings.tetragonal(n=4, diameter=2.0, material="Cu")}
+    lattices["hcp"] = packings.hcp(n=5, diameter=2.0, material="Cu")
+
+    def pressures(out, jobs):
+        cases = {name: (out / name, scene, p) for name, p in lattices.items()}
+        summaries = common.run_cases(cases, jobs, progress=None)
+        assert all(s["status"] == "completed" for s in summaries.values())
+        return {
+            name: [r["punch_pressure_MPa"] for r in read_history(out / name / "history.csv")]
+            for name in lattices
+        }
+
+    one = pressures(tmp_path / "one", 1)
+    assert all(len(rows) > 3 and max(rows) > 0.0 for rows in one.values())
+    assert one == pressures(tmp_path / "two", 2)

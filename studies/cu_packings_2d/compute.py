@@ -212,20 +212,23 @@ def main(argv: list[str] | None = None) -> dict:
     parser.add_argument("-o", "--output", required=True, help="output folder")
     parser.add_argument("--only", nargs="*", choices=list(STAGES), help="these packings only")
     common.add_fineness_option(parser)
+    common.add_jobs_option(parser)
     parser.add_argument("--quiet", action="store_true", help="no progress lines")
     args = parser.parse_args(argv)
     size = common.size_with_fineness(QUICK if args.quick else FULL, args.fineness)
     out = Path(args.output)
     results: dict = {"size": "quick" if args.quick else "full", "settings": asdict(size)}
     results["cases"] = {}
-    for kind in args.only or list(STAGES):
-        start = time.perf_counter()
-        packing = build_packing(kind, size.discs[kind], size)
-        summary = common.run_case(
-            out / kind, scene_for(size, kind), packing, progress=None if args.quiet else print
-        )
-        results["cases"][kind] = analyse(out / kind, kind, summary)
-        print(f"{kind}: {time.perf_counter() - start:.1f} s (run and analysis)")
+    kinds = args.only or list(STAGES)
+    cases = {
+        kind: (out / kind, scene_for(size, kind), build_packing(kind, size.discs[kind], size))
+        for kind in kinds
+    }
+    start = time.perf_counter()
+    summaries = common.run_cases(cases, args.jobs, progress=None if args.quiet else print)
+    print(f"runs: {time.perf_counter() - start:.1f} s")
+    for kind in kinds:
+        results["cases"][kind] = analyse(out / kind, kind, summaries[kind])
     common.write_json(out / "results.json", results)
     return results
 

@@ -161,6 +161,7 @@ def main(argv: list[str] | None = None) -> dict:
     parser.add_argument("--quick", action="store_true", help="the small size the tests use")
     parser.add_argument("-o", "--output", required=True, help="output folder")
     parser.add_argument("--seed", type=int, default=1, help="packing seed (default 1)")
+    common.add_jobs_option(parser)
     parser.add_argument("--quiet", action="store_true", help="no progress lines")
     args = parser.parse_args(argv)
     size = QUICK if args.quick else FULL
@@ -168,12 +169,13 @@ def main(argv: list[str] | None = None) -> dict:
     scene = scene_for(size)
     results: dict = {"size": "quick" if args.quick else "full", "settings": asdict(size)}
     results["seed"] = args.seed
-    for name, vibrated in PACKINGS.items():
-        packing = build_packing(vibrated, size.discs, args.seed)
-        summary = common.run_case(
-            out / name, scene, packing, progress=None if args.quiet else print
-        )
-        results[name] = analyse(out / name, summary)
+    cases = {
+        name: (out / name, scene, build_packing(vibrated, size.discs, args.seed))
+        for name, vibrated in PACKINGS.items()
+    }
+    summaries = common.run_cases(cases, args.jobs, progress=None if args.quiet else print)
+    for name in PACKINGS:
+        results[name] = analyse(out / name, summaries[name])
     common.write_json(out / "results.json", results)
     return results
 

@@ -296,6 +296,7 @@ def main(argv: list[str] | None = None) -> dict:
     parser.add_argument("--frictions", nargs="*", type=float, help="these frictions only")
     parser.add_argument("--fineness", type=float, help="override the size's mesh fineness")
     parser.add_argument("--true-strain", type=float, help="override the final true strain")
+    common.add_jobs_option(parser)
     parser.add_argument("--quiet", action="store_true", help="no progress lines")
     args = parser.parse_args(argv)
     size = QUICK if args.quick else FULL
@@ -309,15 +310,19 @@ def main(argv: list[str] | None = None) -> dict:
     packing = build_packing(size.discs, size.width, size.seed)
     results: dict = {"size": "quick" if args.quick else "full", "settings": asdict(size)}
     results["cases"] = {}
-    for friction in size.frictions:
-        start = time.perf_counter()
-        name = f"mu_{friction:.2f}"
-        scene = scene_for(size, friction, packing.die.height)
-        summary = common.run_case(
-            out / name, scene, packing, progress=None if args.quiet else print
+    cases = {
+        f"mu_{friction:.2f}": (
+            out / f"mu_{friction:.2f}",
+            scene_for(size, friction, packing.die.height),
+            packing,
         )
-        results["cases"][name] = {"friction": friction, **analyse(out / name, summary)}
-        print(f"{name}: {time.perf_counter() - start:.1f} s (run and analysis)")
+        for friction in size.frictions
+    }
+    start = time.perf_counter()
+    summaries = common.run_cases(cases, args.jobs, progress=None if args.quiet else print)
+    print(f"runs: {time.perf_counter() - start:.1f} s")
+    for friction, name in zip(size.frictions, cases, strict=True):
+        results["cases"][name] = {"friction": friction, **analyse(out / name, summaries[name])}
     results["heckel_density_range"] = compare_frictions(out, results["cases"])
     results["paper_size_packing"] = paper_size_packing()
     results["experiment"] = read_experiment()
