@@ -1,8 +1,9 @@
 """The 65-disc random Cu packing of cu-packings-2d pressed to rho = 0.95 and released.
 
 Run: ``python benchmarks/bench_compaction_random65.py [fineness] [kind] [speed] [options]
-[contact] [target] [seed] [friction]`` (defaults 8, implicit, 1 mm/s, none, none, 0.95, 1, 0.2:
-the deposition seed and the Coulomb coefficient between particles and on the punches;
+[contact] [target] [seed] [friction] [discs]`` (defaults 8, implicit, 1 mm/s, none, none, 0.95,
+1, 0.2, 65: the deposition seed, the Coulomb coefficient between particles and on the punches
+and the number of discs, deposited into the default die, about as tall as wide;
 ``options`` and
 ``contact`` are TOML for the [solver] and [contact] tables, lines separated by ";", e.g.
 ``'dynamics = "backward_euler";mass_scaling = 1e8' 'surface = "smooth"'``). The packing is
@@ -37,6 +38,10 @@ Measured (2 runs sharing the 2 cores; P in MPa at rho 0.80 / 0.85 / 0.90 / 0.95,
   dissipation 1.33% of the internal energy (warned); explicit at 2000 mm/s (``12 explicit 2000
   '' 'surface = "smooth"' 0.97 1 0``): 1868.3 s, P 10.64 / 141.08 / 216.95 / 380.90, kinetic /
   internal energy up to 19 (warned: the frictionless discs flow at 2000 mm/s).
+- 200 discs (``8 implicit 1 '' '' 0.97 1 0.2 200``, the default path, 2026-12-25, alone):
+  rho0 0.7557, die 28.944 x 28.725 mm, 9600 elements; completed to 0.97 and released in
+  1107.8 s, 612 increments, 6493 iterations, 37 cutbacks; P 14.92 / 111.76 / 212.39 / 380.08;
+  numerical dissipation 1.17% of the internal energy (warned), friction 8.8% of the punch work.
 """
 
 from __future__ import annotations
@@ -67,8 +72,9 @@ def main() -> None:
     target = float(sys.argv[6]) if len(sys.argv) > 6 else 0.95
     seed = int(sys.argv[7]) if len(sys.argv) > 7 else 1
     friction = float(sys.argv[8]) if len(sys.argv) > 8 else 0.2
+    discs = int(sys.argv[9]) if len(sys.argv) > 9 else 65
     start = time.perf_counter()
-    packing = deposit(monodisperse(65, 2.0), materials=np.full(65, "Cu"), seed=seed)
+    packing = deposit(monodisperse(discs, 2.0), materials=np.full(discs, "Cu"), seed=seed)
     packed = time.perf_counter() - start
     print(
         f"packing: {packing.n_particles} discs, rho0 {packing.relative_density():.4f}, die "
