@@ -7,7 +7,9 @@ Run from the repository root::
 
 Two runs (``OUT/natural/`` and ``OUT/vibrated/``) of equal discs (d = 1 mm), 25 wt% soft
 (Al-like) and 75 wt% hard (Fe-like), gravity-deposited with the same seed, the second shaken
-while it settles; each pressed (explicit) to a punch pressure of 200 MPa, held, released.
+while it settles; each pressed to a punch pressure of 200 MPa, held, released: explicit with
+faceted contact at the quick size (what its README numbers and the tests were measured with),
+on the default quasi-static path (implicit backward Euler, smooth contact) at the full size.
 ``OUT/results.json`` holds the densities at the paper's pressures (7, 50, 100, 200 MPa), soft
 against hard statistics of von Mises stress and plastic strain at 200 MPa and after release,
 layer densities (bottom, middle, top) at 200 MPa, and residual stress next to the die wall
@@ -58,10 +60,13 @@ class Size:
     hold_time: float  # s
     record_every: int
     fields_every: int
+    solver: str = "explicit"  # or "default" (common.solver_and_surface)
 
 
 QUICK = Size(32, 6.0, 2000.0, 3e-8, 1e-4, 1, 4)
-FULL = Size(200, 12.0, 250.0, 0.0, 1e-3, 2, 10)
+# the default (implicit) path at 1 mm/s, the automatic mass scaling setting the inertia; the
+# hold keeps the punch still over the same travel-equivalent time as at 250 mm/s (0.25 mm)
+FULL = Size(200, 12.0, 1.0, 0.0, 0.25, 1, 5, solver="default")
 
 
 def build_packing(vibrated: bool, discs: int, seed: int = 1):
@@ -87,9 +92,10 @@ def build_packing(vibrated: bool, discs: int, seed: int = 1):
 
 def scene_for(size: Size) -> Scene:
     """The scene shared by both packings."""
+    solver, surface = common.solver_and_surface(size.solver, size.target_time_step)
     return common.study_scene(
         {"soft": SOFT, "hard": HARD},
-        contact=ContactSpec(friction=0.2, wall_friction=0.0, surface=common.STUDY_SURFACE),
+        contact=ContactSpec(friction=0.2, wall_friction=0.0, surface=surface),
         mesh=MeshSpec(fineness=size.fineness),
         loading=LoadingSpec(
             target_pressure=PEAK_PRESSURE,
@@ -97,7 +103,7 @@ def scene_for(size: Size) -> Scene:
             hold_time=size.hold_time,
             unload=True,
         ),
-        solver=common.explicit_solver(size.target_time_step),
+        solver=solver,
         output=OutputSpec(record_every=size.record_every, fields_every=size.fields_every),
     )
 
