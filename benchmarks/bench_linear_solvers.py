@@ -24,12 +24,13 @@ iterations and cutbacks) and prints whether it converged, with its iterations an
 
 Measured (2026-12-25, alone on this 2-core machine; two runs, the second in brackets where it
 differed by more than 10%): packings of 1 / 16 / 64 / 256 / 1024 discs (108-110,592 elements,
-fill 2.86 at every size): direct 0.001 / 0.011 / 0.038 (0.042) / 0.163 / 0.651 (0.713) s,
-AMG-GMRES 0.012 / 0.045 / 0.140 / 0.511 (0.439) / 2.130 s in 16-17 iterations, 3-4 times the
-direct time from 64 discs on; one disc at fineness 24 / 48 / 96 / 192 / 272 / 384 (432-115,248
-elements, fill 4.3-10.9): direct 0.002 / 0.009 (0.013) / 0.077 (0.102) / 0.489 / 1.153 (1.171)
-/ 2.473 (2.311) s, AMG-GMRES 0.014 / 0.038 (0.052) / 0.139 (0.176) / 0.679 / 1.296 (1.156) /
-2.574 (2.942) s in 19-30 iterations: within 30% either way from 58,018 dofs on. ``--converge``
+fill 2.86 at every size): direct 0.001 / 0.011 / 0.038 (0.042) / 0.163 / 0.651 s, AMG-GMRES
+0.012 / 0.045 / 0.140 / 0.511 (0.439) / 2.130 s in 16-17 iterations, 2.7-3.7 times the direct
+time from 64 discs on; one disc at fineness 24 / 48 / 96 / 192 / 272 / 384 (432-115,248
+elements, fill 4.3-10.9): direct 0.002 (0.003) / 0.009 (0.013) / 0.077 (0.102) / 0.489 / 1.153
+/ 2.473 s, AMG-GMRES 0.014 (0.018) / 0.038 (0.052) / 0.139 (0.176) / 0.679 / 1.296 (1.156) /
+2.574 (2.942) s in 19-30 iterations: 1.4 times the direct time at 58,018 dofs, 0.99-1.27 times
+at 117,040 and 231,282. ``--converge``
 on the 1024-disc compact (one numba thread, the machine shared): converged, 14 iterations after
 4 cutbacks, 94 solves, 369.6 s.
 """

@@ -150,11 +150,13 @@ def rigid_body_modes(nodes: np.ndarray) -> np.ndarray:
 KRYLOV_STRENGTH = ("symmetric", {"theta": 0.08})
 # Bodies above this many dofs are solved by AMG-GMRES under linear_solver = "auto". Charted by
 # benchmarks/bench_linear_solvers.py (2026-12-25, alone on this 2-core machine, first
-# backward-Euler tangent, krylov_tolerance 1e-10): one disc of 115,248 Q4 elements (231,282
-# dofs) took 2.47 s direct and 2.57 s AMG-GMRES (58,241: 1.15 and 1.30 s), direct ~ dofs^1.12,
-# Krylov ~ dofs^1.01 there, so they cross just above the charted size; a 1024-disc compact of
-# the same element count (247,808 dofs, bodies of 242) took 0.65 s direct and 2.13 s Krylov.
-# 2D only: a 3D body fills its factors far more, and its crossing is not charted yet
+# backward-Euler tangent, krylov_tolerance 1e-10, two runs): one disc of 115,248 Q4 elements
+# (231,282 dofs) took 2.31-2.47 s direct and 2.57-2.94 s AMG-GMRES, of 58,241 elements (117,040
+# dofs) 1.15-1.17 and 1.16-1.30 s: the two meet there, direct growing the faster (dofs^1.12 against
+# dofs^1.01 between these sizes in the first run), so Krylov takes the bodies beyond; a
+# 1024-disc compact of the same element count (247,808 dofs, bodies of 242) took 0.65-0.71 s
+# direct and 2.11-2.13 s Krylov. 2D only: a 3D body fills its factors far more, and its
+# crossing is not charted yet
 KRYLOV_BODY_DOFS = 250_000
 
 
