@@ -127,3 +127,105 @@ def test_full_size_packings_start_at_the_papers_densities():
     random = compute.build_packing("random", size.discs["random"], size)
     assert random.n_particles == 65
     assert random.relative_density() == pytest.approx(0.6893, abs=1e-3)
+
+
+# The paper's size (studies/cu_packings_2d/README.md, "Full size"): the same statements judged
+# on a finished full-size run, `python -m studies.cu_packings_2d.compute -o runs/cu_packings_2d`
+# (about 80 minutes here), read from $MPFEM_STUDY_RUNS/cu_packings_2d (default runs/). Not run
+# by default (-m study).
+@pytest.fixture(scope="module")
+def full(request):
+    """The full-size results.json, or a skip naming the command that makes it."""
+    import json
+    import os
+    from pathlib import Path
+
+    root = Path(os.environ.get("MPFEM_STUDY_RUNS", Path(__file__).parent.parent / "runs"))
+    path = root / "cu_packings_2d" / "results.json"
+    if not path.is_file():
+        pytest.skip(f"no full-size run at {path}: python -m studies.cu_packings_2d.compute -o "
+                    f"{path.parent}")  # fmt: skip
+    results = json.loads(path.read_text())
+    if results.get("size") != "full" or set(results["cases"]) != set(compute.STAGES):
+        pytest.fail(f"{path} is not a finished full-size run of the four packings")
+    return results["cases"]
+
+
+@pytest.mark.study
+def test_full_size_reaches_099_from_the_papers_packings(full):
+    """Every packing reaches the target 0.99 (within one increment's 0.005); HCP starts at the
+    mirror lattice's 0.8731 and random at its deposit's 0.6893 (1e-3: the meshed area)."""
+    for kind in compute.STAGES:
+        assert full[kind]["final_density"] == pytest.approx(0.99, abs=0.005), kind
+    assert full["hcp"]["initial_density_mesh"] == pytest.approx(0.8731, abs=1e-3)
+    assert full["random"]["initial_density_mesh"] == pytest.approx(0.6893, abs=1e-3)
+
+
+@pytest.mark.study
+def test_full_size_honeycomb_has_the_lowest_double_log_r2(full):
+    """As test_honeycomb_has_the_lowest_double_log_r2, at the paper's size."""
+    r2 = {kind: full[kind]["fits"]["doublelog"]["R2"] for kind in compute.STAGES}
+    assert min(r2, key=r2.get) == "honeycomb", r2
+
+
+@pytest.mark.study
+def test_full_size_honeycomb_pressure_rises_steeply_above_085(full):
+    """As test_pressure_rises_steeply_above_085_in_rearranging_packings, for the honeycomb
+    packing at the paper's size (the random packing: the expected failure below)."""
+    c = full["honeycomb"]
+    assert c["slope_085_095"] > 2.0 * c["slope_below_085"]
+
+
+@pytest.mark.study
+@pytest.mark.xfail(
+    reason="at the paper's size the random packing's mean slope from rho0 0.689 to 0.85 is 1308 "
+    "MPa against 2379 from 0.85 to 0.95 (ratio 1.82, asked 2): past its loose start (10 MPa "
+    "first at 0.713) its pressure climbs at once (README, 'Full size')",
+    strict=True,
+)
+def test_full_size_random_pressure_rises_steeply_above_085(full):
+    """The random half of test_pressure_rises_steeply_above_085_in_rearranging_packings."""
+    c = full["random"]
+    assert c["slope_085_095"] > 2.0 * c["slope_below_085"]
+
+
+@pytest.mark.study
+@pytest.mark.xfail(
+    reason="at the paper's size tetragonal (0.9963) fits better than random (0.9934), the "
+    "mirror HCP (0.9907, 23 increments from 0.873 to 0.99) does not; not investigated",
+    strict=True,
+)
+def test_full_size_lattices_fit_the_double_log_law_better_than_random(full):
+    """As test_lattices_fit_the_double_log_law_better_than_random, at the paper's size."""
+    r2 = {kind: full[kind]["fits"]["doublelog"]["R2"] for kind in compute.STAGES}
+    assert r2["tetragonal"] > r2["random"] and r2["hcp"] > r2["random"], r2
+
+
+@pytest.mark.study
+def test_full_size_lattices_do_not_slide_while_random_and_honeycomb_rearrange(full):
+    """As test_lattices_densify_without_sliding_while_random_and_honeycomb_rearrange."""
+    lattice = max(full[k]["non_affine_at_085"]["rms_diameters"] for k in ("tetragonal", "hcp"))
+    assert lattice < 0.05
+    for kind in ("random", "honeycomb"):
+        assert full[kind]["non_affine_at_085"]["rms_diameters"] > 3.0 * lattice, kind
+
+
+@pytest.mark.study
+def test_full_size_random_coordination_shifts_up_and_five_six_dominate(full):
+    """As test_random_coordination_shifts_up_and_five_six_dominate, at the paper's size, where
+    the last stage (0.990) is the final snapshot itself, so the final mean only has to hold."""
+    c = full["random"]
+    histograms = [s["coordination"] for s in c["coordination_at_stages"].values()]
+    means = [np.dot(np.arange(len(h)), h) / np.sum(h) for h in histograms]
+    final = np.dot(np.arange(len(c["final_coordination"])), c["final_coordination"])
+    assert np.all(np.diff(means) > 0.0), means
+    assert final / np.sum(c["final_coordination"]) >= means[-1]
+    assert c["final_fraction_cn_5_6"] > 0.5
+
+
+@pytest.mark.study
+def test_full_size_curves_nearly_coincide_above_095(full):
+    """The statement the quick size fails (test_curves_nearly_coincide_above_095, a coarse-mesh
+    effect there) holds at the paper's size: P(0.95) of each packing within 20% of the mean."""
+    p = np.array([full[k]["pressure_at"]["0.95"] for k in compute.STAGES])
+    assert np.all(np.abs(p - p.mean()) <= 0.2 * p.mean()), p
