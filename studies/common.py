@@ -137,8 +137,10 @@ def run_cases(
     ``jobs`` > 1 runs that many cases at once, each in its own process with one numba thread:
     an implicit increment spends about half its time in SuperLU's serial factorisation, so two
     cases side by side use two cores better than one case on both (its element loops gain
-    1.11x, benchmarks/bench_threads.py). Processes are spawned, not forked, so no worker
-    inherits the parent's numba thread pool.
+    1.11x, benchmarks/bench_threads.py). Measured on this 2-core machine (2026-12-25, nearly
+    alone): cu_packings_2d's full-size tetragonal and HCP runs took 89.6 s one after the other
+    (two numba threads) and 52.0 s with ``--jobs 2``, 1.72 times faster, bounded by the longer
+    case. Processes are spawned, not forked, so no worker inherits the parent's numba threads.
     """
     if jobs < 1:
         raise ValueError(f"jobs must be >= 1, got {jobs}")
