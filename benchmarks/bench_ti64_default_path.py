@@ -20,7 +20,11 @@ Measured (2026-12-25, this 2-core machine shared with one or two other runs): fi
 (meshed), final rho 0.9811 at 2087.51 MPa; P at rho 0.80 / 0.85 / 0.90 / 0.95 / 0.97 =
 162.53 / 513.84 / 918.45 / 1502.14 / 1850.07 MPa; friction dissipation 7.65% of the punch work,
 balance error -2.1e-12 of it, numerical dissipation 0.53% of the internal energy, no warnings
-(kinetic / internal energy up to 2.2 while the first contacts form).
+(kinetic / internal energy up to 2.2 while the first contacts form). The study's explicit
+solver (``8 0.1 'kind = "explicit";element = "fbar";target_time_step = 5.5e-8'``, added mass
+x4790, alone): 538.1 s, 40,560 steps, P 162.06 / 581.70 / 920.84 / 1451.80 / 1817.87 MPa at the
+same densities, final 2072.34 MPa at rho 0.9811; warned kinetic / internal energy 1.56 at step
+3700.
 """
 
 from __future__ import annotations
