@@ -136,8 +136,9 @@ def deposit(
         of at most mu_r r N opposes a disc's spin (the constant directional torque model; Zhou
         et al. 1999, Ai et al. 2011), standing in for the asperities and shape of real powder
         particles, which roll less than smooth discs. It sets the looseness of the deposit:
-        rolling discs slide into the pockets below them, resisting ones stop in arches (see
-        :data:`ROLLING_FRICTION_DENSITY`); 0: free rolling.
+        rolling discs slide into the pockets below them, resisting ones stop in arches (65
+        discs of 2 mm, seeds 1-16: mean rho0 0.7247 free, 0.6985 at mu_r 0.5;
+        studies/cu_packings_2d/README.md); 0: free rolling.
     vibration : Vibration or None
         Shaking of the die (see :mod:`packings.vibrate`); None: plain deposition.
     iterations : int
