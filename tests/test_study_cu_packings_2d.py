@@ -134,7 +134,7 @@ def test_full_size_packings_start_at_the_papers_densities():
 # (about 80 minutes here), read from $MPFEM_STUDY_RUNS/cu_packings_2d (default runs/). Not run
 # by default (-m study).
 @pytest.fixture(scope="module")
-def full(request):
+def full():
     """The full-size results.json, or a skip naming the command that makes it."""
     import json
     import os
