@@ -235,6 +235,17 @@ def size_with_fineness(size, fineness: float | None):
     return replace(size, fineness=fineness, target_time_step=step)
 
 
+def full_size_results(study: str) -> tuple[Path, dict | None]:
+    """Where a study's full-size ``results.json`` lies and what it holds (None: not there).
+
+    The folder is ``$MPFEM_STUDY_RUNS/<study>``, by default ``runs/<study>`` in the repository,
+    where each study README's full-size command writes it. The ``-m study`` tests read it.
+    """
+    root = Path(os.environ.get("MPFEM_STUDY_RUNS", Path(__file__).parent.parent / "runs"))
+    path = root / study / "results.json"
+    return path, json.loads(path.read_text()) if path.is_file() else None
+
+
 def write_json(path: str | os.PathLike, data: dict) -> None:
     """Write ``data`` as indented JSON, atomically (non-finite numbers become null)."""
     atomic_write_bytes(Path(path), json.dumps(_finite(data), indent=1).encode())

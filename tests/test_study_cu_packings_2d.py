@@ -10,6 +10,7 @@ expected failures with the reason found.
 import numpy as np
 import pytest
 
+from studies import common
 from studies.cu_packings_2d import compute, figures
 
 
@@ -136,16 +137,10 @@ def test_full_size_packings_start_at_the_papers_densities():
 @pytest.fixture(scope="module")
 def full():
     """The full-size results.json, or a skip naming the command that makes it."""
-    import json
-    import os
-    from pathlib import Path
-
-    root = Path(os.environ.get("MPFEM_STUDY_RUNS", Path(__file__).parent.parent / "runs"))
-    path = root / "cu_packings_2d" / "results.json"
-    if not path.is_file():
+    path, results = common.full_size_results("cu_packings_2d")
+    if results is None:
         pytest.skip(f"no full-size run at {path}: python -m studies.cu_packings_2d.compute -o "
                     f"{path.parent}")  # fmt: skip
-    results = json.loads(path.read_text())
     if results.get("size") != "full" or set(results["cases"]) != set(compute.STAGES):
         pytest.fail(f"{path} is not a finished full-size run of the four packings")
     return results["cases"]
