@@ -10,6 +10,7 @@ quick size does not reproduce are expected failures with the reason found
 
 import pytest
 
+from studies import common
 from studies.feal_2d import figures
 
 
@@ -121,3 +122,82 @@ def test_figures_are_written(study):
     assert len(written) == 1 + 2 * 6 + 2 + 1
     for path in written:
         assert path.stat().st_size > 1000, path
+
+
+# The paper's size (studies/feal_2d/README.md, "Full size"): the same statements judged on a
+# finished full-size run, `python -m studies.feal_2d.compute -o runs/feal_2d --jobs 2`, read
+# from $MPFEM_STUDY_RUNS/feal_2d (default runs/). Not run by default (-m study).
+@pytest.fixture(scope="module")
+def full():
+    """The full-size results.json as the quick fixture gives it (results, folder), or a skip
+    naming the command that makes it."""
+    path, results = common.full_size_results("feal_2d")
+    if results is None:
+        pytest.skip(f"no full-size run at {path}: python -m studies.feal_2d.compute -o "
+                    f"{path.parent} --jobs 2")  # fmt: skip
+    if results.get("size") != "full" or not {"natural", "vibrated"} <= set(results):
+        pytest.fail(f"{path} is not a finished full-size run of both packings")
+    return results, path.parent
+
+
+@pytest.mark.study
+def test_full_size_vibrated_is_denser_at_low_pressure(full):
+    """As test_vibrated_is_denser_at_low_pressure (50 MPa), at the paper's size. It holds at
+    7 MPa too, but the natural packing is still rearranging there (kinetic / internal energy
+    above 5% up to rho 0.808, 15.8 MPa), so that stage is left out as at the quick size."""
+    test_vibrated_is_denser_at_low_pressure(full)
+
+
+@pytest.mark.study
+def test_full_size_final_densities_are_close(full):
+    """As test_final_densities_are_close, at the paper's size."""
+    test_final_densities_are_close(full)
+
+
+@pytest.mark.study
+def test_full_size_soft_particles_deform_more_and_carry_less_stress(full):
+    """As test_soft_particles_deform_more_and_carry_less_stress, at the paper's size."""
+    test_soft_particles_deform_more_and_carry_less_stress(full)
+
+
+@pytest.mark.study
+@pytest.mark.xfail(
+    reason="at the paper's size the soft particles' mean von Mises stress at 200 MPa is 134.0 "
+    "(natural) and 129.2 MPa (vibrated), below the paper's 137-240; the hard means (218.9, "
+    "221.6) lie in 175-340 (README, 'Full size')",
+    strict=True,
+)
+def test_full_size_stress_levels_at_200_mpa_fall_in_the_reported_ranges(full):
+    """As test_stress_levels_at_200_mpa_fall_in_the_reported_ranges, at the paper's size."""
+    test_stress_levels_at_200_mpa_fall_in_the_reported_ranges(full)
+
+
+@pytest.mark.study
+def test_full_size_residual_stress_levels_fall_in_the_reported_ranges(full):
+    """As test_residual_stress_levels_after_release_fall_in_the_reported_ranges, at the paper's
+    size."""
+    test_residual_stress_levels_after_release_fall_in_the_reported_ranges(full)
+
+
+@pytest.mark.study
+@pytest.mark.xfail(
+    reason="at the paper's size the particles next to the (smooth) die walls keep less residual "
+    "von Mises stress than the interior ones: 85.9 against 88.5 MPa (natural), 82.6 against "
+    "89.0 (vibrated); at 200 MPa they carried 186.3 / 175.5 and 175.6 / 175.9 (README)",
+    strict=True,
+)
+def test_full_size_residual_stress_is_higher_next_to_the_die_wall(full):
+    """As test_residual_stress_is_higher_next_to_the_die_wall, at the paper's size."""
+    test_residual_stress_is_higher_next_to_the_die_wall(full)
+
+
+@pytest.mark.study
+@pytest.mark.xfail(
+    reason="the deposits' top thirds start loose (0.673 against 0.771 at the bottom, natural; "
+    "0.763 against 0.841, vibrated: the free surface of the fill) and, with smooth die walls, "
+    "stay looser at 200 MPa (0.917 against 0.922; 0.901 against 0.924) (README)",
+    strict=True,
+)
+def test_full_size_density_is_lower_at_the_bottom_than_at_the_top(full):
+    """As test_density_is_lower_at_the_bottom_than_at_the_top, at the paper's size."""
+    test_density_is_lower_at_the_bottom_than_at_the_top(full)
