@@ -1,9 +1,11 @@
 """The ti64-hvc-2d3d packing of the paper's size (174 discs) pressed on the default solver path.
 
-Run: ``python benchmarks/bench_ti64_default_path.py [fineness] [friction] [solver]`` (defaults
-8, 0.1, ''; ``solver``: TOML for the [solver] table, lines separated by ";", e.g.
-``'kind = "explicit";element = "fbar";target_time_step = 2e-8'`` for the study's explicit
-solver). The packing and the loading are those of ``studies/ti64_hvc_2d/compute.py`` at its
+Run: ``python benchmarks/bench_ti64_default_path.py [fineness] [friction] [solver] [size]``
+(defaults 8, 0.1, '', full; ``solver``: TOML for the [solver] table, lines separated by ";",
+e.g. ``'kind = "explicit";element = "fbar";target_time_step = 2e-8'`` for the study's explicit
+solver, ``'mass_scaling = 1'`` for the default path with the real inertia; ``size``: "full" or
+"quick", the study's quick packing of 40 discs in a die 1.0 mm wide, for mesh convergence).
+The packing and the loading are those of ``studies/ti64_hvc_2d/compute.py`` at its
 full size: 174 Gaussian-sized Ti-6Al-4V discs (D10/D50/D90 = 102/152/226 um, seed 1) deposited
 into a die 2.0 mm wide, the top punch following the paper's linear displacement-time curve to a
 true strain of 0.2423 in 2.0 ms (262 mm/s), Johnson-Cook Ti64 (strain-rate term included), smooth
@@ -38,7 +40,7 @@ import numpy as np
 from mpfem.compaction import run_compaction
 from mpfem.results import MemoryRecorder
 from mpfem.scene import ContactSpec, OutputSpec, SolverSpec, parse_options
-from studies.ti64_hvc_2d.compute import FULL, LEVELS, build_packing, scene_for
+from studies.ti64_hvc_2d.compute import FULL, LEVELS, QUICK, build_packing, scene_for
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -50,7 +52,8 @@ def main() -> None:
     fineness = float(sys.argv[1]) if len(sys.argv) > 1 else 8.0
     friction = float(sys.argv[2]) if len(sys.argv) > 2 else 0.1
     table = tomllib.loads(sys.argv[3].replace(";", "\n")) if len(sys.argv) > 3 else {}
-    size = replace(FULL, fineness=fineness)
+    sizes = {"full": FULL, "quick": QUICK}
+    size = replace(sizes[sys.argv[4] if len(sys.argv) > 4 else "full"], fineness=fineness)
     packing = build_packing(size.discs, size.width, size.seed)
     print(
         f"packing: {packing.n_particles} discs, rho0 {packing.relative_density():.4f}, die "

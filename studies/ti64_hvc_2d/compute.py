@@ -78,6 +78,7 @@ class Size:
     record_every: int
     fields_every: int
     true_strain: float = TRUE_STRAIN  # final ln(h0/h); the punch speed stays the paper's
+    solver: str = "explicit"  # or "default" (common.solver_and_surface)
 
 
 QUICK = Size(
@@ -90,15 +91,19 @@ QUICK = Size(
     record_every=1,
     fields_every=20,
 )
+# the paper's 174 discs on the default path (implicit backward Euler with automatic mass scaling,
+# smooth contact); fineness 12 (108 elements per disc against the paper's 414) from the mesh
+# convergence in the README; the target time step is the explicit solver's (--solver explicit)
 FULL = Size(
     discs=174,
     width=2.0,
     seed=1,
-    fineness=22.0,  # 385 elements per disc with our O-grid (paper: 414)
+    fineness=12.0,
     frictions=(0.01, 0.10, 0.20, 0.30),
-    target_time_step=2e-8,
-    record_every=5,
-    fields_every=20,
+    target_time_step=3.7e-8,  # 2e-8 s at fineness 22, scaled with the element size
+    record_every=1,
+    fields_every=10,
+    solver="default",
 )
 
 
@@ -123,16 +128,17 @@ def punch_program(initial_height: float, true_strain: float) -> tuple[float, flo
 def scene_for(size: Size, friction: float, initial_height: float) -> Scene:
     """The scene of one friction coefficient."""
     travel, duration = punch_program(initial_height, size.true_strain)
+    solver, surface = common.solver_and_surface(size.solver, size.target_time_step)
     return common.study_scene(
         {"Ti64": TI64},
-        contact=ContactSpec(friction=friction, wall_friction=0.0, surface=common.STUDY_SURFACE),
+        contact=ContactSpec(friction=friction, wall_friction=0.0, surface=surface),
         mesh=MeshSpec(fineness=size.fineness),
         loading=LoadingSpec(
             punch_displacement=travel,
             displacement_curve=((0.0, 0.0), (duration, travel)),
             unload=False,
         ),
-        solver=common.explicit_solver(size.target_time_step),
+        solver=solver,
         output=OutputSpec(record_every=size.record_every, fields_every=size.fields_every),
     )
 
@@ -218,8 +224,9 @@ def analyse(folder: Path, summary: dict) -> dict:
             "energy_J_per_g": _thin(energy),
         },
         "elements": model["elements"],
-        "added_mass_fraction": summary["statistics"]["added_mass_fraction"],
-        "time_step_s": summary["statistics"]["time_step_s"],
+        "added_mass_fraction": summary["statistics"].get("added_mass_fraction"),
+        "mass_scaling": summary["statistics"].get("mass_scaling"),
+        "time_step_s": summary["statistics"].get("time_step_s"),
         "wall_time_s": summary["statistics"]["wall_time_s"],
         "steps": summary["statistics"]["steps"],
         "warnings": summary.get("warnings", []),
@@ -296,6 +303,12 @@ def main(argv: list[str] | None = None) -> dict:
     parser.add_argument("--frictions", nargs="*", type=float, help="these frictions only")
     parser.add_argument("--fineness", type=float, help="override the size's mesh fineness")
     parser.add_argument("--true-strain", type=float, help="override the final true strain")
+    parser.add_argument(
+        "--solver",
+        choices=("explicit", "default"),
+        help="override the size's solver: the studies' explicit one (faceted contact) or the "
+        "scene defaults (implicit backward Euler, smooth contact)",
+    )
     common.add_jobs_option(parser)
     parser.add_argument("--quiet", action="store_true", help="no progress lines")
     args = parser.parse_args(argv)
@@ -306,6 +319,8 @@ def main(argv: list[str] | None = None) -> dict:
         size = replace(size, frictions=tuple(args.frictions))
     if args.true_strain:
         size = replace(size, true_strain=args.true_strain)
+    if args.solver:
+        size = replace(size, solver=args.solver)
     out = Path(args.output)
     packing = build_packing(size.discs, size.width, size.seed)
     results: dict = {"size": "quick" if args.quick else "full", "settings": asdict(size)}
