@@ -49,8 +49,9 @@ def test_paper_size_packing_starts_near_078(study):
 
 def test_paper_size_packing_is_nearly_dense_at_true_strain_024(study):
     """'Near full density at true strain ~ 0.24'. Under displacement control the box density is
-    rho0 exp(true strain) exactly, so the paper-size packing (meshed solid area at the full
-    size's fineness 22) reaches rho = 0.97 at ln(0.97 / rho0): within 0.03 of 0.24 (0.03 is a
+    rho0 exp(true strain) exactly, so the paper-size packing (the polygons' area at the full
+    size's fineness 12, 0.762, the lower bound: the full runs' smooth contact measures the
+    curved solid, 0.770) reaches rho = 0.97 at ln(0.97 / rho0): within 0.03 of 0.24 (0.03 is a
     shift of rho0 by 3%, the precision of 'about 0.78')."""
     rho0 = study[0]["paper_size_packing"]["initial_density_mesh"]
     assert math.log(NEAR_FULL / rho0) == pytest.approx(
@@ -160,3 +161,107 @@ def test_figures_are_written(study):
     assert len(written) == 4 + len(cases(study))
     for path in written:
         assert path.stat().st_size > 1000, path
+
+
+# The paper's size (studies/ti64_hvc_2d/README.md, "Full size"): the same statements judged on
+# a finished full-size run, `python -m studies.ti64_hvc_2d.compute -o runs/ti64_hvc_2d --jobs 2`,
+# read from $MPFEM_STUDY_RUNS/ti64_hvc_2d (default runs/). Not run by default (-m study).
+@pytest.fixture(scope="module")
+def full():
+    """The full-size results.json, or a skip naming the command that makes it."""
+    path, results = common.full_size_results("ti64_hvc_2d")
+    if results is None:
+        pytest.skip(f"no full-size run at {path}: python -m studies.ti64_hvc_2d.compute -o "
+                    f"{path.parent} --jobs 2")  # fmt: skip
+    frictions = {case["friction"] for case in results["cases"].values()}
+    if results.get("size") != "full" or frictions != set(compute.FULL.frictions):
+        pytest.fail(f"{path} is not a finished full-size run of the four frictions")
+    return results
+
+
+def full_cases(full) -> list[dict]:
+    """The full-size runs in rising friction."""
+    return sorted(full["cases"].values(), key=lambda case: case["friction"])
+
+
+@pytest.mark.study
+def test_full_size_runs_are_nearly_dense_at_true_strain_024(full):
+    """As test_quick_runs_are_nearly_dense_at_true_strain_024, at the paper's size."""
+    for case in full_cases(full):
+        strain = strain_at_density(case, NEAR_FULL)
+        assert strain is not None, f"mu = {case['friction']}: rho = {NEAR_FULL} never reached"
+        assert strain == pytest.approx(compute.REPORTED_STRAIN, abs=STRAIN_TOLERANCE)
+
+
+@pytest.mark.study
+@pytest.mark.xfail(
+    reason="at the paper's size, on the common range rho 0.830-0.982, K rises with friction: "
+    "1.056, 1.184, 1.214, 1.217 1/GPa (mu 0.01-0.30; the last two inside each other's 95% "
+    "intervals); not explained (README, 'Full size')",
+    strict=True,
+)
+def test_full_size_heckel_slope_decreases_as_friction_rises(full):
+    """As test_heckel_slope_decreases_as_friction_rises, over the four frictions."""
+    slopes = [case["heckel"]["K_per_MPa"] for case in full_cases(full)]
+    assert np.all(np.diff(slopes) < 0.0), slopes
+
+
+@pytest.mark.study
+def test_full_size_higher_friction_needs_higher_pressure(full):
+    """As test_higher_friction_needs_higher_pressure, over the four frictions."""
+    pressures = [case["mean_pressure_MPa"] for case in full_cases(full)]
+    assert np.all(np.diff(pressures) > 0.0), pressures
+
+
+@pytest.mark.study
+def test_full_size_higher_friction_needs_higher_energy(full):
+    """As test_higher_friction_needs_higher_energy, over the four frictions."""
+    runs = full_cases(full)
+    for level in ("0.8", "0.85"):
+        energies = [case["energy_at"][level] for case in runs]
+        assert np.all(np.diff(energies) > 0.0), (level, energies)
+    finals = [case["final_energy_J_per_g"] for case in runs]
+    assert np.all(np.diff(finals) > 0.0), finals
+
+
+@pytest.mark.study
+@pytest.mark.xfail(
+    reason="at the paper's size the packing starts denser (0.770 against the quick 0.733) and "
+    "gains 0.0242, 0.0180, 0.0176, 0.0162 (mu 0.01-0.30) below 5% of A, under the 0.02 asked "
+    "for all but mu 0.01; the pressure then reaches 2.25-2.45 A (README)",
+    strict=True,
+)
+def test_full_size_two_stages_rearrangement_then_densification(full):
+    """As test_two_stages_rearrangement_then_densification, at the paper's size."""
+    for case in full_cases(full):
+        stages = case["two_stages"]
+        assert stages["rearrangement_gain"] >= 0.02, case["friction"]
+        assert stages["final_pressure_to_yield_stress"] > 1.0, case["friction"]
+
+
+@pytest.mark.study
+@pytest.mark.xfail(
+    reason="at the paper's size E_m(0.95) is 26.0-36.6 J/g, under 56 - 30%; the runs end at "
+    "rho 0.982 with 38.7-50.6 J/g, and the paper's own end state, 0.78 exp(0.2423) = 0.99, "
+    "lies beyond them (README)",
+    strict=True,
+)
+def test_full_size_energy_per_mass_near_full_density_is_about_56(full):
+    """As test_energy_per_mass_near_full_density_is_about_56, at the paper's size."""
+    for case in full_cases(full):
+        energy = case["energy_at"]["0.95"]
+        assert energy is not None, f"mu = {case['friction']}: rho = 0.95 never reached"
+        assert energy == pytest.approx(56.0, rel=ENERGY_TOLERANCE), case["friction"]
+
+
+@pytest.mark.study
+def test_full_size_2d_model_densifies_with_less_energy_than_the_experiment(full):
+    """As test_2d_model_densifies_with_less_energy_than_the_experiment, at the paper's size."""
+    for case in full_cases(full):
+        rho = np.array(case["curve"]["relative_density"])
+        energy = np.array(case["curve"]["energy_J_per_g"])
+        reached = [row for row in full["experiment"] if row["relative_density"] <= rho[-1]]
+        assert reached, "the run reaches no experimental density"
+        levels = [row["relative_density"] for row in reached]
+        for row, simulated in zip(reached, common.pressure_at(rho, energy, levels), strict=True):
+            assert simulated < 0.5 * row["E_m_J_per_g"], (case["friction"], row)
