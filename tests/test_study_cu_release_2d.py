@@ -8,6 +8,7 @@ statements the quick size does not reproduce are expected failures with the reas
 
 import pytest
 
+from studies import common
 from studies.cu_release_2d import figures
 
 
@@ -78,3 +79,61 @@ def test_figures_are_written(study):
     assert len(written) == 2 + 9 + 1
     for path in written:
         assert path.stat().st_size > 1000, path
+
+
+# The paper's size (studies/cu_release_2d/README.md, "Full size"): the same statements judged on
+# a finished full-size run, `python -m studies.cu_release_2d.compute -o runs/cu_release_2d`,
+# read from $MPFEM_STUDY_RUNS/cu_release_2d (default runs/). Not run by default (-m study).
+@pytest.fixture(scope="module")
+def full():
+    """The full-size results.json as the quick fixture gives it (results, folder), or a skip
+    naming the command that makes it."""
+    path, results = common.full_size_results("cu_release_2d")
+    if results is None:
+        pytest.skip(f"no full-size run at {path}: python -m studies.cu_release_2d.compute -o "
+                    f"{path.parent}")  # fmt: skip
+    if results.get("size") != "full" or results.get("final_stage") != "release":
+        pytest.fail(f"{path} is not a finished full-size run")
+    return results, path.parent
+
+
+@pytest.mark.study
+def test_full_size_three_densification_stages(full):
+    """As test_three_densification_stages, at the paper's size."""
+    test_three_densification_stages(full)
+
+
+@pytest.mark.study
+def test_full_size_double_log_law_fits_with_high_linearity(full):
+    """As test_double_log_law_fits_with_high_linearity, at the paper's size."""
+    test_double_log_law_fits_with_high_linearity(full)
+
+
+@pytest.mark.study
+def test_full_size_release_frees_the_compact_and_interiors_keep_residual_stress(full):
+    """As test_release_frees_the_compact_and_interiors_relax_but_keep_residual_stress."""
+    test_release_frees_the_compact_and_interiors_relax_but_keep_residual_stress(full)
+
+
+@pytest.mark.study
+@pytest.mark.xfail(
+    reason="at the paper's size the surface layer keeps 0.667 of its peak stress, the interior "
+    "0.665 (1.004 times, asked 1.1): a layer average dilutes the few-element contact spots the "
+    "paper shows (README, 'Full size')",
+    strict=True,
+)
+def test_full_size_residual_stress_stays_at_particle_surfaces(full):
+    """As test_residual_stress_stays_at_particle_surfaces, at the paper's size."""
+    test_residual_stress_stays_at_particle_surfaces(full)
+
+
+@pytest.mark.study
+@pytest.mark.xfail(
+    reason="at the paper's size the correlation of particle mean stress with height is -0.05 "
+    "after release (+0.37 at 800 MPa): the upper particles lose their extra stress on release "
+    "(README)",
+    strict=True,
+)
+def test_full_size_particles_near_the_upper_punch_keep_higher_stress(full):
+    """As test_particles_near_the_upper_punch_keep_higher_stress, at the paper's size."""
+    test_particles_near_the_upper_punch_keep_higher_stress(full)
