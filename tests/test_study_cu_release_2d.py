@@ -100,19 +100,25 @@ def full():
 @pytest.mark.study
 def test_full_size_three_densification_stages(full):
     """As test_three_densification_stages, at the paper's size."""
-    test_three_densification_stages(full)
+    s = full[0]["stages"]
+    assert s["slope_rearrangement"] > 2.0 * s["slope_plastic"]
+    assert s["slope_plastic"] > 2.0 * s["slope_bulk"]
 
 
 @pytest.mark.study
 def test_full_size_double_log_law_fits_with_high_linearity(full):
     """As test_double_log_law_fits_with_high_linearity, at the paper's size."""
-    test_double_log_law_fits_with_high_linearity(full)
+    assert full[0]["fits"]["doublelog"]["R2"] >= 0.95
 
 
 @pytest.mark.study
 def test_full_size_release_frees_the_compact_and_interiors_keep_residual_stress(full):
     """As test_release_frees_the_compact_and_interiors_relax_but_keep_residual_stress."""
-    test_release_frees_the_compact_and_interiors_relax_but_keep_residual_stress(full)
+    r = full[0]
+    assert r["final_stage"] == "release"
+    assert abs(r["final_punch_pressure_MPa"]) < 1.0
+    assert r["springback"]["height_recovered_mm"] > 0.0
+    assert 0.3 < r["residual_fraction"]["interior"] < 0.8
 
 
 @pytest.mark.study
@@ -124,7 +130,8 @@ def test_full_size_release_frees_the_compact_and_interiors_keep_residual_stress(
 )
 def test_full_size_residual_stress_stays_at_particle_surfaces(full):
     """As test_residual_stress_stays_at_particle_surfaces, at the paper's size."""
-    test_residual_stress_stays_at_particle_surfaces(full)
+    fraction = full[0]["residual_fraction"]
+    assert fraction["surface"] > 1.1 * fraction["interior"]
 
 
 @pytest.mark.study
@@ -136,4 +143,4 @@ def test_full_size_residual_stress_stays_at_particle_surfaces(full):
 )
 def test_full_size_particles_near_the_upper_punch_keep_higher_stress(full):
     """As test_particles_near_the_upper_punch_keep_higher_stress, at the paper's size."""
-    test_particles_near_the_upper_punch_keep_higher_stress(full)
+    assert full[0]["particle_stress"]["released"]["height_stress_correlation"] > 0.3

@@ -145,19 +145,30 @@ def test_full_size_vibrated_is_denser_at_low_pressure(full):
     """As test_vibrated_is_denser_at_low_pressure (50 MPa), at the paper's size. It holds at
     7 MPa too, but the natural packing is still rearranging there (kinetic / internal energy
     above 5% up to rho 0.808, 15.8 MPa), so that stage is left out as at the quick size."""
-    test_vibrated_is_denser_at_low_pressure(full)
+    natural, vibrated = full[0]["natural"], full[0]["vibrated"]
+    assert vibrated["density_at_pressure"]["50.0"] > natural["density_at_pressure"]["50.0"]
 
 
 @pytest.mark.study
 def test_full_size_final_densities_are_close(full):
     """As test_final_densities_are_close, at the paper's size."""
-    test_final_densities_are_close(full)
+    natural, vibrated = full[0]["natural"], full[0]["vibrated"]
+    start = vibrated["initial_density_mesh"] - natural["initial_density_mesh"]
+    end = abs(vibrated["peak_density"] - natural["peak_density"])
+    assert start > 0.0 and end < 0.5 * start
 
 
 @pytest.mark.study
 def test_full_size_soft_particles_deform_more_and_carry_less_stress(full):
     """As test_soft_particles_deform_more_and_carry_less_stress, at the paper's size."""
-    test_soft_particles_deform_more_and_carry_less_stress(full)
+    for packing in ("natural", "vibrated"):
+        strain_soft = material(full, packing, "peak", "soft", "equivalent_plastic_strain")
+        strain_hard = material(full, packing, "peak", "hard", "equivalent_plastic_strain")
+        stress_soft = material(full, packing, "peak", "soft", "von_mises")
+        stress_hard = material(full, packing, "peak", "hard", "von_mises")
+        assert strain_soft["mean"] > 2.0 * strain_hard["mean"], packing
+        assert stress_soft["mean"] < stress_hard["mean"], packing
+        assert stress_hard["maximum"] > stress_soft["maximum"], packing
 
 
 @pytest.mark.study
@@ -169,14 +180,22 @@ def test_full_size_soft_particles_deform_more_and_carry_less_stress(full):
 )
 def test_full_size_stress_levels_at_200_mpa_fall_in_the_reported_ranges(full):
     """As test_stress_levels_at_200_mpa_fall_in_the_reported_ranges, at the paper's size."""
-    test_stress_levels_at_200_mpa_fall_in_the_reported_ranges(full)
+    for packing in ("natural", "vibrated"):
+        hard = material(full, packing, "peak", "hard", "von_mises")["mean"]
+        soft = material(full, packing, "peak", "soft", "von_mises")["mean"]
+        assert 175.0 <= hard <= 340.0, (packing, hard)
+        assert 137.0 <= soft <= 240.0, (packing, soft)
 
 
 @pytest.mark.study
 def test_full_size_residual_stress_levels_fall_in_the_reported_ranges(full):
     """As test_residual_stress_levels_after_release_fall_in_the_reported_ranges, at the paper's
     size."""
-    test_residual_stress_levels_after_release_fall_in_the_reported_ranges(full)
+    for packing in ("natural", "vibrated"):
+        hard = material(full, packing, "released", "hard", "von_mises")["mean"]
+        soft = material(full, packing, "released", "soft", "von_mises")["mean"]
+        assert 60.0 <= hard <= 250.0, (packing, hard)
+        assert 25.0 <= soft <= 175.0, (packing, soft)
 
 
 @pytest.mark.study
@@ -188,7 +207,9 @@ def test_full_size_residual_stress_levels_fall_in_the_reported_ranges(full):
 )
 def test_full_size_residual_stress_is_higher_next_to_the_die_wall(full):
     """As test_residual_stress_is_higher_next_to_the_die_wall, at the paper's size."""
-    test_residual_stress_is_higher_next_to_the_die_wall(full)
+    for packing in ("natural", "vibrated"):
+        wall = full[0][packing]["released"]["wall"]
+        assert wall["near_wall_MPa"] > wall["interior_MPa"], (packing, wall)
 
 
 @pytest.mark.study
@@ -200,4 +221,6 @@ def test_full_size_residual_stress_is_higher_next_to_the_die_wall(full):
 )
 def test_full_size_density_is_lower_at_the_bottom_than_at_the_top(full):
     """As test_density_is_lower_at_the_bottom_than_at_the_top, at the paper's size."""
-    test_density_is_lower_at_the_bottom_than_at_the_top(full)
+    for packing in ("natural", "vibrated"):
+        layers = full[0][packing]["layers_at_peak"]
+        assert layers["bottom"] < layers["top"], (packing, layers)
