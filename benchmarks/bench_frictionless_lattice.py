@@ -17,12 +17,16 @@ P at 0.85 / 0.90 / 0.95 in MPa:
   483.12 (85,215 steps); explicit - default +0.7 / -1.9 / -32.2;
 - seed 1: default 253.78 / 339.09 / 500.37 (169 increments, 83.4 s); explicit 241.60 / 331.92 /
   499.31 (91,052 steps, 448.8 s); explicit - default -12.2 / -7.2 / -1.1;
-- seed 2: default 254.06 / 331.86 / 493.50 (281 increments, 112.7 s);
-- seed 3: default 253.43 / 340.29 / 497.88 (158 increments, 106.0 s).
+- seed 2: default 254.06 / 331.86 / 493.50 (281 increments, 112.7 s); explicit 246.59 / 335.89 /
+  490.43 (91,740 steps, 751.1 s beside other runs); explicit - default -7.5 / +4.0 / -3.1;
+- seed 3: default 253.43 / 340.29 / 497.88 (158 increments, 106.0 s); explicit 247.79 / 335.93 /
+  495.47 (90,483 steps, 739.0 s); explicit - default -5.6 / -4.4 / -2.4.
 
-The spread of the three imperfect lattices on the default solver is 0.63 / 8.43 / 6.87 MPa;
-the explicit runs have kinetic / internal energy below 0.3% (quasi-static). The perfect
-lattice's gap at 0.95 (6.2%) does not come from the implicit run's increments (a 0.02 mm
+The spread of the three imperfect lattices on the default solver is 0.63 / 8.43 / 6.87 MPa. On
+them the explicit mean is 8.4 / 2.5 / 2.2 MPa (3.3 / 0.7 / 0.4%) below the default one: within
+the spread at 0.90 and 0.95, systematically below at 0.85 (by 5.6-12.2 MPa in each seed). The
+explicit runs have kinetic / internal energy at most 0.3% (perfect) and 1.1% (imperfect).
+The perfect lattice's gap at 0.95 (6.2%) does not come from the implicit run's increments (a 0.02 mm
 ``max_increment``, 111 increments, gives 516.26) nor from inertia. The perfect and the imperfect
 lattices take different paths as the frictionless lattice gives way (P at 0.90 differs by 17-26
 MPa between them). The quasi-static path (``dynamics = "none"``) stalls on the imperfect lattice
