@@ -25,7 +25,7 @@ P at 0.85 / 0.90 / 0.95 in MPa:
 The spread of the three imperfect lattices on the default solver is 0.63 / 8.43 / 6.87 MPa. On
 them the explicit mean is 8.4 / 2.5 / 2.2 MPa (3.3 / 0.7 / 0.4%) below the default one: within
 the spread at 0.90 and 0.95, systematically below at 0.85 (by 5.6-12.2 MPa in each seed). The
-explicit runs have kinetic / internal energy at most 0.3% (perfect) and 1.1% (imperfect).
+explicit runs have kinetic / internal energy at most 0.3% (perfect) and 1.1% (seeds 2, 3).
 The perfect lattice's gap at 0.95 (6.2%) does not come from the implicit run's increments (a 0.02 mm
 ``max_increment``, 111 increments, gives 516.26) nor from inertia. The perfect and the imperfect
 lattices take different paths as the frictionless lattice gives way (P at 0.90 differs by 17-26
