@@ -29,8 +29,10 @@ explicit runs have kinetic / internal energy at most 0.3% (perfect) and 1.1% (se
 The perfect lattice's gap at 0.95 (6.2%) does not come from the implicit run's increments (a 0.02 mm
 ``max_increment``, 111 increments, gives 516.26) nor from inertia. The perfect and the imperfect
 lattices take different paths as the frictionless lattice gives way (P at 0.90 differs by 17-26
-MPa between them). The quasi-static path (``dynamics = "none"``) stalls on the imperfect lattice
-at 0.147 mm of punch travel.
+MPa between them). Nor is the 0.85 offset the default solver's inertia: on seed 1 with
+``[solver] mass_scaling`` 1e2 / 1e4 instead of automatic, P at 0.85 / 0.90 / 0.95 is 252.00 /
+341.14 / 489.89 and 249.75 / 348.53 / 504.66 MPa (462 and 412 increments). The quasi-static
+path (``dynamics = "none"``) stalls on the imperfect lattice at 0.147 mm of punch travel.
 """
 
 from __future__ import annotations
