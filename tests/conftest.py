@@ -159,6 +159,27 @@ def quick_studies(tmp_path_factory: pytest.TempPathFactory) -> QuickStudies:
     return QuickStudies((root.parent if _WORKER else root) / "quick_studies")
 
 
+@pytest.fixture(scope="session")
+def full_size_study() -> Callable[..., tuple[dict, Path]]:
+    """A loader of a study's finished full-size run for the ``-m study`` tests:
+    ``load(study, finished, options="")`` returns (results.json, its folder) from
+    :func:`studies.common.full_size_results`, skips naming the command (with ``options``) that
+    makes it when there is none, and fails when ``finished(results)`` says it is not a finished
+    full-size run."""
+    from studies import common
+
+    def load(study: str, finished: Callable[[dict], bool], options: str = ""):
+        path, results = common.full_size_results(study)
+        command = f"python -m studies.{study}.compute -o {path.parent} {options}".rstrip()
+        if results is None:
+            pytest.skip(f"no full-size run at {path}: {command}")
+        if results.get("size") != "full" or not finished(results):
+            pytest.fail(f"{path} is not a finished full-size run ({command})")
+        return results, path.parent
+
+    return load
+
+
 # --- scheduling -------------------------------------------------------------------------------
 
 

@@ -10,7 +10,6 @@ expected failures with the reason found.
 import numpy as np
 import pytest
 
-from studies import common
 from studies.cu_packings_2d import compute, figures
 
 
@@ -135,14 +134,9 @@ def test_full_size_packings_start_at_the_papers_densities():
 # (about 80 minutes here), read from $MPFEM_STUDY_RUNS/cu_packings_2d (default runs/). Not run
 # by default (-m study).
 @pytest.fixture(scope="module")
-def full():
-    """The full-size results.json, or a skip naming the command that makes it."""
-    path, results = common.full_size_results("cu_packings_2d")
-    if results is None:
-        pytest.skip(f"no full-size run at {path}: python -m studies.cu_packings_2d.compute -o "
-                    f"{path.parent}")  # fmt: skip
-    if results.get("size") != "full" or set(results["cases"]) != set(compute.STAGES):
-        pytest.fail(f"{path} is not a finished full-size run of the four packings")
+def full(full_size_study):
+    """The full-size cases, or a skip naming the command that makes them."""
+    results, _ = full_size_study("cu_packings_2d", lambda r: set(r["cases"]) == set(compute.STAGES))
     return results["cases"]
 
 

@@ -8,7 +8,6 @@ statements the quick size does not reproduce are expected failures with the reas
 
 import pytest
 
-from studies import common
 from studies.cu_release_2d import figures
 
 
@@ -85,16 +84,10 @@ def test_figures_are_written(study):
 # a finished full-size run, `python -m studies.cu_release_2d.compute -o runs/cu_release_2d`,
 # read from $MPFEM_STUDY_RUNS/cu_release_2d (default runs/). Not run by default (-m study).
 @pytest.fixture(scope="module")
-def full():
+def full(full_size_study):
     """The full-size results.json as the quick fixture gives it (results, folder), or a skip
     naming the command that makes it."""
-    path, results = common.full_size_results("cu_release_2d")
-    if results is None:
-        pytest.skip(f"no full-size run at {path}: python -m studies.cu_release_2d.compute -o "
-                    f"{path.parent}")  # fmt: skip
-    if results.get("size") != "full" or results.get("final_stage") != "release":
-        pytest.fail(f"{path} is not a finished full-size run")
-    return results, path.parent
+    return full_size_study("cu_release_2d", lambda r: r.get("final_stage") == "release")
 
 
 @pytest.mark.study

@@ -10,7 +10,6 @@ quick size does not reproduce are expected failures with the reason found
 
 import pytest
 
-from studies import common
 from studies.feal_2d import figures
 
 
@@ -128,16 +127,10 @@ def test_figures_are_written(study):
 # finished full-size run, `python -m studies.feal_2d.compute -o runs/feal_2d --jobs 2`, read
 # from $MPFEM_STUDY_RUNS/feal_2d (default runs/). Not run by default (-m study).
 @pytest.fixture(scope="module")
-def full():
+def full(full_size_study):
     """The full-size results.json as the quick fixture gives it (results, folder), or a skip
     naming the command that makes it."""
-    path, results = common.full_size_results("feal_2d")
-    if results is None:
-        pytest.skip(f"no full-size run at {path}: python -m studies.feal_2d.compute -o "
-                    f"{path.parent} --jobs 2")  # fmt: skip
-    if results.get("size") != "full" or not {"natural", "vibrated"} <= set(results):
-        pytest.fail(f"{path} is not a finished full-size run of both packings")
-    return results, path.parent
+    return full_size_study("feal_2d", lambda r: {"natural", "vibrated"} <= set(r), "--jobs 2")
 
 
 @pytest.mark.study

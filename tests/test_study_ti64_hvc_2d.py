@@ -167,15 +167,13 @@ def test_figures_are_written(study):
 # a finished full-size run, `python -m studies.ti64_hvc_2d.compute -o runs/ti64_hvc_2d --jobs 2`,
 # read from $MPFEM_STUDY_RUNS/ti64_hvc_2d (default runs/). Not run by default (-m study).
 @pytest.fixture(scope="module")
-def full():
+def full(full_size_study):
     """The full-size results.json, or a skip naming the command that makes it."""
-    path, results = common.full_size_results("ti64_hvc_2d")
-    if results is None:
-        pytest.skip(f"no full-size run at {path}: python -m studies.ti64_hvc_2d.compute -o "
-                    f"{path.parent} --jobs 2")  # fmt: skip
-    frictions = {case["friction"] for case in results["cases"].values()}
-    if results.get("size") != "full" or frictions != set(compute.FULL.frictions):
-        pytest.fail(f"{path} is not a finished full-size run of the four frictions")
+    results, _ = full_size_study(
+        "ti64_hvc_2d",
+        lambda r: {c["friction"] for c in r["cases"].values()} == set(compute.FULL.frictions),
+        "--jobs 2",
+    )
     return results
 
 
