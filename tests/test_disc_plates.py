@@ -192,7 +192,15 @@ def test_plastic_disc_fineness_12_within_2_percent_of_reference():
     at fineness 12, 404.9 / 587.4 / 857.0 / 1227.3 / 1747.2 at 24 and 406.1 / 590.3 / 852.1 /
     1231.6 / 1791.3 at 48 (works -1.14 / -0.01 / +0.98% off the reference): against the Q9 at
     48 the Q9 at 12 is -3.2 / -0.1 / +2.9 / +0.2 / +0.3%, work -2.1%, so the point fails at
-    0.9 and 0.7 D there too (and the Q9 at 24 is -2.5% at 0.5 D, a step near half height)."""
+    0.9 and 0.7 D there too (and the Q9 at 24 is -2.5% at 0.5 D, a step near half height).
+    Re-measured on the backward-Euler default (2026-12-25, ``plastic_run(F, order=2)`` above):
+    Q9 48 406.0 / 591.0 / 855.8 / 1234.9 / 1790.9 N/mm;
+    against it Q9 12 is -3.10 / -0.15 / +2.59 / +0.03 / +0.44%, Q9 16 +0.12 / +0.10 / +0.27 /
+    -2.03 / -0.75%, Q9 24 -0.10 / -0.56 / +0.49 / -0.46 / +0.24% (the 0.5 D step of 24 is
+    gone). Four Gauss points per contact segment instead of two (``POINTS`` of
+    mpfem.contact.smooth, each fineness against its own 48) take the 0.9 D error of Q9 12 to
+    +1.04% but leave 0.7 D at +3.02% (and give -3.08% at 0.6 D on Q9 16), so the step does
+    not come from the contact's integration."""
     forces, work = plastic_run(12)
     worst = max(abs(f / r - 1) for f, r in zip(forces, REFERENCE_FORCES, strict=True))
     assert worst < 0.02
