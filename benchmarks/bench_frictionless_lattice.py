@@ -39,7 +39,7 @@ once), P at rho 0.85 / 0.90 / 0.95 in MPa:
 
 - Cost: default 158-281 increments in 83-122 s (D 0.004: 435-816 increments; D 0.002:
   868-1552); explicit at 500 mm/s 362,611-389,369 steps in 1461.6-1823.0 s, max kinetic /
-  internal energy 1.36e-3 to 1.58e-3 (4.4e-3 at 1000 mm/s, 1.1e-2 at 2000).
+  internal energy 1.36e-3 to 1.58e-3 (2.29e-3 to 4.36e-3 at 1000 mm/s, up to 1.22e-2 at 2000).
 - The explicit reference converges with the speed: at 2000 mm/s it smears the jump of P from
   165 to 249 MPa between rho 0.830 and 0.840 (a stiffening of the imperfect lattices that the
   perfect one lacks; its mechanism is not examined) and sits 8.43 MPa (3.3%) below the
