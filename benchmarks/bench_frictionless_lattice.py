@@ -1,10 +1,11 @@
 """Frictionless 4 x 4 square Cu lattice: the default solver against a quasi-static explicit run.
 
 Run: ``PYTHONPATH=.:benchmarks python benchmarks/bench_frictionless_lattice.py [fineness] [seed]
-[default|explicit] [--speed V] [--max-increment D] [--curve FILE.npz]`` (defaults 12, 0,
-default; V the punch speed in mm/s, 1 for the default solver and 500 for explicit; D the
-default solver's ``[solver] max_increment`` in mm, 0 for its own h0 / 40; FILE receives the
-loading curve, relative_density and punch_pressure_MPa). ``seed`` 0 is the perfect lattice of
+[default|explicit] [--speed V] [--max-increment D] [--mass-scaling S] [--curve FILE.npz]``
+(defaults 12, 0, default; V the punch speed in mm/s, 1 for the default solver and 500 for
+explicit; D and S the default solver's ``[solver] max_increment`` in mm and ``mass_scaling``,
+0 for its own h0 / 40 and automatic factor; FILE receives the loading curve,
+relative_density and punch_pressure_MPa). ``seed`` 0 is the perfect lattice of
 ``packings.tetragonal`` (2 mm discs, each touching its neighbours); seed s > 0 shrinks every
 radius by a random 0-1% (``numpy.random.default_rng(s)``), centres kept, so that no two discs
 overlap: a perfect lattice has no packing seeds, and these imperfect ones give the spread that
@@ -58,7 +59,7 @@ once), P at rho 0.85 / 0.90 / 0.95 in MPa:
   gives it the inertia of the real mass at 3160 mm/s, more than the explicit run at 2000 mm/s
   that is visibly not quasi-static. At the automatic increments backward Euler's numerical
   damping, which grows with the increment, presumably takes out much of that inertia (not
-  separated here). With ``[solver] mass_scaling = 2.5e5`` (the real mass at 500 mm/s,
+  separated here). With ``--mass-scaling 2.5e5`` (the real mass at 500 mm/s,
   as the explicit reference) and the automatic increments: 254.27 / 335.23 / 506.81,
   253.48 / 339.20 / 501.37, 250.47 / 341.96 / 502.47 (seeds 1-3, 287-308 increments); mean
   252.74 / 338.80 / 503.55, spread 3.80 / 6.73 / 5.44, explicit at 500 mm/s minus it
@@ -107,6 +108,7 @@ def main() -> None:
     parser.add_argument("solver", nargs="?", choices=("default", "explicit"), default="default")
     parser.add_argument("--speed", type=float, help="punch speed, mm/s (1 default, 500 explicit)")
     parser.add_argument("--max-increment", type=float, default=0.0, help="default solver, mm")
+    parser.add_argument("--mass-scaling", type=float, default=0.0, help="default solver")
     parser.add_argument("--curve", help="write the loading curve (rho, P in MPa) to this .npz")
     args = parser.parse_args()
     if args.solver == "default":
@@ -114,6 +116,7 @@ def main() -> None:
         if args.max_increment > 0.0:
             solver["max_increment"] = args.max_increment
             solver["initial_increment"] = min(args.max_increment, 0.02)
+        solver["mass_scaling"] = args.mass_scaling
     else:
         solver, speed, every = {"kind": "explicit", "element": "fbar"}, 500.0, 100
     speed = args.speed or speed
