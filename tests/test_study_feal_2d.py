@@ -52,16 +52,21 @@ def test_final_densities_are_close(study):
     assert start > 0.0 and end < 0.5 * start
 
 
-def test_soft_particles_deform_more_and_carry_less_stress(study):
+@pytest.mark.parametrize(
+    "size", ["study", pytest.param("full", marks=pytest.mark.study)], ids=["quick", "full"]
+)
+def test_soft_particles_deform_more_and_carry_less_stress(size, request):
     """'Soft particles deform far more than hard ones; hard particles carry the stress
     concentrations': at 200 MPa, in both packings, the soft particles' mean plastic strain is
     more than twice the hard particles' ("far more"), their mean von Mises stress is lower, and
-    the largest element stress is in a hard particle."""
+    the largest element stress is in a hard particle. ``size``: the quick study, or the
+    paper's size (the ``full`` fixture below, -m study)."""
+    run = request.getfixturevalue(size)
     for packing in ("natural", "vibrated"):
-        strain_soft = material(study, packing, "peak", "soft", "equivalent_plastic_strain")
-        strain_hard = material(study, packing, "peak", "hard", "equivalent_plastic_strain")
-        stress_soft = material(study, packing, "peak", "soft", "von_mises")
-        stress_hard = material(study, packing, "peak", "hard", "von_mises")
+        strain_soft = material(run, packing, "peak", "soft", "equivalent_plastic_strain")
+        strain_hard = material(run, packing, "peak", "hard", "equivalent_plastic_strain")
+        stress_soft = material(run, packing, "peak", "soft", "von_mises")
+        stress_hard = material(run, packing, "peak", "hard", "von_mises")
         assert strain_soft["mean"] > 2.0 * strain_hard["mean"], packing
         assert stress_soft["mean"] < stress_hard["mean"], packing
         assert stress_hard["maximum"] > stress_soft["maximum"], packing
@@ -149,19 +154,6 @@ def test_full_size_final_densities_are_close(full):
     start = vibrated["initial_density_mesh"] - natural["initial_density_mesh"]
     end = abs(vibrated["peak_density"] - natural["peak_density"])
     assert start > 0.0 and end < 0.5 * start
-
-
-@pytest.mark.study
-def test_full_size_soft_particles_deform_more_and_carry_less_stress(full):
-    """As test_soft_particles_deform_more_and_carry_less_stress, at the paper's size."""
-    for packing in ("natural", "vibrated"):
-        strain_soft = material(full, packing, "peak", "soft", "equivalent_plastic_strain")
-        strain_hard = material(full, packing, "peak", "hard", "equivalent_plastic_strain")
-        stress_soft = material(full, packing, "peak", "soft", "von_mises")
-        stress_hard = material(full, packing, "peak", "hard", "von_mises")
-        assert strain_soft["mean"] > 2.0 * strain_hard["mean"], packing
-        assert stress_soft["mean"] < stress_hard["mean"], packing
-        assert stress_hard["maximum"] > stress_soft["maximum"], packing
 
 
 @pytest.mark.study
