@@ -13,7 +13,9 @@ from cu_material import cu_scene
 
 import packings
 from mpfem.compaction import CompactionError, run_compaction
+from mpfem.compaction.implicit import median_element_size
 from mpfem.compaction.measures import element_fields
+from mpfem.compaction.model import build_model
 from mpfem.results import MemoryRecorder
 
 # initial yield stress C eps0^n, eps0 = (C / E)^(1 / (1 - n)), MPa
@@ -307,6 +309,43 @@ def test_krylov_linear_solver_matches_direct():
     p_direct = np.interp(common, travel, direct.column("punch_pressure_MPa"))
     p_krylov = np.interp(common, travel_krylov, krylov.column("punch_pressure_MPa"))
     np.testing.assert_allclose(p_krylov, p_direct, rtol=1e-4, atol=1e-4 * p_direct.max())
+
+
+def test_step_limit_reaches_newton_and_leaves_the_equilibrium(monkeypatch):
+    """``[solver] step_limit`` reaches every Newton solve as max(step_limit x the median element
+    size, the increment's punch travel) in mm (a spy on newton_solve), and only shortens
+    steps: the converged pressures equal the unlimited run's to the residual tolerance (1e-5
+    relative; 1e-4 allows the differing last iterates, as the Krylov test above) at every
+    punch travel, the increments fixed (growth 1: measured, the same 10 increments, P within
+    4e-10 MPa of 112 MPa, one Newton iteration more in all)."""
+    import mpfem.compaction.increment as increment
+
+    limits = []
+    newton = increment.newton_solve
+
+    def spy(*args, **kwargs):
+        limits.append(kwargs["step_limit"])
+        return newton(*args, **kwargs)
+
+    loading = {"punch_displacement": 0.1, "punch_speed": 1.0, "unload": False}
+    plain, _ = _run("implicit", loading, {"growth": 1.0})
+    monkeypatch.setattr(increment, "newton_solve", spy)
+    limited, _ = _run("implicit", loading, {"growth": 1.0, "step_limit": 0.01})
+    scene = _scene("implicit", loading, {"growth": 1.0, "step_limit": 0.01})
+    packing = packings.tetragonal(n=4, diameter=2.0, material="Cu")
+    size = median_element_size(build_model(scene, packing))
+    travel = limited.column("punch_displacement_mm")
+    expected = np.maximum(0.01 * size, np.diff(travel))
+    assert min(limits) >= 0.01 * size > 0.0
+    # each converged increment was solved under its own limit (a cut-back attempt, on some
+    # machine, adds its own entry)
+    assert np.isclose(np.array(limits)[:, None], expected[None, :], rtol=1e-9).any(axis=0).all()
+    t_plain = plain.column("punch_displacement_mm")
+    assert np.abs(travel - t_plain).max() <= 1e-12 * t_plain.max()
+    p_plain = plain.column("punch_pressure_MPa")
+    np.testing.assert_allclose(
+        limited.column("punch_pressure_MPa"), p_plain, rtol=1e-4, atol=1e-4 * p_plain.max()
+    )
 
 
 def test_hold_keeps_the_punch_in_place():

@@ -1,5 +1,7 @@
 """Newton–Raphson with the consistent F-bar tangent: quadratic convergence, error reporting."""
 
+import itertools
+
 import numpy as np
 import pytest
 from element_twin import block_mesh
@@ -108,3 +110,29 @@ def test_line_search_rejects_a_trial_that_is_not_finite():
     start[free] = largest  # a predictor beyond the guard
     with pytest.raises(NewtonConvergenceError, match="not finite at the start point"):
         newton_solve(_guarded(residual, free, 0.1 * largest, []), start, fixed, values)
+
+
+def test_step_limit_bounds_every_step_and_keeps_the_solution():
+    """With ``step_limit`` no iteration moves a dof by more than the limit (checked on every
+    evaluated point, to round-off), and Newton still reaches the solution of the unlimited
+    problem (to 1e-9 mm): the limit shortens steps, it does not change the equations. The
+    block is pressed by 0.01 mm of prescribed punch travel, so a limit of a fifth of the
+    largest converged displacement must cut the first steps. (It took 9 iterations here
+    against the unlimited 11: the elastoplastic block's first full step overshoots.)"""
+    residual, n_dofs, fixed, values = punch_problem(0.01)
+    free = np.setdiff1d(np.arange(n_dofs), fixed)
+    plain = newton_solve(residual, np.zeros(n_dofs), fixed, values, residual_tolerance=1e-10)
+    limit = 0.2 * np.abs(plain.displacement[free]).max()
+    points = []
+
+    def recorded(u):
+        points.append(u[free].copy())
+        return residual(u)
+
+    limited = newton_solve(
+        recorded, np.zeros(n_dofs), fixed, values, residual_tolerance=1e-10, step_limit=limit
+    )
+    steps = [np.abs(b - a).max() for a, b in itertools.pairwise(points)]
+    assert max(steps) <= limit * (1.0 + 1e-12)
+    assert max(steps) > 0.99 * limit  # the limit was reached, so this checks something
+    assert np.abs(limited.displacement - plain.displacement).max() < 1e-9

@@ -10,6 +10,21 @@ what to change; a singular tangent (a particle that nothing holds, without stabi
 it at once, as no increment size cures it. The predictor is the last increment's displacement
 scaled to the new size, reset at a stage change.
 
+``[solver] step_limit`` (off by default) is a trust region on Newton's steps: a step whose
+largest dof change exceeds step_limit x the median element size (:func:`median_element_size`),
+or the increment's punch travel if that is longer, is shortened to it before the line search.
+A disc held by little but inertia and frictionless contacts gets Newton steps of 0.1-6 mm at
+fineness 12 (element size 0.144 mm), far beyond where its linearised contacts hold, which the
+residual line search then cuts to 1-6% of their length, iteration after iteration. Measured
+2026-12-25 with step_limit = 0.07 against 0, two runs at a time beside other runs: the
+frictionless 4 x 4 lattice of benchmarks/bench_frictionless_lattice.py (fineness 12), seeds 1
+and 2, 1735 and 2376 linear solves against 2023 and 2344 (6% fewer in all); the 65-disc random
+Cu packing (fineness 8, mu 0.2, to rho 0.97 and released) 3149 against 3120 solves in 552.5
+against 584.8 s (fewer line-search trials). P moves by as much as the increments move it on
+these rearranging scenes (at rho 0.95 +8.0 / -4.6 MPa on the lattice's seeds, -3.3 MPa on the
+packing). The gain is too small to re-date the studies' full-size numbers, so the default
+stays 0.
+
 ``[solver] dynamics = "backward_euler"`` adds the nodes' inertia (implicit dynamics, as
 Abaqus/Standard's quasi-static dynamic application): each increment is then a backward-Euler
 time step, the nodes carry velocities u / dt from step to step, and the history and summary
@@ -181,6 +196,13 @@ def _commit(
     state.step += 1
 
 
+def median_element_size(model: CompactionModel) -> float:
+    """The median element size of the model's mesh, mm: the square root of the element areas'
+    median (3D: the cube root of the volumes'), the length ``[solver] step_limit`` scales."""
+    measure = np.abs(element_measures(model.element, model.mesh.nodes, model.mesh.elements))
+    return float(np.median(measure)) ** (1.0 / model.mesh.nodes.shape[1])
+
+
 def automatic_mass_scaling(model: CompactionModel, program: LoadingProgram) -> float:
     """The mass scaling of ``[solver] mass_scaling = 0`` (backward Euler): the factor (>= 1) at
     which the compact's mass moving at the punch speed would carry AUTOMATIC_KINETIC_ESTIMATE
@@ -233,6 +255,7 @@ class ImplicitStepper:
         self.speed = program.speed
         self.release_dt = self.initial / 4.0 / self.speed
         self.hold_dt = program.hold_time / max(options.hold_increments, 1)
+        self.step_limit = options.step_limit * median_element_size(model)
         self.mass = None
         self.mass_scaling = 0.0
         travel = min(program.target_displacement, model.initial_height)
@@ -263,6 +286,7 @@ class ImplicitStepper:
                 inc = solve_increment(
                     model, state.nodes, quad_state, state.contacts, height, dt, start,
                     self.stabilisation, self.pattern, options, state.step + 1, inertia,
+                    step_limit=self._step_limit(travel - state.travel),
                 )  # fmt: skip
                 break
             except SingularTangentError as error:
@@ -279,6 +303,11 @@ class ImplicitStepper:
         if inc.iterations <= options.easy_iterations and not ends and state.stage != HOLD:
             state.time_step = min(state.time_step * options.growth, self.largest / speed)
         return Step(inc.contacts, ends, inc.iterations, dt)
+
+    def _step_limit(self, travel: float) -> float:
+        """The Newton step limit of an increment of ``travel`` mm of punch travel, mm: the
+        ``step_limit`` length or the travel if longer; 0 (none) where step_limit is 0."""
+        return max(self.step_limit, abs(travel)) if self.step_limit > 0.0 else 0.0
 
     def _plan(self, state: SolverState, stage: Stage) -> tuple[float, float, bool]:
         """(dt, new punch travel, whether the increment ends its stage by time) of the next

@@ -216,6 +216,7 @@ def solve_increment(
     options: ImplicitOptions,
     step: int,
     inertia: Inertia | None = None,
+    step_limit: float = 0.0,
 ) -> Increment:
     """Solve one increment with the top punch at ``height`` (mm) over dt (s).
 
@@ -224,7 +225,8 @@ def solve_increment(
     (:func:`mpfem.solver.augmented_lagrangian`; after ``max_updates`` the last solution is
     taken); internal force and tangent: :func:`mpfem.assembly.internal_force_and_tangent`.
     ``inertia`` adds the backward-Euler inertia force M (u - dt v_n) / dt^2 and its tangent
-    M / dt^2 (:class:`Inertia`; None: quasi-static). Raises
+    M / dt^2 (:class:`Inertia`; None: quasi-static). ``step_limit`` (mm) shortens every
+    Newton step whose largest dof change is longer (0: none; :func:`newton_solve`). Raises
     NewtonConvergenceError (its ``__cause__`` an ElementInversionError where one inverted), or
     SingularTangentError from the direct solver.
     """
@@ -276,6 +278,7 @@ def solve_increment(
                 float(np.linalg.norm(aux[2])), float(np.linalg.norm(aux[1].force))
             ),
             linear_solver=linear,
+            step_limit=step_limit,
         )
         predictor[0] = solution.displacement
         return solution.auxiliary[1], solution

@@ -18,6 +18,8 @@ Implicit (``kind = "implicit"``)::
     max_iterations = 20          # Newton iterations per attempt
     residual_tolerance = 1e-5    # |r| / max(|f_int|, |f_contact|)
     energy_tolerance = 1e-10     # |du . r| / |du_1 . r_0|
+    step_limit = 0.0             # longest Newton step of one dof, per median element size
+                                 # (or the increment's punch travel if longer); 0: none
     stabilisation = 1e-6         # pseudo-viscous stabilisation: stiffness per node / E
     dynamics = "backward_euler"  # the nodes' inertia M (v - v_n) / dt (implicit dynamics,
                                  # carries rearranging packings), or "none" (quasi-static)
@@ -81,6 +83,7 @@ class ImplicitOptions:
     max_iterations: int = 20
     residual_tolerance: float = 1e-5
     energy_tolerance: float = 1e-10
+    step_limit: float = 0.0
     stabilisation: float = 1e-6
     dynamics: str = "backward_euler"
     mass_scaling: float = 0.0

@@ -79,6 +79,7 @@ def newton_solve(
     step: object = None,
     reference_force: Callable[[np.ndarray, Any], float] | None = None,
     linear_solver: LinearSolver | None = None,
+    step_limit: float = 0.0,
 ) -> NewtonResult:
     """Solve r(u) = 0 on the free dofs with u fixed to prescribed values on the others.
 
@@ -87,7 +88,8 @@ def newton_solve(
     reactions) and the energy norm |du . r| <= energy_tolerance |du_1 . r_0| (unless the start
     point already met the residual tolerance, when the residual alone decides). A simple
     backtracking line search halves the step while the residual norm grows, an element inverts
-    or the residual or tangent is not finite.
+    or the residual or tangent is not finite. A Newton step whose largest entry exceeds
+    ``step_limit`` is first shortened to it (a trust region on the displacement).
 
     Parameters
     ----------
@@ -104,6 +106,8 @@ def newton_solve(
         internal or contact forces held in aux.
     linear_solver : optional (K_free CSC, rhs) -> du replacing scipy's sparse direct spsolve
         (e.g. a preconditioned Krylov method for large systems).
+    step_limit : largest displacement change of one dof in one iteration, mm; a longer
+        Newton step is scaled down to it, direction kept, before the line search (0: none).
 
     Returns
     -------
@@ -145,6 +149,11 @@ def newton_solve(
         energy = abs(float(du @ r_free))
         energy_first = energy if energy_first is None else energy_first
         energies.append(energy / energy_first if energy_first > 0.0 else 0.0)
+        # the energy norm is the full Newton step's (the distance to the solution it
+        # measures); only the step taken is shortened
+        largest = float(np.abs(du).max()) if du.size else 0.0
+        if 0.0 < step_limit < largest:
+            du = du * (step_limit / largest)
         u, r, k, aux = _line_search(
             residual_and_tangent, u, free, du, r_norm, line_search, max_backtracks, step, residuals
         )
