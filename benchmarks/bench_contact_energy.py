@@ -82,7 +82,28 @@ so the step-by-step friction work (direct) and the ledger's trapezoidal one agre
 row and the balance closes to 1e-5 at both frictions. Faceted: the normal contact still creates
 16.5% of W_ext at mu = 0.01, whatever the friction law.
 
-Implicit (default controls; 150 s per run, then stopped): no run leaves the rearrangement.
+Implicit, the default path since 2026-12-25 (backward Euler with automatic mass scaling),
+measured 2026-12-25, ``python -u benchmarks/bench_contact_energy.py --solver implicit
+--surfaces smooth --max-wall 2400`` (2 shared cores, beside four other runs):
+
+    solver   surface  mu   rho     W_ext     D_f/W  clos%  min    direct  fric   normal flip  Su_n
+    implicit smooth   0.01 0.9318  115.4     3.60  0.000   3.60   3.22   3.16   0.43    8.1  2.48
+    implicit smooth   0.10 0.9318  145.3    12.44  0.000  12.44  12.43  12.25   0.19    4.9  0.29
+
+Both runs reach the end of the loading (220 and 120 increments, 160.3 and 81.4 s): D_f >= 0 at
+every row and the balance closes to below 0.0005% of W_ext, as explicit. The ledger's D_f is
+within 0.6 points of the explicit stick / slip runs' (3.60 / 12.44 against 3.88 / 11.91%);
+W_ext is 8.0% / 0.7% below theirs (115.4 / 145.3 against 125.4 / 146.3; the mu = 0.01 gap
+is not examined), E_kin is 5e-4 of
+W_ext, and backward Euler's numerical dissipation D_num is 4.10 / 0.60 N mm / mm (3.6% /
+0.4% of W_ext), the share that makes the mu = 0.01 ledger close. The normal residual
+(0.43 / 0.19% of W_ext) is the penalty energy that changes without work (see above). With
+``[solver] step_limit = 0.07`` (then the working tree's default) the same runs gave D_f / W
+3.61 / 12.70%, closure 0.000%, min 3.61 / 12.70% (200 and 111 increments). Before backward
+Euler (rows below) no implicit run left the rearrangement.
+
+Implicit (the quasi-static path then, default controls; 150 s per run, then stopped): no run
+leaves the rearrangement.
 Smooth mu = 0.01 / 0.1: travel 0.0149 / 0.0140 mm of 0.257 (rho 0.7406 / 0.7400, W_ext
 1.03e-5 / 1.04e-5 N mm/mm, 185 / 168 increments); faceted 0.0377 mm then no convergence
 (mu = 0.01, rho 0.7225) and 0.043 mm in 150 s (mu = 0.1); smooth with the augmented Lagrangian: no
