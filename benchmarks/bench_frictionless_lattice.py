@@ -72,6 +72,30 @@ once), P at rho 0.85 / 0.90 / 0.95 in MPa:
 - Also on seed 1, with ``[solver] mass_scaling`` 1e2 / 1e4 instead of automatic: 252.00 /
   341.14 / 489.89 and 249.75 / 348.53 / 504.66 MPa (462 and 412 increments). The quasi-static
   path (``dynamics = "none"``) stalls on the imperfect lattice at 0.147 mm of punch travel.
+
+Seeds 4-6, measured 2026-12-25 the same way (explicit at 500 mm/s: 389,224 / 369,464 /
+392,393 steps in 2954.2 / 2933.0 / 2969.8 s, four to six runs on the 2 cores, max kinetic /
+internal energy 2.11e-3 / 1.54e-3 / 8.73e-4; default 198 / 173 / 352 increments):
+
+| run | seed 4 | seed 5 | seed 6 |
+|---|---|---|---|
+| default | 256.00 / 336.82 / 490.07 | 254.34 / 337.06 / 482.00 | 254.31 / 335.34 / 485.33 |
+| explicit, 500 | 255.09 / 335.35 / 503.27 | 252.70 / 347.44 / 511.14 | 253.52 / 347.46 / 505.87 |
+
+- Seeds 4-6 alone: explicit mean minus default mean -1.11 / +7.01 / +20.96 MPa against the
+  default's spread 1.69 / 1.72 / 8.07: outside it at 0.90 and 0.95.
+- All six seeds: default mean 254.32 / 336.74 / 491.53, explicit 253.47 / 343.91 / 506.30;
+  explicit minus default per seed has mean -0.85 / +7.17 / +14.77 MPa and standard error
+  0.54 / 3.02 / 3.50 (sample standard deviation / sqrt 6), so the gap at 0.95 (2.9%) is 4.2
+  standard errors: a bias of the default, of which seeds 1-3's 1.7% was a low sample. The
+  mean spread of the default's 20 seed triples is 1.47 / 5.36 / 13.29.
+- At rho 0.95 every explicit seed lies at 503.3-511.1 MPa, every default one at 482.0-500.4;
+  at 0.97 explicit 556.8-568.5, default 510.6-557.5. The default's compact gives way more
+  near full density, as the mass-scaled explicit runs at 2000 mm/s did (490.4-499.3 at 0.95).
+  With the reference's own inertia (``--mass-scaling 2.5e5``, seeds 1-3) the default path
+  agreed (above); the automatic factor (1.0e7) is the one that biases P here.
+- ``[solver] step_limit = 0.07`` does not change this: seeds 1-6 at 0.95 508.36 / 488.86 /
+  494.97 / 487.10 / 494.98 / 491.04 (mean 494.22, explicit minus it +12.08).
 """
 
 from __future__ import annotations

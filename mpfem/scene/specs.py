@@ -237,9 +237,13 @@ class MeshSpec:
     Defaults, applied by the constructor (``MeshSpec(fineness=8)`` and a scene file's
     ``fineness = 8`` give the same mesh), from the charts of :mod:`mpfem.mesh.accuracy`:
     fineness 20 and rotation 0.25, the cheapest charted setting within 2%; a fineness below 12
-    and no rotation gets rotation 0, because the implicit solver stalls on turned meshes that
-    coarse. A structured fineness whose polygon loses too much of the disc area is refused
-    (gmsh meshes are checked where they are built).
+    and no rotation gets rotation 0, because the implicit solver stalled on turned meshes that
+    coarse on its quasi-static path. The backward-Euler default no longer does (2026-12-25, the
+    16-disc compact of examples/cu_tetragonal16.toml in Quad4 with the default solver, to rho
+    0.95 and released: fineness 6, 8 and 10 turned by 0.25 completed in 29 / 31 / 34
+    increments with 1 / 3 / 4 cutbacks, as unturned in 19 / 20 / 20); the rule stays until the
+    accuracy charts are re-measured. A structured fineness whose polygon loses too much of the
+    disc area is refused (gmsh meshes are checked where they are built).
     """
 
     fineness: float | None = None
