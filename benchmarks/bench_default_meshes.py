@@ -32,6 +32,18 @@ increments, 233 / 245 / 288 iterations, 1 / 3 / 4 cutbacks, P 134.88 / 212.72 / 
 467.77, 115.02 / 226.12 / 320.98 / 462.09 and 101.72 / 229.00 / 330.19 / 477.10. The unturned
 coarse meshes' P(rho) steps (fineness 6 reaches only 313 MPa at 0.95): that is issue 16's
 vertex contact, not a convergence failure. Every run ended at rho 0.9443-0.9450 after release.
+
+Quad9 (``--order 2``, ``6 8 10 12 16``, the same day and machine, beside three other runs):
+
+| fineness | rotation | done | wall s | incr. | iter. | cutbacks | P at 0.80 / 0.85 / 0.90 / 0.95 |
+|---|---|---|---|---|---|---|---|
+| 6 | 0 | yes | 14.1 | 26 | 186 | 3 | 105.92 / 221.61 / 360.19 / 494.38 |
+| 8 | 0 | yes | 26.3 | 29 | 214 | 4 | 118.95 / 258.13 / 353.30 / 515.78 |
+| 10 | 0 | yes | 58.7 | 33 | 241 | 6 | 122.62 / 243.98 / 364.98 / 515.87 |
+| 12 | 0.25 | yes | 184.9 | 54 | 519 | 5 | 121.20 / 244.03 / 370.88 / 514.21 |
+| 16 | 0.25 | yes | 455.1 | 69 | 650 | 8 | 116.63 / 248.21 / 365.07 / 519.74 |
+
+Quad9 at 20 to 32 was not run (the 16 took 455.1 s here).
 """
 
 from __future__ import annotations
