@@ -42,6 +42,12 @@ Measured (2 runs sharing the 2 cores; P in MPa at rho 0.80 / 0.85 / 0.90 / 0.95,
   rho0 0.7557, die 28.944 x 28.725 mm, 9600 elements; completed to 0.97 and released in
   1107.8 s, 612 increments, 6493 iterations, 37 cutbacks; P 14.92 / 111.76 / 212.39 / 380.08;
   numerical dissipation 1.17% of the internal energy (warned), friction 8.8% of the punch work.
+- A 40-fold lighter inertia (``12 implicit 1 'mass_scaling = 3.2e5' '' 0.97 1 0.2``, 1/40 of
+  the automatic 1.28e7; the factor the frictionless lattice needs, bench_frictionless_lattice):
+  629 increments, 6105 iterations, 69 cutbacks, P 76.18 / 185.04 / 293.55 / 426.21, numerical
+  dissipation 0.26% of the internal energy; 1552.0 s beside three to five other runs. With
+  ``'mass_scaling = 3.2e5;step_limit = 0.07'`` beside it: 587 / 5865 / 60, P 75.01 / 184.96 /
+  290.84 / 423.42, 1462.0 s (2026-12-25).
 """
 
 from __future__ import annotations
