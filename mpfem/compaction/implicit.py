@@ -255,7 +255,9 @@ class ImplicitStepper:
         self.speed = program.speed
         self.release_dt = self.initial / 4.0 / self.speed
         self.hold_dt = program.hold_time / max(options.hold_increments, 1)
-        self.step_limit = options.step_limit * median_element_size(model)
+        self.step_limit = 0.0
+        if options.step_limit > 0.0:
+            self.step_limit = options.step_limit * median_element_size(model)
         self.mass = None
         self.mass_scaling = 0.0
         travel = min(program.target_displacement, model.initial_height)
