@@ -45,7 +45,8 @@ Measured (2 runs sharing the 2 cores; P in MPa at rho 0.80 / 0.85 / 0.90 / 0.95,
 - A 40-fold lighter inertia (``12 implicit 1 'mass_scaling = 3.2e5' '' 0.97 1 0.2``, 1/40 of
   the automatic 1.28e7; the factor the frictionless lattice needs, bench_frictionless_lattice):
   629 increments, 6105 iterations, 69 cutbacks, P 76.18 / 185.04 / 293.55 / 426.21, numerical
-  dissipation 0.26% of the internal energy; 1552.0 s beside three to five other runs. With
+  dissipation 0.26% of the internal energy; 1552.0 s beside three to five other runs, 768.7 s
+  alone (1.64 times the automatic factor's 469.5 s: 2.1 times the increments). With
   ``'mass_scaling = 3.2e5;step_limit = 0.07'`` beside it: 587 / 5865 / 60, P 75.01 / 184.96 /
   290.84 / 423.42, 1462.0 s (2026-12-25).
 """
