@@ -96,6 +96,22 @@ internal energy 2.11e-3 / 1.54e-3 / 8.73e-4; default 198 / 173 / 352 increments)
   agreed (above); the automatic factor (1.0e7) is the one that biases P here.
 - ``[solver] step_limit = 0.07`` does not change this: seeds 1-6 at 0.95 508.36 / 488.86 /
   494.97 / 487.10 / 494.98 / 491.04 (mean 494.22, explicit minus it +12.08).
+
+The reference's inertia on all six seeds (``--mass-scaling 2.5e5``, about the automatic factor
+of ``[solver] kinetic_estimate = 2.5e-5``; seeds 4-6 measured 2026-12-25, two or three runs at
+once, 340 / 329 / 215 increments in 161.7 / 130.9 / 109.9 s):
+
+| x2.5e5 | seed 4 | seed 5 | seed 6 |
+|---|---|---|---|
+| default | 247.53 / 346.45 / 500.60 | 247.38 / 349.28 / 503.47 | 252.30 / 342.78 / 509.27 |
+
+- Seeds 4-6: mean 249.07 / 346.17 / 504.45, spread 4.92 / 6.50 / 8.68; explicit at 500 mm/s
+  minus it +4.70 / -2.75 / +2.31, within the spread at all three densities, as on seeds 1-3
+  (+0.44 / +5.60 / +2.29 against 3.80 / 6.74 / 5.44).
+- All six: mean 250.90 / 342.48 / 504.00; explicit minus it per seed has mean +2.57 / +1.43 /
+  +2.30 MPa, standard error 1.34 / 2.94 / 1.53 (0.45% at 0.95, 1.5 standard errors, against
+  the automatic factor's 2.9% and 4.2). The 40-fold lighter inertia removes the bias; what it
+  costs on the 65-disc packing is in bench_compaction_random65.
 """
 
 from __future__ import annotations

@@ -511,6 +511,33 @@ def test_automatic_mass_scaling_is_reported():
     assert 1e6 < expected < 1e8
 
 
+def test_kinetic_estimate_sets_the_automatic_factor():
+    """[solver] kinetic_estimate replaces AUTOMATIC_KINETIC_ESTIMATE in the automatic factor:
+    the factor is proportional to the estimate (to round-off, 1e-12, while above 1), a run
+    reports the factor of its own estimate, and the key is refused beside a set mass_scaling
+    or the quasi-static path (dynamics = "none"), where it would do nothing."""
+    from mpfem.compaction.implicit import AUTOMATIC_KINETIC_ESTIMATE, automatic_mass_scaling
+    from mpfem.scene.solver import parse_options
+
+    options = {"dynamics": "backward_euler", "max_steps": 2, "kinetic_estimate": 2.5e-5}
+    scene = _scene("implicit", REARRANGING, options, fineness=5, contact=SMOOTH)
+    _, summary, error = _run(scene, _deposited(1))
+    assert error is None and summary["status"] == "max_steps"
+    model = build_model(scene, _deposited(1))
+    program = LoadingProgram.from_scene(
+        scene, model.initial_height, model.solid_area, model.width, 1.0
+    )
+    light = automatic_mass_scaling(model, program, 2.5e-5)
+    assert summary["statistics"]["mass_scaling"] == light
+    ratio = AUTOMATIC_KINETIC_ESTIMATE / 2.5e-5
+    assert automatic_mass_scaling(model, program) == pytest.approx(ratio * light, rel=1e-12)
+    for conflict in ({"mass_scaling": 1e4}, {"dynamics": "none"}):
+        with pytest.raises(SceneError, match="kinetic_estimate = 2.5e-05 sets the automatic"):
+            parse_options("implicit", {"kinetic_estimate": 2.5e-5, **conflict})
+    with pytest.raises(SceneError, match=r"kinetic_estimate must lie in \[0.0, 1.0\]"):
+        parse_options("implicit", {"kinetic_estimate": 2.0})
+
+
 def _count_cutbacks(recorder, options, initial_height):
     """Cutbacks implied by the history: a twin of the increment control of
     mpfem.compaction.implicit. Increment k is planned at the last size (times ``growth``, up to

@@ -203,10 +203,13 @@ def median_element_size(model: CompactionModel) -> float:
     return float(np.median(measure)) ** (1.0 / model.mesh.nodes.shape[1])
 
 
-def automatic_mass_scaling(model: CompactionModel, program: LoadingProgram) -> float:
+def automatic_mass_scaling(
+    model: CompactionModel, program: LoadingProgram, estimate: float = AUTOMATIC_KINETIC_ESTIMATE
+) -> float:
     """The mass scaling of ``[solver] mass_scaling = 0`` (backward Euler): the factor (>= 1) at
-    which the compact's mass moving at the punch speed would carry AUTOMATIC_KINETIC_ESTIMATE
-    of the work of compaction (:func:`mpfem.compaction.quasi_static.kinetic_estimate`).
+    which the compact's mass moving at the punch speed would carry ``estimate`` (a fraction,
+    ``[solver] kinetic_estimate``, by default AUTOMATIC_KINETIC_ESTIMATE) of the work of
+    compaction (:func:`mpfem.compaction.quasi_static.kinetic_estimate`).
 
     With a travel increment d = v dt the inertia stiffness M / dt^2 = M v^2 / d^2 is
     2 x estimate x work / d^2, so fixing the estimate fixes how firmly inertia holds a
@@ -216,7 +219,7 @@ def automatic_mass_scaling(model: CompactionModel, program: LoadingProgram) -> f
     real = kinetic_estimate(model, masses, program.speed, program.target_displacement)
     if not np.isfinite(real) or real <= 0.0:
         return 1.0
-    return max(1.0, AUTOMATIC_KINETIC_ESTIMATE / real)
+    return max(1.0, estimate / real)
 
 
 @dataclass(frozen=True)
@@ -263,7 +266,10 @@ class ImplicitStepper:
         travel = min(program.target_displacement, model.initial_height)
         self.judge_from = KINETIC_RATIO_FROM_TRAVEL * travel
         if options.dynamics == "backward_euler":
-            self.mass_scaling = options.mass_scaling or automatic_mass_scaling(model, program)
+            estimate = options.kinetic_estimate or AUTOMATIC_KINETIC_ESTIMATE
+            self.mass_scaling = options.mass_scaling or automatic_mass_scaling(
+                model, program, estimate
+            )
             self.mass = model.node_mass * self.mass_scaling
 
     def advance(self, state: SolverState, stage: Stage, log: RunLog) -> Step:

@@ -24,8 +24,12 @@ Implicit (``kind = "implicit"``)::
     dynamics = "backward_euler"  # the nodes' inertia M (v - v_n) / dt (implicit dynamics,
                                  # carries rearranging packings), or "none" (quasi-static)
     mass_scaling = 0.0           # density factor >= 1 of the inertia (backward_euler only);
-                                 # 0: automatic (mpfem.compaction.implicit, kinetic estimate
-                                 # 1e-3 of the work of compaction)
+                                 # 0: automatic (mpfem.compaction.implicit): the factor at
+                                 # which the compact's mass at the punch speed carries
+                                 # kinetic_estimate of the work of compaction
+    kinetic_estimate = 0.0       # that fraction, in (0, 1] (0: 1e-3, the automatic one); a
+                                 # lower one is a lighter, more quasi-static inertia at more
+                                 # increments (bench_frictionless_lattice)
     linear_solver = "auto"       # "direct" (SuperLU), "krylov" (pyamg smoothed-aggregation
                                  # preconditioned GMRES) or "auto": direct unless one body
                                  # holds more than mpfem.compaction.increment.KRYLOV_BODY_DOFS
@@ -87,6 +91,7 @@ class ImplicitOptions:
     stabilisation: float = 1e-6
     dynamics: str = "backward_euler"
     mass_scaling: float = 0.0
+    kinetic_estimate: float = 0.0
     linear_solver: str = "auto"
     krylov_tolerance: float = 1e-10
     hold_increments: int = 4
@@ -105,6 +110,13 @@ class ImplicitOptions:
                 f"[solver] mass_scaling = {self.mass_scaling:g} scales the inertia of "
                 "dynamics = 'backward_euler'; the quasi-static path (dynamics = 'none') has "
                 "none to scale"
+            )
+        if self.kinetic_estimate != 0.0 and (self.mass_scaling != 0.0 or self.dynamics == "none"):
+            raise SceneError(
+                f"[solver] kinetic_estimate = {self.kinetic_estimate:g} sets the automatic mass "
+                "scaling of dynamics = 'backward_euler'; it has no effect with "
+                f"mass_scaling = {self.mass_scaling:g} and dynamics = {self.dynamics!r}: set "
+                "one of mass_scaling and kinetic_estimate"
             )
 
     def increments(self, initial_height: float) -> tuple[float, float, float]:
@@ -173,6 +185,7 @@ _RANGES: dict[str, tuple[float, float, bool]] = {
     "mass_scaling": (1.0, math.inf, False),
     "kinetic_ratio_stop": (0.0, math.inf, True),
     "stabilisation": (0.0, 1.0, False),
+    "kinetic_estimate": (0.0, 1.0, False),
 }
 # the implicit solver's own ranges: its mass_scaling 0 means automatic (checked further in
 # ImplicitOptions: 0 or >= 1)
