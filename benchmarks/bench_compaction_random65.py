@@ -49,6 +49,26 @@ Measured (2 runs sharing the 2 cores; P in MPa at rho 0.80 / 0.85 / 0.90 / 0.95,
   alone (1.64 times the automatic factor's 469.5 s: 2.1 times the increments). With
   ``'mass_scaling = 3.2e5;step_limit = 0.07'`` beside it: 587 / 5865 / 60, P 75.01 / 184.96 /
   290.84 / 423.42, 1462.0 s (2026-12-25).
+- What was tried to make that lighter inertia fit in 10 minutes (2026-12-25, the same command
+  with the options named; none does):
+  - ``easy_iterations`` 8 / 10 (more increments grow): 556 / 489 increments, 6236 / 5537
+    iterations, 90 / 120 cutbacks, 1311.9 / 1344.3 s (the two side by side), P at 0.95
+    417.65 / 429.79.
+  - ``energy_tolerance = 1e-8;step_limit = 0.07`` (the residual alone decides, as it does
+    about one iteration sooner in most increments): 588 / 5654 / 71, P 76.55 / 183.10 / 291.28
+    / 419.79; 1153.9 s, alone for its first 803 s and not done by then (the run without these
+    options took 768.7 s alone).
+  - The last factorisation as GMRES preconditioner for the next tangents (refactoring when 6-20
+    iterations do not reach 1e-6-1e-10): on the first 60 increments it replaced 87-177 of 712
+    factorisations and took 104.6-111.9 s against 102.9 s; even below 1e-3 of the attempt's
+    first residual it needed 6-10 iterations and failed in a third of the solves, as contact
+    and plastic flow change the tangent at every iteration.
+  - Pseudo-transient continuation (the Jacobian gets 39 x |r_k| / |r_0| times the inertia
+    stiffness more, the residual the true inertia): 832 / 8456 / 41, 1388.0 s at one thread,
+    P 80.04 / 182.52 / 283.30 / 417.53. On the frictionless lattice at mass x2.5e5: seed 4 359
+    increments in 169.9 s against 340 in 161.7 s; seed 5 stalled in the release, the residual
+    falling 3.4% an iteration (the added term shrinks only with the attempt's own first
+    residual).
 """
 
 from __future__ import annotations
