@@ -112,8 +112,18 @@ def direct_solve(matrix: sp.csc_matrix, rhs: np.ndarray) -> np.ndarray:
 # 65-disc random Cu packing at fineness 12 (15730 dofs) one solve took 0.028 s against 0.075 s
 # (best of 7, residual 8e-13 against 1e-12). The quasi-static path keeps scipy's defaults:
 # there an exactly zero COLAMD pivot is what finds a free rigid-body motion (direct_solve),
-# and this ordering's pivots miss the exact zero (a loose disc ran on with an arbitrary motion)
-REGULAR_ORDERING = {"permc_spec": "MMD_AT_PLUS_A", "diag_pivot_thresh": 0.1}
+# and this ordering's pivots miss the exact zero (a loose disc ran on with an arbitrary motion).
+# Supernode relaxation 1 and panel size 2 (SuperLU's defaults 10 and 20): a 2D tangent with 2
+# dofs per node has small supernodes, and the first 60 increments of that packing at mass
+# x3.2e5 spent 32.0-33.3 s in 712 factorisations against 45.6-53.7 s (three runs each on this
+# 2-core machine, 2026-12-25; relax 2-4 with panels 2-6 took 34.2-45.2 s), with the same
+# increments, iterations and pressures
+REGULAR_ORDERING = {
+    "permc_spec": "MMD_AT_PLUS_A",
+    "diag_pivot_thresh": 0.1,
+    "relax": 1,
+    "panel_size": 2,
+}
 
 
 def regular_direct_solve(matrix: sp.csc_matrix, rhs: np.ndarray) -> np.ndarray:
