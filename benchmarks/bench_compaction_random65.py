@@ -69,6 +69,11 @@ Measured (2 runs sharing the 2 cores; P in MPa at rho 0.80 / 0.85 / 0.90 / 0.95,
     increments in 169.9 s against 340 in 161.7 s; seed 5 stalled in the release, the residual
     falling 3.4% an iteration (the added term shrinks only with the attempt's own first
     residual).
+- With SuperLU's relax 1 / panel 2 (increment.REGULAR_ORDERING since 2026-12-25) and
+  ``'kinetic_estimate = 2.5e-5'`` (the factor the lattice needs, 1/40 of the automatic one):
+  606 increments, 6005 iterations, 62 cutbacks, P 77.02 / 181.26 / 288.69 / 421.43,
+  numerical dissipation 0.27% of the internal energy; 849.6 s, alone for its first 661 s
+  and not done by then: still above 10 minutes.
 """
 
 from __future__ import annotations
