@@ -492,20 +492,29 @@ def test_kinetic_estimate_of_an_elastic_press_takes_the_elastic_stress():
         assert estimate == pytest.approx(expected, rel=1e-12)
 
 
-def test_automatic_mass_scaling_is_reported():
-    """A backward-Euler run with the default mass_scaling (0: automatic) names the factor it
-    used in the summary's statistics (that of automatic_mass_scaling, about 1.5e7 for these
-    six discs at 1 mm/s)."""
-    from mpfem.compaction.implicit import automatic_mass_scaling
-
-    options = {"dynamics": "backward_euler", "max_steps": 3}
-    scene = _scene("implicit", REARRANGING, options, fineness=5, contact=SMOOTH)
+def _backward_euler_start(options):
+    """(summary, model, loading program) of the first increments of a backward-Euler run of the
+    six rearranging discs at 1 mm/s, stopped by ``max_steps`` in ``options``."""
+    scene = _scene(
+        "implicit", REARRANGING, {"dynamics": "backward_euler", **options}, fineness=5,
+        contact=SMOOTH,
+    )  # fmt: skip
     _, summary, error = _run(scene, _deposited(1))
     assert error is None and summary["status"] == "max_steps"
     model = build_model(scene, _deposited(1))
     program = LoadingProgram.from_scene(
         scene, model.initial_height, model.solid_area, model.width, 1.0
     )
+    return summary, model, program
+
+
+def test_automatic_mass_scaling_is_reported():
+    """A backward-Euler run with the default mass_scaling (0: automatic) names the factor it
+    used in the summary's statistics (that of automatic_mass_scaling, about 1.5e7 for these
+    six discs at 1 mm/s)."""
+    from mpfem.compaction.implicit import automatic_mass_scaling
+
+    summary, model, program = _backward_euler_start({"max_steps": 3})
     expected = automatic_mass_scaling(model, program)
     assert summary["statistics"]["mass_scaling"] == expected
     assert 1e6 < expected < 1e8
@@ -519,14 +528,7 @@ def test_kinetic_estimate_sets_the_automatic_factor():
     from mpfem.compaction.implicit import AUTOMATIC_KINETIC_ESTIMATE, automatic_mass_scaling
     from mpfem.scene.solver import parse_options
 
-    options = {"dynamics": "backward_euler", "max_steps": 2, "kinetic_estimate": 2.5e-5}
-    scene = _scene("implicit", REARRANGING, options, fineness=5, contact=SMOOTH)
-    _, summary, error = _run(scene, _deposited(1))
-    assert error is None and summary["status"] == "max_steps"
-    model = build_model(scene, _deposited(1))
-    program = LoadingProgram.from_scene(
-        scene, model.initial_height, model.solid_area, model.width, 1.0
-    )
+    summary, model, program = _backward_euler_start({"max_steps": 2, "kinetic_estimate": 2.5e-5})
     light = automatic_mass_scaling(model, program, 2.5e-5)
     assert summary["statistics"]["mass_scaling"] == light
     ratio = AUTOMATIC_KINETIC_ESTIMATE / 2.5e-5
